@@ -1,0 +1,38 @@
+# Quick start:   make demo    (set up .venv, convert the bundled tanker, print its summary)
+#                make test    (set up .venv with the test extras, run the test suite)
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+DEMO   := build/demo
+
+.PHONY: demo test venv test-venv clean bench
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(VENV)/.installed: $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.installed-test: $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+venv: $(VENV)/.installed
+test-venv: $(VENV)/.installed-test
+
+demo: $(VENV)/.installed
+	mkdir -p $(DEMO)
+	$(BIN)/hydro2vessel convert sample_data/mss-tanker-wamit/tanker.out -o $(DEMO)/tanker.nc \
+		--particulars sample_data/mss-tanker-wamit/particulars.toml
+	$(BIN)/hydro2vessel info $(DEMO)/tanker.nc
+
+test: $(VENV)/.installed-test
+	$(BIN)/python -m pytest -q
+
+bench: $(VENV)/.installed-test
+	$(BIN)/python benchmarks/parse_wamit.py
+
+clean:
+	rm -rf $(VENV) build

@@ -1,0 +1,42 @@
+"""The ``hydro2vessel`` command line: a thin layer over the library.
+
+Commands are registered in :data:`COMMANDS` and imported only when used, so that ``convert``
+does not pay for matplotlib and a broken optional command cannot break the others.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import click
+
+from .._version import __version__
+
+# command name -> "module:attribute"
+COMMANDS = {
+    "convert": "hydro2vessel.cli.convert:convert",
+    "info": "hydro2vessel.cli.info:info",
+    "template": "hydro2vessel.cli.template:template",
+}
+
+
+class LazyGroup(click.Group):
+    def list_commands(self, ctx):
+        return sorted(COMMANDS)
+
+    def get_command(self, ctx, name):
+        target = COMMANDS.get(name)
+        if target is None:
+            return None
+        module, attribute = target.split(":")
+        return getattr(importlib.import_module(module), attribute)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="hydro2vessel")
+def main():
+    """Hydrodynamic-code outputs (WAMIT, ShipX VERES, SEAWAY, capytaine, Nemoh, AQWA, HAMS) to
+    simulation-ready vessel models: convert, inspect, fit fluid memory, simulate, plot, export.
+
+    Run 'hydro2vessel COMMAND --help' for the inputs of each command.
+    """

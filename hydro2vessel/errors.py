@@ -1,0 +1,36 @@
+"""Exceptions with messages meant for users (the CLI prints them without a traceback)."""
+
+from __future__ import annotations
+
+import os
+
+
+class Hydro2VesselError(Exception):
+    """Base class of every error hydro2vessel reports to a user."""
+
+
+class ParseError(Hydro2VesselError, ValueError):
+    """A file does not have the expected layout.
+
+    The message has the form ``FILE:LINE: expected ..., found ...`` so that editors and
+    terminals can jump to the place.
+    """
+
+    def __init__(self, path, line: int | None, expected: str, found: str | None = None):
+        self.path = os.fspath(path) if path is not None else "<input>"
+        self.line = line
+        self.expected = expected
+        self.found = found
+        where = f"{self.path}:{line}" if line else self.path
+        text = f"{where}: expected {expected}"
+        if found is not None:
+            text += f", found {found}"
+        super().__init__(text)
+
+
+class FormatError(Hydro2VesselError, ValueError):
+    """The input cannot be identified, or files of one case contradict each other."""
+
+
+class ConventionError(Hydro2VesselError, ValueError):
+    """A frame, reference-point or mirroring operation is not defined for this dataset."""

@@ -1,0 +1,112 @@
+"""netCDF storage of vessel datasets: capytaine's complex layout, atomic writes.
+
+Complex variables are stored as real variables with a leading ``complex`` dimension whose
+coordinate is ``["re", "im"]`` (capytaine's layout), so capytaine users and plain netCDF tools can
+read the files. ``load(save(ds))`` gives back an identical dataset.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+
+import numpy as np
+import xarray as xr
+
+from .errors import Hydro2VesselError
+
+COMPLEX_DIM = "complex"
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str | None = None):
+    """Yield a temporary path next to ``path``; rename it over ``path`` only on success.
+
+    An exception (or an interrupt) inside the block removes the temporary file, so a failed
+    write never leaves a partial or corrupt output behind.
+    """
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".",
+                                   suffix=suffix or ".tmp", dir=directory)
+    os.close(handle)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+        raise
+
+
+def write_text_atomic(path, text: str) -> None:
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as handle:
+            handle.write(text)
+
+
+def _check_attrs(name: str, attrs: dict) -> None:
+    for key, value in attrs.items():
+        ok = isinstance(value, (str, int, float, np.integer, np.floating)) and not isinstance(value, bool)
+        ok = ok or (isinstance(value, np.ndarray) and value.dtype.kind in "iuf")
+        if not ok:
+            raise TypeError(f"attribute {key!r} of {name} has type {type(value).__name__}, which netCDF "
+                            "cannot round-trip; use hydro2vessel.dataset.set_attrs")
+
+
+def encode_complex(ds: xr.Dataset) -> xr.Dataset:
+    """Split complex variables into a leading ``complex`` dimension (re, im)."""
+    out = ds.copy()
+    complex_names = [n for n, v in ds.variables.items() if np.iscomplexobj(v.values)]
+    for name in complex_names:
+        var = ds[name]
+        stacked = np.stack([var.values.real, var.values.imag])
+        out[name] = xr.Variable((COMPLEX_DIM,) + var.dims, stacked, var.attrs)
+    if complex_names:
+        out = out.assign_coords({COMPLEX_DIM: (COMPLEX_DIM, np.array(["re", "im"], dtype=object))})
+    return out
+
+
+def decode_complex(ds: xr.Dataset) -> xr.Dataset:
+    """Inverse of :func:`encode_complex`; also accepts capytaine files."""
+    if COMPLEX_DIM not in ds.dims:
+        return ds
+    out = ds.copy()
+    labels = [str(v) for v in ds[COMPLEX_DIM].values] if COMPLEX_DIM in ds.coords else ["re", "im"]
+    re, im = labels.index("re"), labels.index("im")
+    for name, var in ds.data_vars.items():
+        if COMPLEX_DIM in var.dims:
+            real = var.isel({COMPLEX_DIM: re}).values
+            imag = var.isel({COMPLEX_DIM: im}).values
+            dims = tuple(d for d in var.dims if d != COMPLEX_DIM)
+            out[name] = xr.Variable(dims, real + 1j * imag, var.attrs)
+    return out.drop_vars(COMPLEX_DIM, errors="ignore")
+
+
+def _string_encoding(ds: xr.Dataset) -> dict:
+    return {name: {"dtype": str} for name, var in ds.variables.items() if var.dtype.kind in "OU"}
+
+
+def save(ds: xr.Dataset, path) -> None:
+    """Write a vessel dataset to netCDF-4 atomically (temporary file, then rename)."""
+    _check_attrs("the dataset", ds.attrs)
+    for name, var in ds.variables.items():
+        _check_attrs(name, var.attrs)
+    encoded = encode_complex(ds)
+    with atomic_path(path, suffix=".nc.tmp") as tmp:
+        encoded.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=_string_encoding(encoded))
+
+
+def load(path) -> xr.Dataset:
+    """Read a vessel dataset written by :func:`save` (fully into memory; the file is closed)."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise Hydro2VesselError(f"{path}: no such file")
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as handle:
+            ds = handle.load()
+    except OSError as exc:
+        raise Hydro2VesselError(f"{path}: not a readable netCDF file ({exc})") from None
+    return decode_complex(ds)

@@ -1,0 +1,234 @@
+"""Line-oriented reading of ASCII outputs with exact error positions.
+
+Every ``parse_*`` function of a format module takes an open text stream; this module turns such a
+stream into numbered lines and offers the few token operations the parsers need, each raising a
+:class:`~hydro2vessel.errors.ParseError` that names the file and the line.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import re
+from typing import Iterable, TextIO
+
+import numpy as np
+
+from ..errors import ParseError
+
+# Fortran drops the "E" of three-digit exponents ("0.123456-100"); accept that form too.
+_FORTRAN_EXPONENT = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+))([+-]\d{2,3})$")
+
+
+def to_float(token: str) -> float:
+    """Parse one Fortran-style number (``E``/``D`` exponents, missing ``E``)."""
+    try:
+        return float(token)
+    except ValueError:
+        pass
+    text = token.replace("D", "E").replace("d", "e")
+    try:
+        return float(text)
+    except ValueError:
+        match = _FORTRAN_EXPONENT.match(token)
+        if match:
+            return float(f"{match.group(1)}e{match.group(2)}")
+        raise
+
+
+def open_text(path) -> TextIO:
+    """Open an ASCII output file: universal newlines, undecodable bytes kept visible."""
+    return open(path, "r", encoding="utf-8", errors="replace", newline=None)
+
+
+def stream_name(stream: TextIO, default: str = "<stream>") -> str:
+    name = getattr(stream, "name", None)
+    return os.fspath(name) if isinstance(name, (str, os.PathLike)) else default
+
+
+class Lines:
+    """Numbered lines of one text file, with token helpers that raise precise errors.
+
+    ``index`` is 0-based into ``lines``; error messages use 1-based line numbers.
+    """
+
+    def __init__(self, lines: list[str], name: str):
+        self.lines = lines
+        self.name = name
+        self.index = 0
+
+    @classmethod
+    def from_stream(cls, stream: TextIO, name: str | None = None) -> "Lines":
+        text = stream.read()
+        return cls(text.splitlines(), name or stream_name(stream))
+
+    @classmethod
+    def from_text(cls, text: str, name: str = "<text>") -> "Lines":
+        return cls(io.StringIO(text).read().splitlines(), name)
+
+    # -- position -------------------------------------------------------------------------
+    @property
+    def line_number(self) -> int:
+        """1-based number of the line that :meth:`next` returns next."""
+        return self.index + 1
+
+    def at_end(self, skip_blank: bool = True) -> bool:
+        if skip_blank:
+            while self.index < len(self.lines) and not self.lines[self.index].strip():
+                self.index += 1
+        return self.index >= len(self.lines)
+
+    def error(self, expected: str, found: str | None = None, line: int | None = None) -> ParseError:
+        return ParseError(self.name, line if line is not None else min(self.index, len(self.lines)) or 1,
+                          expected, found)
+
+    def next(self, what: str = "another line", skip_blank: bool = False) -> str:
+        """Return the next line (optionally skipping blank lines); error at end of file."""
+        while True:
+            if self.index >= len(self.lines):
+                raise ParseError(self.name, len(self.lines) + 1, what, "end of file")
+            line = self.lines[self.index]
+            self.index += 1
+            if not skip_blank or line.strip():
+                return line
+
+    def peek(self) -> str | None:
+        return self.lines[self.index] if self.index < len(self.lines) else None
+
+    # -- tokens ---------------------------------------------------------------------------
+    def numbers(self, count: int | None = None, what: str = "numbers", *, at_least: bool = False,
+                skip_blank: bool = True, finite: bool = True) -> list[float]:
+        """Read the next line as numbers.
+
+        ``count`` exact number of numbers (or the minimum with ``at_least``); ``None`` = any,
+        as long as the line is all numbers.
+        """
+        line = self.next(what, skip_blank=skip_blank)
+        return self.numbers_of(line, count, what, at_least=at_least, finite=finite,
+                               line_number=self.index)
+
+    def leading_numbers(self, count: int, what: str, *, skip_blank: bool = True,
+                        finite: bool = True) -> list[float]:
+        """The first ``count`` numbers of the next line; free text after them is ignored."""
+        line = self.next(what, skip_blank=skip_blank)
+        tokens = line.split()
+        values = []
+        for token in tokens[:count]:
+            try:
+                values.append(to_float(token))
+            except ValueError:
+                break
+        if len(values) < count:
+            raise ParseError(self.name, self.index, f"{count} leading numbers ({what})",
+                             repr(line.strip()[:60]))
+        if finite:
+            self._check_finite(values, what, self.index, line)
+        return values
+
+    def numbers_of(self, line: str, count: int | None, what: str, *, at_least: bool = False,
+                   finite: bool = True, line_number: int | None = None) -> list[float]:
+        tokens = line.split()
+        ln = line_number if line_number is not None else self.index
+        if count is not None and (len(tokens) < count if at_least else len(tokens) != count):
+            wanted = f"{'at least ' if at_least else ''}{count} numbers ({what})"
+            raise ParseError(self.name, ln, wanted, f"{len(tokens)} fields: {line.strip()[:70]!r}")
+        values = []
+        for token in tokens:
+            try:
+                values.append(to_float(token))
+            except ValueError:
+                raise ParseError(self.name, ln, f"a number ({what})", repr(token)) from None
+        if finite:
+            self._check_finite(values, what, ln, line)
+        return values
+
+    def _check_finite(self, values, what, line_number, line):
+        for v in values:
+            if not math.isfinite(v):
+                raise ParseError(self.name, line_number, f"a finite number ({what})", repr(line.strip()[:70]))
+
+    def integers(self, count: int | None = None, what: str = "integers", **kw) -> list[int]:
+        values = self.numbers(count, what, **kw)
+        return [self.as_int(v, what, self.index) for v in values]
+
+    def as_int(self, value: float, what: str, line_number: int | None = None) -> int:
+        if value != int(value):
+            raise ParseError(self.name, line_number or self.index, f"an integer ({what})", repr(value))
+        return int(value)
+
+
+def numeric_table(lines: list[str], first: int, ncols: int, name: str, *,
+                  what: str = "a data row") -> np.ndarray:
+    """Parse ``lines[first:]`` (blank lines ignored) as a table with ``ncols`` numeric columns.
+
+    Fast path: :func:`numpy.loadtxt`. Any irregularity (wrong field count, text, Fortran
+    exponents without ``E``) falls back to a line-by-line parse, which either succeeds or raises
+    a ParseError at the offending line. Non-finite values are rejected with their line number.
+    Returns ``(table, line_numbers)`` where ``line_numbers[k]`` is the 1-based line of row k.
+    """
+    body = lines[first:]
+    try:
+        table = np.loadtxt(body, dtype=float, ndmin=2, comments=None)
+        if table.size == 0:
+            table = table.reshape(0, ncols)
+        if table.shape[1] != ncols:
+            raise ValueError("column count")
+        blank = [k for k, line in enumerate(body) if not line.strip()]
+        if blank:
+            keep = np.ones(len(body), bool)
+            keep[blank] = False
+            line_numbers = np.nonzero(keep)[0] + first + 1
+        else:
+            line_numbers = np.arange(first + 1, first + 1 + len(body))
+    except ValueError:
+        rows, numbers = [], []
+        reader = Lines(lines, name)
+        for k in range(first, len(lines)):
+            line = lines[k]
+            if not line.strip():
+                continue
+            rows.append(reader.numbers_of(line, ncols, what, finite=False, line_number=k + 1))
+            numbers.append(k + 1)
+        table = np.array(rows, dtype=float).reshape(-1, ncols)
+        line_numbers = np.array(numbers, dtype=int)
+    bad = ~np.isfinite(table)
+    if bad.any():
+        row = int(np.nonzero(bad.any(axis=1))[0][0])
+        ln = int(line_numbers[row])
+        raise ParseError(name, ln, f"finite numbers ({what})", repr(lines[ln - 1].strip()[:70]))
+    return table, line_numbers
+
+
+def integer_column(table: np.ndarray, column: int, name: str, line_numbers: np.ndarray,
+                   what: str, lo: int | None = None, hi: int | None = None) -> np.ndarray:
+    """Column ``column`` of a numeric table as integers, checked for integrality and range."""
+    values = table[:, column]
+    ints = np.rint(values).astype(np.int64)
+    bad = values != ints
+    if lo is not None:
+        bad |= ints < lo
+    if hi is not None:
+        bad |= ints > hi
+    if bad.any():
+        row = int(np.nonzero(bad)[0][0])
+        rng = f" in {lo}..{hi}" if lo is not None and hi is not None else ""
+        raise ParseError(name, int(line_numbers[row]), f"an integer {what}{rng}", repr(values[row]))
+    return ints
+
+
+def first_token_is_number(line: str) -> bool:
+    tokens = line.split()
+    if not tokens:
+        return False
+    try:
+        to_float(tokens[0])
+        return True
+    except ValueError:
+        return False
+
+
+def iter_nonblank(lines: Iterable[str]):
+    for k, line in enumerate(lines):
+        if line.strip():
+            yield k, line
