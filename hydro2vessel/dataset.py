@@ -69,7 +69,7 @@ class VarSpec:
     dims: tuple[str, ...] = ()
     complex: bool = False
     block: str | None = None  # key of UNITS_BY_BLOCK
-    heading_dependent_allowed: bool = False  # may carry an extra wave_direction dimension
+    optional_dims: tuple[str, ...] = ()  # extra dimensions the variable may carry
 
 
 VARIABLES: dict[str, VarSpec] = {
@@ -80,10 +80,10 @@ VARIABLES: dict[str, VarSpec] = {
                                      "SI (see units_by_block)", MATRIX, block="stiffness"),
     # radiation
     "added_mass": VarSpec("matrix", "added mass A(omega)", "SI (see units_by_block)", FREQ_MATRIX,
-                          block="mass", heading_dependent_allowed=True),
+                          block="mass", optional_dims=(DIRECTION,)),
     "radiation_damping": VarSpec("matrix", "potential (radiation) damping B(omega)",
                                  "SI (see units_by_block)", FREQ_MATRIX, block="damping",
-                                 heading_dependent_allowed=True),
+                                 optional_dims=(DIRECTION,)),
     "added_mass_zero_frequency": VarSpec("matrix", "zero-frequency added mass A(0)",
                                          "SI (see units_by_block)", SPEED_MATRIX, block="mass"),
     "added_mass_infinite_frequency": VarSpec("matrix", "infinite-frequency added mass A(inf)",
@@ -93,23 +93,27 @@ VARIABLES: dict[str, VarSpec] = {
         "SI (see units_by_block)", SPEED_MATRIX, block="damping"),
     "added_mass_additional": VarSpec("matrix", "additional added mass (VERES version 2 block)",
                                      "SI (see units_by_block)", FREQ_MATRIX, block="mass",
-                                     heading_dependent_allowed=True),
+                                     optional_dims=(DIRECTION,)),
     "radiation_damping_additional": VarSpec("matrix", "additional damping (VERES version 2 block)",
                                             "SI (see units_by_block)", FREQ_MATRIX, block="damping",
-                                            heading_dependent_allowed=True),
+                                            optional_dims=(DIRECTION,)),
     "hydrostatic_stiffness_additional": VarSpec("matrix", "additional restoring (VERES version 2 block)",
                                                 "SI (see units_by_block)", FREQ_MATRIX,
-                                                block="stiffness", heading_dependent_allowed=True),
-    "viscous_damping": VarSpec("matrix", "linear viscous damping B_v", "SI (see units_by_block)",
-                               MATRIX, block="damping"),
-    # external matrices declared in the source run (WAMIT .frc alternative 2); the source's motion
-    # RAOs include them.
-    "external_mass": VarSpec("matrix", "external mass matrix declared in the source run",
-                             "SI (see units_by_block)", MATRIX, block="mass"),
-    "external_damping": VarSpec("matrix", "external linear damping declared in the source run",
-                                "SI (see units_by_block)", MATRIX, block="damping"),
-    "external_stiffness": VarSpec("matrix", "external stiffness declared in the source run",
-                                  "SI (see units_by_block)", MATRIX, block="stiffness"),
+                                                block="stiffness", optional_dims=(DIRECTION,)),
+    "viscous_damping": VarSpec("matrix", "linear viscous damping B_v (user or completion step)",
+                               "SI (see units_by_block)", MATRIX, block="damping",
+                               optional_dims=(SPEED, OMEGA)),
+    # External matrices the source code used in its own motion RAOs (WAMIT .frc alternative 2;
+    # VERES's linearised viscous roll damping). The frequency-domain RAO solve always adds them.
+    "external_mass": VarSpec("matrix", "external mass matrix used by the source code",
+                             "SI (see units_by_block)", MATRIX, block="mass",
+                             optional_dims=(SPEED, OMEGA, DIRECTION)),
+    "external_damping": VarSpec("matrix", "external linear damping used by the source code",
+                                "SI (see units_by_block)", MATRIX, block="damping",
+                                optional_dims=(SPEED, OMEGA, DIRECTION)),
+    "external_stiffness": VarSpec("matrix", "external stiffness used by the source code",
+                                  "SI (see units_by_block)", MATRIX, block="stiffness",
+                                  optional_dims=(SPEED, OMEGA, DIRECTION)),
     # wave loads and responses
     "excitation_force": VarSpec("force", "first-order wave excitation force per unit wave amplitude",
                                 "SI (see units_by_block)", FORCE, complex=True, block="force"),

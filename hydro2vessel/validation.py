@@ -58,7 +58,7 @@ def _check_variables(ds, out):
         if spec is None:
             continue
         expected = set(spec.dims) | ({dsm.BODY} if name in dsm.PER_BODY and dsm.BODY in ds.dims else set())
-        allowed = expected | ({DIRECTION} if spec.heading_dependent_allowed else set())
+        allowed = expected | set(spec.optional_dims)
         if not expected <= set(var.dims) <= allowed:
             out.append(Finding("error", "dims", f"{name} has dims {var.dims}, expected {tuple(sorted(expected))}"))
         for attr in ("units", "long_name"):

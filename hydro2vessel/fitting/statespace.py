@@ -1,0 +1,108 @@
+"""The assembled fluid-memory model as it lives in a vessel dataset.
+
+Per forward speed, one MIMO realisation of the memory force mu = C_r x_r, x_r' = A_r x_r + B_r nu
+(``fluid-memory.md`` §4.9), stored as
+
+* ``radiation_model_A`` (forward_speed, memory_state, memory_state_in), 1/s
+* ``radiation_model_B`` (forward_speed, memory_state, radiating_dof)
+* ``radiation_model_C`` (forward_speed, influenced_dof, memory_state)
+* ``radiation_model_states`` (forward_speed): the number of states used at that speed.
+
+Speeds with fewer states are padded with decoupled states (A = -1 on the diagonal, B = C = 0),
+which leave the transfer function unchanged. The global attribute ``radiation_model`` names the
+method. The simulator and the exporters read the model only through :func:`radiation_state_space`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..dataset import INFLUENCED, RADIATING, SPEED, set_attrs
+
+STATE = "memory_state"
+STATE_IN = "memory_state_in"
+
+
+def assemble_mimo(blocks: dict, ndof: int):
+    """Stack SISO realisations ``blocks[(i, k)] = (A, B, C)`` of K_ik into one MIMO model.
+
+    The state is [x_ik for each block]; input k feeds every block of column k, output i sums every
+    block of row i (mu_i = sum_k K_ik nu_k). B of a block is (n, 1), C is (1, n).
+    """
+    sizes = [np.asarray(A).shape[0] for A, _, _ in blocks.values()]
+    n = int(sum(sizes))
+    A_r = np.zeros((n, n))
+    B_r = np.zeros((n, ndof))
+    C_r = np.zeros((ndof, n))
+    offset = 0
+    for (i, k), (A, B, C) in blocks.items():
+        m = np.asarray(A).shape[0]
+        sl = slice(offset, offset + m)
+        A_r[sl, sl] = A
+        B_r[sl, k] = np.asarray(B, float).reshape(m)
+        C_r[i, sl] = np.asarray(C, float).reshape(m)
+        offset += m
+    return A_r, B_r, C_r
+
+
+def frequency_response(A_r, B_r, C_r, omega) -> np.ndarray:
+    """K(i omega) = C_r (i omega I - A_r)^-1 B_r for each omega: array (n_omega, ndof, ndof)."""
+    omega = np.atleast_1d(np.asarray(omega, float))
+    n = A_r.shape[0]
+    if n == 0:
+        return np.zeros((omega.size, C_r.shape[0], B_r.shape[1]), complex)
+    # Diagonalise once when possible: K = C V (i w - L)^-1 V^-1 B.
+    lam, V = np.linalg.eig(A_r)
+    if np.linalg.cond(V) < 1e10:
+        left = C_r @ V
+        right = np.linalg.solve(V, B_r)
+        return np.einsum("in,wn,nk->wik", left, 1.0 / (1j * omega[:, None] - lam[None, :]), right)
+    eye = np.eye(n)
+    return np.stack([C_r @ np.linalg.solve(1j * w * eye - A_r, B_r) for w in omega])
+
+
+def store_state_space(ds: xr.Dataset, models: list, method: str) -> xr.Dataset:
+    """Put one (A_r, B_r, C_r) per forward speed into the dataset (see the module docstring)."""
+    speeds = ds[SPEED].values
+    if len(models) != speeds.size:
+        raise ValueError(f"{len(models)} models for {speeds.size} forward speeds")
+    ndof = ds.sizes[INFLUENCED]
+    nmax = max(1, max(np.asarray(A).shape[0] for A, _, _ in models))
+    A_all = np.zeros((speeds.size, nmax, nmax))
+    B_all = np.zeros((speeds.size, nmax, ndof))
+    C_all = np.zeros((speeds.size, ndof, nmax))
+    counts = np.zeros(speeds.size, dtype=np.int32)
+    for s, (A, B, C) in enumerate(models):
+        n = np.asarray(A).shape[0]
+        counts[s] = n
+        A_all[s] = -np.eye(nmax)
+        A_all[s, :n, :n] = A
+        B_all[s, :n] = B
+        C_all[s, :, :n] = C
+    out = ds.drop_vars([v for v in ds.data_vars if v.startswith("radiation_model_")] +
+                       [d for d in (STATE, STATE_IN) if d in ds.coords], errors="ignore")
+    out["radiation_model_A"] = xr.Variable((SPEED, STATE, STATE_IN), A_all,
+                                           {"long_name": "fluid-memory state matrix A_r", "units": "s-1"})
+    out["radiation_model_B"] = xr.Variable((SPEED, STATE, RADIATING), B_all,
+                                           {"long_name": "fluid-memory input matrix B_r (input: body velocity)",
+                                            "units": "see radiation_model_C"})
+    out["radiation_model_C"] = xr.Variable((SPEED, INFLUENCED, STATE), C_all,
+                                           {"long_name": "fluid-memory output matrix C_r (output: memory force mu)",
+                                            "units": "SI: C_r (i w - A_r)^-1 B_r has the units of damping"})
+    out["radiation_model_states"] = xr.Variable((SPEED,), counts,
+                                                {"long_name": "number of memory states used at this speed",
+                                                 "units": "1"})
+    set_attrs(out, radiation_model=method)
+    return out
+
+
+def radiation_state_space(ds: xr.Dataset, speed_index: int = 0):
+    """(A_r, B_r, C_r) of the fitted memory model at one forward speed (unpadded)."""
+    if "radiation_model_A" not in ds:
+        raise KeyError("the dataset has no fitted radiation model: run 'hydro2vessel fit' first")
+    n = int(ds["radiation_model_states"].values[speed_index])
+    A = ds["radiation_model_A"].values[speed_index, :n, :n]
+    B = ds["radiation_model_B"].values[speed_index, :n, :]
+    C = ds["radiation_model_C"].values[speed_index, :, :n]
+    return A, B, C

@@ -1,0 +1,103 @@
+"""Frequency-domain physics on canonical datasets.
+
+:func:`impedance` builds Z(omega) = C_tot - omega^2 M_tot + i omega B_tot and
+:func:`solve_motion_rao` solves Z xi = F: the motion RAO implied by a dataset's own coefficients
+(conventions §5.2). Importer tests compare it with the source code's RAOs, ``check`` reports the
+difference, and the simulator's verification uses it as the frequency-domain reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from .dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
+
+ADDITIONAL = {"mass": "added_mass_additional", "damping": "radiation_damping_additional",
+              "stiffness": "hydrostatic_stiffness_additional"}
+EXTERNAL = {"mass": "external_mass", "damping": "external_damping", "stiffness": "external_stiffness"}
+
+
+def _term(ds: xr.Dataset, name: str, missing: str) -> xr.DataArray | None:
+    if name not in ds:
+        return None
+    var = ds[name]
+    if missing == "zero":
+        var = var.fillna(0.0)
+    return var
+
+
+def _sum(terms) -> xr.DataArray:
+    terms = [t for t in terms if t is not None]
+    total = terms[0]
+    for term in terms[1:]:
+        total = total + term
+    return total
+
+
+def impedance(ds: xr.Dataset, *, include_additional: bool = True, include_external: bool = True,
+              include_viscous: bool = True, added_mass: xr.DataArray | None = None,
+              radiation_damping: xr.DataArray | None = None, extra_damping: xr.DataArray | None = None,
+              missing: str = "zero") -> xr.DataArray:
+    """Z(omega) = C + C_add + C_ext - omega^2 (M_RB + A + A_add + A_ext) + i omega (B + B_add + B_ext + B_v).
+
+    ``added_mass``/``radiation_damping`` replace the dataset's (e.g. a fitted model's A, B).
+    ``missing="zero"`` treats NaN coefficients (not provided, e.g. strip-theory surge) as zero,
+    as the source code did; ``"keep"`` propagates them. Dims: (forward_speed, omega,
+    [wave_direction], influenced_dof, radiating_dof).
+    """
+    omega = ds[OMEGA]
+    A = added_mass if added_mass is not None else _term(ds, "added_mass", missing)
+    B = radiation_damping if radiation_damping is not None else _term(ds, "radiation_damping", missing)
+    mass = [_term(ds, "inertia_matrix", missing), A]
+    damping = [B, extra_damping]
+    stiffness = [_term(ds, "hydrostatic_stiffness", missing)]
+    if include_additional:
+        mass.append(_term(ds, ADDITIONAL["mass"], missing))
+        damping.append(_term(ds, ADDITIONAL["damping"], missing))
+        stiffness.append(_term(ds, ADDITIONAL["stiffness"], missing))
+    if include_external:
+        mass.append(_term(ds, EXTERNAL["mass"], missing))
+        damping.append(_term(ds, EXTERNAL["damping"], missing))
+        stiffness.append(_term(ds, EXTERNAL["stiffness"], missing))
+    if include_viscous:
+        damping.append(_term(ds, "viscous_damping", missing))
+    Z = _sum(stiffness) - omega**2 * _sum(mass) + 1j * omega * _sum(damping)
+    order = [d for d in (SPEED, OMEGA, DIRECTION) if d in Z.dims]
+    return Z.transpose(*order, ..., INFLUENCED, RADIATING)
+
+
+def solve_motion_rao(ds: xr.Dataset, force: xr.DataArray | None = None, **options) -> xr.DataArray:
+    """Motion RAO xi solving Z(omega) xi = F(omega, beta) (options as :func:`impedance`).
+
+    ``force`` defaults to the dataset's ``excitation_force``. Returns a complex DataArray over
+    (forward_speed, omega, wave_direction, radiating_dof), rad/m for rotations.
+    """
+    F = ds["excitation_force"] if force is None else force
+    Z = impedance(ds, **options)
+    Z, F = xr.broadcast(Z, F, exclude=(INFLUENCED, RADIATING))
+    dims = [d for d in Z.dims if d not in (INFLUENCED, RADIATING)]
+    Zv = Z.transpose(*dims, INFLUENCED, RADIATING).values
+    Fv = F.transpose(*dims, INFLUENCED).values
+    xi = np.linalg.solve(Zv, Fv[..., None])[..., 0]
+    coords = {d: Z[d] for d in dims if d in Z.coords}
+    coords[RADIATING] = ds[RADIATING]
+    out = xr.DataArray(xi, dims=dims + [RADIATING], coords=coords, name="motion_rao")
+    out.attrs = {"long_name": "motion RAO solved from the dataset's coefficients", "units": ds["motion_rao"].attrs.get(
+        "units", "SI (see units_by_block)") if "motion_rao" in ds else "SI (see units_by_block)"}
+    return out.transpose(SPEED, OMEGA, DIRECTION, RADIATING, missing_dims="ignore")
+
+
+def rao_agreement(reference: xr.DataArray, candidate: xr.DataArray, significance: float = 0.1) -> dict:
+    """Relative error |candidate - reference| / |reference| per DOF, over components whose
+    amplitude is at least ``significance`` of that DOF's peak. Returns {dof: (median, max)}."""
+    out = {}
+    for dof in reference[RADIATING].values:
+        ref = np.abs(reference.sel({RADIATING: dof}).values)
+        err = np.abs((candidate - reference).sel({RADIATING: dof}).values)
+        peak = np.nanmax(ref) if np.isfinite(ref).any() else 0.0
+        mask = ref >= significance * peak if peak > 0 else np.zeros_like(ref, bool)
+        if mask.any():
+            rel = err[mask] / ref[mask]
+            out[str(dof)] = (float(np.median(rel)), float(np.max(rel)))
+    return out
