@@ -34,18 +34,18 @@ def apply_particulars(ds: xr.Dataset, particulars) -> xr.Dataset:
             dsm.add_history(out, f"{key} {float(out[key].values):.6g} of the source replaced by {value:.6g} "
                                  f"from {origin}")
         out[key] = xr.Variable((), value, dsm.variable_attrs(key))
-        out.attrs[key] = value
+        dsm.set_attrs(out, **{key: value})
     for key in ("center_of_gravity", "radii_of_gyration"):
         if key in vessel:
             if key in out and np.isfinite(out[key].values).all() and not np.allclose(out[key].values, vessel[key]):
                 dsm.add_history(out, f"{key} of the source replaced by {vessel[key]} from {origin}")
             out[key] = xr.Variable((dsm.SPACE_DIM,), np.asarray(vessel[key], float), dsm.variable_attrs(key))
-            out.attrs[key] = np.asarray(vessel[key], float)
+            dsm.set_attrs(out, **{key: np.asarray(vessel[key], float)})
     if "name" in vessel:
-        out.attrs["vessel_name"] = str(vessel["name"])
+        dsm.set_attrs(out, vessel_name=str(vessel["name"]))
     if "Lpp" in vessel and out.attrs.get("hull_origin_definition", "").startswith("source global origin"):
-        out.attrs["hull_origin_definition"] = (dsm.HULL_ORIGIN_CO + "; taken at the source's global origin "
-                                               "(the modelling rule MSS requires for WAMIT ships)")
+        dsm.set_attrs(out, hull_origin_definition=dsm.HULL_ORIGIN_CO + "; taken at the source's global "
+                      "origin (the modelling rule MSS requires for WAMIT ships)")
     dsm.add_history(out, f"particulars from {origin}: " + ", ".join(f"{k}={v}" for k, v in vessel.items()))
     return out
 

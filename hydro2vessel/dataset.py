@@ -263,9 +263,11 @@ def _as_attr(value):
 
 
 def set_attrs(obj, **attrs):
-    """Set attributes on a Dataset or DataArray, converted to netCDF-safe types."""
-    for key, value in attrs.items():
-        obj.attrs[key] = _as_attr(value)
+    """Set attributes on a Dataset or DataArray, converted to netCDF-safe types.
+
+    The attribute dict is replaced, not mutated: xarray's ``isel``/``sel`` results share their
+    parent's dict, and an edit must not leak into the parent."""
+    obj.attrs = {**obj.attrs, **{key: _as_attr(value) for key, value in attrs.items()}}
     return obj
 
 
@@ -334,14 +336,14 @@ PER_BODY = {"center_of_gravity", "center_of_buoyancy", "reference_point", "radii
 def add_history(ds: xr.Dataset, line: str) -> None:
     """Append one line to the ``history`` attribute (one line per transformation)."""
     previous = ds.attrs.get("history", "")
-    ds.attrs["history"] = (previous + "\n" if previous else "") + line
+    ds.attrs = {**ds.attrs, "history": (previous + "\n" if previous else "") + line}
 
 
 def record_step(ds: xr.Dataset, attr: str, step: dict) -> None:
     """Append a JSON record to a list-valued attribute (e.g. ``completion_steps``)."""
     steps = json.loads(ds.attrs.get(attr, "[]"))
     steps.append(step)
-    ds.attrs[attr] = json.dumps(steps)
+    ds.attrs = {**ds.attrs, attr: json.dumps(steps)}
 
 
 def get_json_attr(ds: xr.Dataset, attr: str, default=None):

@@ -72,12 +72,30 @@ def wavenumber(omega, depth=np.inf, g=9.81) -> np.ndarray:
 
 def _apply_along(op: np.ndarray, values: np.ndarray, axis: int) -> np.ndarray:
     """out[..., i, ...] = sum_j op[i, j] values[..., j, ...] along ``axis``, skipping op == 0."""
+    if np.count_nonzero(op - np.diag(np.diagonal(op))) == 0:  # diagonal map: one broadcast product
+        shape = [1] * values.ndim
+        shape[axis] = op.shape[0]
+        return values * np.diagonal(op).reshape(shape)
     moved = np.moveaxis(values, axis, -1)
     out = np.zeros(moved.shape, dtype=np.result_type(moved.dtype, op.dtype))
     for i in range(op.shape[0]):
         for j in np.nonzero(op[i])[0]:
             out[..., i] += op[i, j] * moved[..., j] if op[i, j] != 1.0 else moved[..., j]
     return np.moveaxis(out, -1, axis)
+
+
+def replace_data(ds: xr.Dataset, updates: dict) -> xr.Dataset:
+    """A shallow copy of ``ds`` with new values (same shapes) for some variables.
+
+    Cheaper than ``ds[name] = ...``, which re-aligns the whole dataset on every assignment.
+    """
+    out = ds.copy(deep=False)
+    for name, values in updates.items():
+        var = out.variables[name]
+        if np.shape(values) != var.shape:
+            raise ValueError(f"{name}: new values of shape {np.shape(values)} for a variable of shape {var.shape}")
+        var.data = np.asarray(values)
+    return out
 
 
 def _dof_map(ds: xr.Dataset, block_of_body) -> np.ndarray:
@@ -109,8 +127,26 @@ def _refuse_fitted(ds: xr.Dataset, what: str) -> None:
 
 
 def _unknown_dof_variables(ds: xr.Dataset) -> list[str]:
-    return [name for name, var in ds.data_vars.items()
-            if (INFLUENCED in var.dims or RADIATING in var.dims) and name not in VARIABLES]
+    return [name for name in ds.data_vars if name not in VARIABLES
+            and (INFLUENCED in ds.variables[name].dims or RADIATING in ds.variables[name].dims)]
+
+
+def _rebuild(ds: xr.Dataset, updates: dict, beta: np.ndarray | None = None, resize: bool = False) -> xr.Dataset:
+    """A new dataset in one construction: ``updates`` replace variable values; ``beta`` (optional)
+    replaces the headings, and every heading-dependent variable is put in ascending heading order.
+    With ``resize`` the heading dimension changes length: every heading-dependent variable must
+    then be in ``updates``."""
+    order = np.argsort(beta, kind="stable") if beta is not None else None
+    data_vars, coords = {}, {}
+    for name, var in ds.variables.items():
+        if resize and name != DIRECTION and DIRECTION in var.dims and name not in updates:
+            raise ValueError(f"{name}: no values for the new headings")
+        values = beta if (name == DIRECTION and beta is not None) else updates.get(name, var.values)
+        if order is not None and DIRECTION in var.dims and np.any(order != np.arange(order.size)):
+            values = np.take(np.asarray(values), order, axis=var.dims.index(DIRECTION))
+        target = coords if name in ds.coords else data_vars
+        target[name] = xr.Variable(var.dims, values, dict(var.attrs))
+    return xr.Dataset(data_vars, coords=coords, attrs=dict(ds.attrs))
 
 
 def apply_dof_maps(ds: xr.Dataset, force_map: np.ndarray, motion_map: np.ndarray) -> xr.Dataset:
@@ -118,13 +154,18 @@ def apply_dof_maps(ds: xr.Dataset, force_map: np.ndarray, motion_map: np.ndarray
 
     Matrices (force per motion) become force_map X motion_map^{-1}.
     """
+    return replace_data(ds, _dof_map_updates(ds, force_map, motion_map))
+
+
+def _dof_map_updates(ds: xr.Dataset, force_map: np.ndarray, motion_map: np.ndarray) -> dict:
     unknown = _unknown_dof_variables(ds)
     if unknown:
         raise ConventionError(f"cannot transform variables {unknown}: their kind is not registered")
     inverse_transpose = np.linalg.inv(motion_map).T
     inverse_transpose[np.abs(inverse_transpose) < 1e-15] = 0.0
-    out = ds.copy()
-    for name, var in ds.data_vars.items():
+    updates = {}
+    for name in ds.data_vars:
+        var = ds.variables[name]
         if INFLUENCED not in var.dims and RADIATING not in var.dims:
             continue
         kind = VARIABLES[name].kind
@@ -134,8 +175,8 @@ def apply_dof_maps(ds: xr.Dataset, force_map: np.ndarray, motion_map: np.ndarray
         if RADIATING in var.dims:
             op = motion_map if kind == "motion" else inverse_transpose
             values = _apply_along(op, values, var.dims.index(RADIATING))
-        out[name] = var.copy(data=values.astype(var.dtype, copy=False))
-    return out
+        updates[name] = values.astype(var.dtype, copy=False)
+    return updates
 
 
 # ---------------------------------------------------------------------------------------------
@@ -195,8 +236,8 @@ def normalise_headings(ds: xr.Dataset) -> xr.Dataset:
     """Wrap headings into [0, 2 pi), sort them and drop duplicates (e.g. -180 and 180 deg),
     checking that duplicates carry the same data."""
     beta = wrap_heading(ds[DIRECTION].values)
-    ds = ds.assign_coords({DIRECTION: (DIRECTION, beta, ds[DIRECTION].attrs)})
-    ds = ds.sortby(DIRECTION)
+    if np.any(beta != ds[DIRECTION].values) or np.any(np.diff(beta) <= 0):
+        ds = _rebuild(ds, {}, beta)
     beta = ds[DIRECTION].values
     keep = np.ones(beta.size, bool)
     keep[1:] = np.diff(beta) > HEADING_TOL
@@ -237,27 +278,26 @@ def to_canonical(ds: xr.Dataset, convention: SourceConvention, co_in_source=(0.0
     R = convention.R
     if not np.allclose(R @ R.T, np.eye(3)) or np.linalg.det(R) < 0:
         raise ConventionError(f"{convention.name}: the axis map must be a proper rotation")
-    out = ds.copy()
-    if convention.conjugate:
-        for name, var in ds.data_vars.items():
-            if np.iscomplexobj(var.values):
-                out[name] = var.copy(data=np.conj(var.values))
     T6 = np.zeros((6, 6))
     T6[:3, :3] = R
     T6[3:, 3:] = R
     T6[np.abs(T6) < 1e-15] = 0.0
-    full = _dof_map(out, lambda _: T6)
-    out = apply_dof_maps(out, full, full)
+    full = _dof_map(ds, lambda _: T6)
+    updates = _dof_map_updates(ds, full, full)
+    if convention.conjugate:
+        for name in ds.data_vars:
+            values = updates.get(name, ds.variables[name].values)
+            if np.iscomplexobj(values):
+                updates[name] = np.conj(values)
     co = np.asarray(co_in_source, float)
-    for name in dsm.variables_of_kind(out, "position"):
-        var = out[name]
-        moved = np.moveaxis(var.values, var.dims.index(SPACE_DIM), -1)
-        moved = (moved - co) @ R.T
-        out[name] = var.copy(data=np.moveaxis(moved, -1, var.dims.index(SPACE_DIM)))
-    beta = heading_to_canonical(out[DIRECTION].values, R)
-    out = out.assign_coords({DIRECTION: (DIRECTION, beta, dsm.COORD_ATTRS[DIRECTION])})
+    for name in dsm.variables_of_kind(ds, "position"):
+        var = ds.variables[name]
+        axis = var.dims.index(SPACE_DIM)
+        moved = (np.moveaxis(var.values, axis, -1) - co) @ R.T
+        updates[name] = np.moveaxis(moved, -1, axis)
+    out = _rebuild(ds, updates, heading_to_canonical(ds[DIRECTION].values, R))
     out = normalise_headings(out)
-    out.attrs.update(dsm.CANONICAL_ATTRS)
+    dsm.set_attrs(out, **dsm.CANONICAL_ATTRS)
     dsm.set_attrs(out, source_frame=convention.frame, source_time_convention=convention.time_convention)
     dsm.add_history(out, f"converted from {convention.name} ({convention.frame}; "
                          f"{convention.time_convention}): axis map R = {R.astype(int).tolist()}, "
@@ -303,17 +343,17 @@ def shift_phase_reference(ds: xr.Dataset, new_point) -> xr.Dataset:
     new = np.asarray(new_point, float)
     old = ds["phase_reference_point"].values.astype(float)
     d = new - old
-    out = ds.copy()
-    out["phase_reference_point"] = ds["phase_reference_point"].copy(data=np.array([new[0], new[1], old[2]]))
+    updates = {"phase_reference_point": np.array([new[0], new[1], old[2]])}
     if abs(d[0]) < 1e-12 and abs(d[1]) < 1e-12:
-        return out
+        return replace_data(ds, updates)
     k = wavenumber(ds[OMEGA].values, float(ds["water_depth"].values), float(ds["g"].values))
     beta = ds[DIRECTION].values
     factor = np.exp(1j * k[:, None] * (d[0] * np.cos(beta)[None, :] + d[1] * np.sin(beta)[None, :]))
-    factor = xr.DataArray(factor, dims=(OMEGA, DIRECTION))
+    factor = xr.Variable((OMEGA, DIRECTION), factor)
     for name, var in ds.data_vars.items():
         if np.iscomplexobj(var.values) and OMEGA in var.dims and DIRECTION in var.dims:
-            out[name] = (var * factor).transpose(*var.dims).assign_attrs(var.attrs)
+            updates[name] = (var.variable * factor).transpose(*var.dims).values
+    out = replace_data(ds, updates)
     dsm.add_history(out, f"phase reference moved by ({d[0]:.6g}, {d[1]:.6g}) m to "
                          f"({new[0]:.6g}, {new[1]:.6g}) m")
     return out
@@ -338,20 +378,18 @@ def move_reference_point(ds: xr.Dataset, point="co", *, move_phase_reference: bo
         force_map = _dof_map(ds, lambda b: H_matrix(-d[b]).T)
         motion_map = _dof_map(ds, lambda b: H_matrix(d[b]))
         out = apply_dof_maps(ds, force_map, motion_map)
-        ref = out["reference_point"]
-        out["reference_point"] = ref.copy(data=new_points.reshape(ref.shape))
+        out = replace_data(out, {"reference_point": new_points.reshape(ds["reference_point"].shape)})
         for b, db in enumerate(d):
             label = f" (body {dsm.body_names(ds)[b]})" if len(d) > 1 else ""
             dsm.add_history(out, f"reference point moved by ({db[0]:.6g}, {db[1]:.6g}, {db[2]:.6g}) m "
                                  f"to {name}{label}: matrices H(-d)^T X H(-d), forces H(-d)^T F, "
                                  "motions H(d) xi")
         _warn_static_load(out)
-    out = out.copy()
-    out.attrs["reference_point"] = np.asarray(new_points[0], float)
-    out.attrs["reference_point_name"] = name
+    out = out.copy(deep=False)
+    dsm.set_attrs(out, reference_point=np.asarray(new_points[0], float), reference_point_name=name)
     if move_phase_reference:
         out = shift_phase_reference(out, new_points[0])
-    out.attrs["phase_reference_point"] = out["phase_reference_point"].values.astype(float)
+    dsm.set_attrs(out, phase_reference_point=out["phase_reference_point"].values.astype(float))
     return out
 
 
@@ -382,9 +420,9 @@ def symmetry_evidence(ds: xr.Dataset, tol: float = 1e-3) -> tuple[bool, str]:
     cross = np.outer(s, s) < 0
     reasons = []
     for name in ("added_mass", "radiation_damping", "hydrostatic_stiffness", "inertia_matrix"):
-        if name not in ds:
+        if name not in ds.variables:
             continue
-        values = np.abs(np.nan_to_num(ds[name].transpose(..., INFLUENCED, RADIATING).values))
+        values = np.abs(np.nan_to_num(ds.variables[name].transpose(..., INFLUENCED, RADIATING).values))
         values = values.reshape((-1,) + values.shape[-2:]).max(axis=0)
         diagonal = np.diagonal(values)
         if not cross.any() or diagonal.max() <= 0:
@@ -395,9 +433,9 @@ def symmetry_evidence(ds: xr.Dataset, tol: float = 1e-3) -> tuple[bool, str]:
             reasons.append(f"{name} cross-parity coupling {worst:.1e}")
     beta = ds[DIRECTION].values
     for name in ("excitation_force", "motion_rao"):
-        if name not in ds:
+        if name not in ds.variables:
             continue
-        var = ds[name]
+        var = ds.variables[name]
         axis_dim = INFLUENCED if INFLUENCED in var.dims else RADIATING
         for b0 in (0.0, np.pi):
             hit = np.nonzero(np.abs(beta - b0) < HEADING_TOL)[0]
@@ -442,43 +480,61 @@ def mirror_headings(ds: xr.Dataset, *, require_declared: bool = False, tol: floa
         new_beta.append(float(mirror))
         sources.append(k)
     consistency = _mirror_consistency(ds, P)
-    out = ds
+    out = ds.copy(deep=False)
     if new_beta:
-        part = ds.isel({DIRECTION: sources})
-        part = apply_dof_maps(part, P, P)
-        part = part.assign_coords({DIRECTION: (DIRECTION, np.asarray(new_beta), ds[DIRECTION].attrs)})
-        heading_vars = [n for n, v in ds.data_vars.items() if DIRECTION in v.dims]
-        mirrored = xr.concat([ds[heading_vars], part[heading_vars]], dim=DIRECTION)
-        out = xr.merge([ds.drop_vars(heading_vars).drop_dims(DIRECTION, errors="ignore"), mirrored],
-                       combine_attrs="override")
-        out = out.sortby(DIRECTION)
-        for name in ds.data_vars:
-            out[name].attrs = ds[name].attrs
-    out = out.copy()
-    out.attrs["hull_symmetry"] = "xz"
+        heading_vars = [n for n in ds.data_vars if DIRECTION in ds.variables[n].dims]
+        part = _dof_map_updates(_take_headings(ds, heading_vars, sources), P, P)
+        beta_all = np.concatenate([beta, new_beta])
+        updates = {}
+        for name in heading_vars:
+            var = ds.variables[name]
+            axis = var.dims.index(DIRECTION)
+            extra = part.get(name, np.take(var.values, sources, axis=axis))
+            updates[name] = np.concatenate([var.values, extra], axis=axis)
+        out = _rebuild(ds.drop_vars([c for c in ds.coords if c != DIRECTION and DIRECTION in ds.variables[c].dims]),
+                       updates, beta_all, resize=True)
     filled = ", ".join(f"{np.degrees(b):.6g}" for b in sorted(new_beta))
-    out.attrs["mirrored_headings"] = f"true: {filled} deg" if new_beta else ds.attrs.get("mirrored_headings", "false")
+    dsm.set_attrs(out, hull_symmetry="xz", mirrored_headings=f"true: {filled} deg" if new_beta
+                  else ds.attrs.get("mirrored_headings", "false"))
     basis = "declared" if declared else f"confirmed by the data ({evidence})"
     dsm.add_history(out, f"mirrored {len(new_beta)} heading(s) X(2pi-beta) = s X(beta), "
                          f"s = (+,-,+,-,+,-); symmetry {basis}; {consistency}")
-    if "encounter_omega" in out.coords:
-        out = add_encounter_frequency(out.drop_vars("encounter_omega"))
+    if "encounter_omega" in ds.coords:
+        out = add_encounter_frequency(out.drop_vars("encounter_omega", errors="ignore"))
     return out
+
+
+def _take_headings(ds: xr.Dataset, names: list[str], index) -> xr.Dataset:
+    """The variables ``names`` at the heading positions ``index``, as a light dataset."""
+    variables = {}
+    for name in names:
+        var = ds.variables[name]
+        variables[name] = xr.Variable(var.dims, np.take(var.values, index, axis=var.dims.index(DIRECTION)))
+    coords = {c: ds.variables[c] for c in (INFLUENCED, RADIATING) if c in ds.coords}
+    return xr.Dataset(variables, coords=coords)
 
 
 def _mirror_consistency(ds: xr.Dataset, P: np.ndarray) -> str:
     """Largest relative difference between stored pairs (beta, 2 pi - beta) after the rule."""
     beta = ds[DIRECTION].values
-    worst = 0.0
-    pairs = 0
+    pairs = []
     for k, b in enumerate(beta):
         j = np.nonzero(np.abs(beta - wrap_heading(TWO_PI - b)) < HEADING_TOL)[0]
-        if not j.size or j[0] <= k or abs(b) < HEADING_TOL or abs(b - np.pi) < HEADING_TOL:
-            continue
-        pairs += 1
-        a = apply_dof_maps(ds.isel({DIRECTION: [k]}), P, P)
-        worst = max(worst, _max_relative_difference(a.isel({DIRECTION: 0}), ds.isel({DIRECTION: j[0]})))
-    return f"{pairs} stored mirror pair(s), largest relative difference {worst:.2e}"
+        if j.size and j[0] > k and abs(b) >= HEADING_TOL and abs(b - np.pi) >= HEADING_TOL:
+            pairs.append((k, int(j[0])))
+    worst = 0.0
+    if pairs:
+        heading_vars = [n for n, v in ds.data_vars.items() if DIRECTION in v.dims]
+        first = _take_headings(ds, heading_vars, [k for k, _ in pairs])
+        mapped = _dof_map_updates(first, P, P)
+        second = _take_headings(ds, heading_vars, [j for _, j in pairs])
+        for name in heading_vars:
+            a = mapped.get(name, first.variables[name].values)
+            b = second.variables[name].values
+            scale = np.nanmax(np.abs(b)) if np.isfinite(b).any() else 0.0
+            if scale > 0:
+                worst = max(worst, float(np.nanmax(np.abs(a - b)) / scale))
+    return f"{len(pairs)} stored mirror pair(s), largest relative difference {worst:.2e}"
 
 
 # ---------------------------------------------------------------------------------------------

@@ -136,17 +136,42 @@ def _check_physics(ds, out, symmetry_tol, damping_tol):
                                    + "; ".join(bad)))
 
 
-def validate(ds: xr.Dataset, *, symmetry_tol: float = 1e-2, damping_tol: float = 1e-3) -> list[Finding]:
+def _check_rao_equation(ds, out, rao_tol):
+    """The source's motion RAOs against the ones solved from the dataset's own coefficients
+    (conventions §5.2): a mismatch means a wrong time convention, axis or unit, or damaged input."""
+    needed = ("motion_rao", "excitation_force", "added_mass", "radiation_damping", "hydrostatic_stiffness",
+              "inertia_matrix")
+    if not all(n in ds for n in needed) or DIRECTION in ds["added_mass"].dims:
+        return
+    from .physics import rao_agreement, solve_motion_rao
+
+    try:
+        solved = solve_motion_rao(ds)
+    except np.linalg.LinAlgError:
+        out.append(Finding("warning", "rao_equation", "the equation of motion is singular at some frequency"))
+        return
+    agreement = rao_agreement(ds["motion_rao"], solved, significance=0.1)
+    worst = max(agreement.items(), key=lambda kv: kv[1][0], default=None)
+    if worst is not None and worst[1][0] > rao_tol:
+        out.append(Finding("warning", "rao_equation",
+                           f"motion RAOs do not follow from the coefficients: median error {worst[1][0]:.1%} "
+                           f"in {worst[0]} (components above 10 % of the DOF's peak)"))
+
+
+def validate(ds: xr.Dataset, *, symmetry_tol: float = 1e-2, damping_tol: float = 1e-3,
+             rao_tol: float = 0.02) -> list[Finding]:
     """Problems of a vessel dataset, each with an explanation.
 
     Shapes and units against the registry, coordinates (omega positive and ascending, headings in
     [0, 2 pi)), non-finite values, asymmetric A/B at zero speed beyond ``symmetry_tol`` (relative),
     negative B_ii beyond ``damping_tol`` of its peak, negative heave/roll/pitch restoring, and the
-    inertia matrix against mass and CG.
+    inertia matrix against mass and CG, and the source's motion RAOs against the RAOs solved
+    from the coefficients (median relative error above ``rao_tol`` in any DOF).
     """
     out: list[Finding] = []
     _check_attrs(ds, out)
     _check_coordinates(ds, out)
     _check_variables(ds, out)
     _check_physics(ds, out, symmetry_tol, damping_tol)
+    _check_rao_equation(ds, out, rao_tol)
     return out

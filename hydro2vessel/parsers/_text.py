@@ -7,10 +7,13 @@ stream into numbered lines and offers the few token operations the parsers need,
 
 from __future__ import annotations
 
+import hashlib
 import io
 import math
 import os
 import re
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 from typing import Iterable, TextIO
 
 import numpy as np
@@ -40,6 +43,66 @@ def to_float(token: str) -> float:
 def open_text(path) -> TextIO:
     """Open an ASCII output file: universal newlines, undecodable bytes kept visible."""
     return open(path, "r", encoding="utf-8", errors="replace", newline=None)
+
+
+class TextBuffer(io.TextIOBase):
+    """A read-only text stream over a string that knows the file it came from.
+
+    Unlike ``io.StringIO`` it hands out the string without copying (parsers read whole files),
+    and it keeps line ends as they are (parsers use ``str.splitlines``: LF and CRLF alike).
+    """
+
+    def __init__(self, text: str, name: str):
+        super().__init__()
+        self._text, self._pos, self.name = text, 0, name
+
+    def readable(self) -> bool:
+        return True
+
+    def read(self, size: int | None = -1) -> str:
+        start = self._pos
+        end = len(self._text) if size is None or size < 0 else min(len(self._text), start + size)
+        self._pos = end
+        return self._text if (start == 0 and end == len(self._text)) else self._text[start:end]
+
+    def readline(self, size: int | None = -1) -> str:
+        end = self._text.find("\n", self._pos)
+        end = len(self._text) if end < 0 else end + 1
+        if size is not None and size >= 0:
+            end = min(end, self._pos + size)
+        line, self._pos = self._text[self._pos:end], end
+        return line
+
+
+def text_stream(data: bytes, name: str) -> TextIO:
+    """A text stream over bytes already read."""
+    return TextBuffer(data.decode("utf-8", errors="replace"), name)
+
+
+class SourceFiles:
+    """Reads each input file once: a text stream for its parser, and its sha256 record (for
+    the ``source_files`` attribute) computed in a background thread while parsing goes on
+    (hashlib releases the GIL)."""
+
+    def __init__(self):
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self._records: dict[str, object] = {}
+
+    def stream(self, path) -> TextIO:
+        path = Path(path)
+        data = path.read_bytes()
+        if str(path) not in self._records:
+            self._records[str(path)] = self._pool.submit(_record, path.name, data)
+        return text_stream(data, str(path))
+
+    def records(self) -> list[dict]:
+        out = [future.result() for future in self._records.values()]
+        self._pool.shutdown(wait=False)
+        return out
+
+
+def _record(name: str, data: bytes) -> dict:
+    return {"path": name, "sha256": hashlib.sha256(data).hexdigest()}
 
 
 def stream_name(stream: TextIO, default: str = "<stream>") -> str:
@@ -109,19 +172,21 @@ class Lines:
                                line_number=self.index)
 
     def leading_numbers(self, count: int, what: str, *, skip_blank: bool = True,
-                        finite: bool = True) -> list[float]:
-        """The first ``count`` numbers of the next line; free text after them is ignored."""
+                        finite: bool = True, more_allowed: bool = False) -> list[float]:
+        """The first ``count`` numbers of the next line; free text after them is ignored, but
+        (unless ``more_allowed``) a further number is an error: a shifted value must not pass."""
         line = self.next(what, skip_blank=skip_blank)
         tokens = line.split()
         values = []
-        for token in tokens[:count]:
+        for token in tokens[:count + 1]:
             try:
                 values.append(to_float(token))
             except ValueError:
                 break
-        if len(values) < count:
-            raise ParseError(self.name, self.index, f"{count} leading numbers ({what})",
-                             repr(line.strip()[:60]))
+        if len(values) < count or (len(values) > count and not more_allowed):
+            expected = f"{count} leading numbers ({what})"
+            raise ParseError(self.name, self.index, expected, f"{len(values)}: {line.strip()[:60]!r}")
+        values = values[:count]
         if finite:
             self._check_finite(values, what, self.index, line)
         return values
@@ -158,29 +223,43 @@ class Lines:
         return int(value)
 
 
+class RowLines:
+    """Row index -> 1-based line number of a numeric table, computed only when asked for
+    (it is needed for error messages, not on the fast path)."""
+
+    def __init__(self, lines: list[str], first: int, rows: int | None = None, numbers=None):
+        self._lines, self._first, self._numbers = lines, first, numbers
+        self._rows = rows
+
+    def _map(self) -> np.ndarray:
+        if self._numbers is None:
+            keep = [k for k in range(self._first, len(self._lines)) if self._lines[k].strip()]
+            self._numbers = np.asarray(keep, dtype=int) + 1
+        return self._numbers
+
+    def __getitem__(self, index):
+        return self._map()[index]
+
+    def __len__(self) -> int:
+        return len(self._map()) if self._rows is None else self._rows
+
+
 def numeric_table(lines: list[str], first: int, ncols: int, name: str, *,
-                  what: str = "a data row") -> np.ndarray:
+                  what: str = "a data row") -> tuple[np.ndarray, RowLines]:
     """Parse ``lines[first:]`` (blank lines ignored) as a table with ``ncols`` numeric columns.
 
     Fast path: :func:`numpy.loadtxt`. Any irregularity (wrong field count, text, Fortran
     exponents without ``E``) falls back to a line-by-line parse, which either succeeds or raises
     a ParseError at the offending line. Non-finite values are rejected with their line number.
-    Returns ``(table, line_numbers)`` where ``line_numbers[k]`` is the 1-based line of row k.
+    Returns ``(table, line_numbers)``; ``line_numbers[k]`` is the 1-based line of row k.
     """
-    body = lines[first:]
+    if not any(line.strip() for line in lines[first:]):
+        return np.zeros((0, ncols)), RowLines(lines, first, 0, np.zeros(0, int))
     try:
-        table = np.loadtxt(body, dtype=float, ndmin=2, comments=None)
-        if table.size == 0:
-            table = table.reshape(0, ncols)
+        table = np.loadtxt(lines[first:], dtype=float, ndmin=2, comments=None)
         if table.shape[1] != ncols:
             raise ValueError("column count")
-        blank = [k for k, line in enumerate(body) if not line.strip()]
-        if blank:
-            keep = np.ones(len(body), bool)
-            keep[blank] = False
-            line_numbers = np.nonzero(keep)[0] + first + 1
-        else:
-            line_numbers = np.arange(first + 1, first + 1 + len(body))
+        line_numbers = RowLines(lines, first, table.shape[0])
     except ValueError:
         rows, numbers = [], []
         reader = Lines(lines, name)
@@ -191,7 +270,7 @@ def numeric_table(lines: list[str], first: int, ncols: int, name: str, *,
             rows.append(reader.numbers_of(line, ncols, what, finite=False, line_number=k + 1))
             numbers.append(k + 1)
         table = np.array(rows, dtype=float).reshape(-1, ncols)
-        line_numbers = np.array(numbers, dtype=int)
+        line_numbers = RowLines(lines, first, len(numbers), np.array(numbers, dtype=int))
     bad = ~np.isfinite(table)
     if bad.any():
         row = int(np.nonzero(bad.any(axis=1))[0][0])

@@ -26,7 +26,8 @@ import numpy as np
 from .. import dataset as dsm
 from .. import transforms
 from ..errors import FormatError, Hydro2VesselError, ParseError
-from ._text import Lines, first_token_is_number, integer_column, numeric_table, open_text, stream_name
+from ._text import (Lines, SourceFiles, first_token_is_number, integer_column, numeric_table, open_text,
+                    stream_name)
 
 NUMERIC_EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")
 CONTROL_EXTENSIONS = (".cfg", ".pot", ".frc")
@@ -142,28 +143,48 @@ class DriftFile:             # .7 .8 .9
 # ---------------------------------------------------------------------------------------------
 # control files
 # ---------------------------------------------------------------------------------------------
-def parse_cfg(stream: TextIO) -> dict:
+class Config(dict):
+    """``.cfg`` keys (upper case) -> value strings, remembering file and line for errors."""
+
+    def __init__(self, name: str = "<cfg>"):
+        super().__init__()
+        self.name = name
+        self.lines: dict[str, int] = {}
+
+    def integer(self, key: str, default: int | None = None) -> int | None:
+        value = self.get(key)
+        if value is None:
+            return default
+        try:
+            number = float(value)
+            if number != int(number):
+                raise ValueError
+            return int(number)
+        except (ValueError, OverflowError):
+            raise ParseError(self.name, self.lines.get(key), f"an integer for {key}", repr(value)) from None
+
+
+def parse_cfg(stream: TextIO) -> Config:
     """``KEY=value`` lines; keys upper-cased (``NEWMDS(2)`` kept with its index); comments after
     the value and lines starting with ``!`` ignored."""
-    out = {}
-    for raw in stream.read().splitlines():
+    out = Config(stream_name(stream))
+    for number, raw in enumerate(stream.read().splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("!") or "=" not in line:
             continue
         key, _, rest = line.partition("=")
         tokens = rest.split()
-        out[key.strip().upper().replace(" ", "")] = tokens[0] if tokens else ""
+        key = key.strip().upper().replace(" ", "")
+        out[key] = tokens[0] if tokens else ""
+        out.lines[key] = number
     return out
 
 
 def _cfg_int(cfg: dict, key: str, default: int | None = None) -> int | None:
+    if isinstance(cfg, Config):
+        return cfg.integer(key, default)
     value = cfg.get(key)
-    if value is None:
-        return default
-    try:
-        return int(float(value))
-    except ValueError:
-        raise FormatError(f"configuration key {key}={value!r} is not a number") from None
+    return default if value is None else int(float(value))
 
 
 def _depth(value: float) -> float:
@@ -316,10 +337,24 @@ def _body_block(text: str) -> OutBody:
     return body
 
 
+OUT_HEADER_END = "Output from  WAMIT"
+
+
 def parse_out(stream: TextIO) -> OutFile:
-    """Metadata of the ``.out`` summary (never its numbers that numeric files also hold)."""
-    text = stream.read().replace("\r", "")
-    end = text.find("Output from  WAMIT")
+    """Metadata of the ``.out`` summary (never its numbers that numeric files also hold).
+
+    Only the part before the FORCE output is read (the rest can be megabytes of tables)."""
+    chunks, tail = [], ""
+    while True:
+        chunk = stream.read(1 << 16)
+        if not chunk:
+            break
+        chunks.append(chunk)
+        if OUT_HEADER_END in tail + chunk:
+            break
+        tail = chunk[-len(OUT_HEADER_END):]
+    text = "".join(chunks).replace("\r", "")
+    end = text.find(OUT_HEADER_END)
     header = text if end < 0 else text[:end]
     out = OutFile()
     if m := _RE["version"].search(header):
@@ -511,7 +546,7 @@ def _check_unique(keys: np.ndarray, name: str, numbers: np.ndarray, what: str) -
     dup = np.all(sorted_keys[1:] == sorted_keys[:-1], axis=1)
     if dup.any():
         k = int(np.nonzero(dup)[0][0])
-        first, second = sorted(int(numbers[order[k]]), int(numbers[order[k + 1]]))
+        first, second = sorted((int(numbers[order[k]]), int(numbers[order[k + 1]])))
         raise ParseError(name, second, f"one row per {what}",
                          f"a second row for {tuple(sorted_keys[k + 1].tolist())} (first at line {first})")
 
@@ -571,9 +606,8 @@ def can_read(path) -> bool:
 # ---------------------------------------------------------------------------------------------
 # assembling a case
 # ---------------------------------------------------------------------------------------------
-def _parse_file(path: Path, parser, *args):
-    with open_text(path) as handle:
-        return parser(handle, *args)
+def _parse_file(sources: SourceFiles, path: Path, parser, *args):
+    return parser(sources.stream(path), *args)
 
 
 def _omega_from_per(per: np.ndarray, iperout: int, g: float, length: float, depth: float) -> np.ndarray:
@@ -640,7 +674,9 @@ def _unique_sorted(values: np.ndarray, rtol: float = 1e-6) -> np.ndarray:
 
 
 def _heading_index(beta_file: np.ndarray, beta_grid: np.ndarray) -> np.ndarray:
-    return np.argmin(np.abs(beta_grid[None, :] - beta_file[:, None]), axis=1)
+    """Index of each file heading in the (sorted, rounded) heading grid."""
+    idx = np.clip(np.searchsorted(beta_grid, beta_file - 5e-7), 0, beta_grid.size - 1)
+    return idx
 
 
 def _radiation(rad: RadiationFile, modes: _Modes, omega: np.ndarray, iperout, g, L, depth, transpose: bool):
@@ -778,14 +814,15 @@ def _drift(drift: DriftFile, modes: _Modes, omega, beta_deg, iperout, g, L, dept
 def _check_periods(omega_case: np.ndarray, omega_file: np.ndarray, name: str, reference: str,
                    rtol: float = 1e-5):
     """Every file of a case must hold the case's frequency list exactly (to print precision)."""
-    missing = [w for w in omega_case if not np.any(np.abs(omega_file - w) <= rtol * w)]
-    extra = [w for w in omega_file if not np.any(np.abs(omega_case - w) <= rtol * w)]
-    if missing or extra:
+    close = np.abs(omega_file[None, :] - omega_case[:, None]) <= rtol * omega_case[:, None]
+    missing = omega_case[~close.any(axis=1)]
+    extra = omega_file[~close.any(axis=0)]
+    if missing.size or extra.size:
         found = []
-        if missing:
+        if missing.size:
             found.append(f"{len(missing)} frequencies of {reference} missing (e.g. {missing[0]:.6g} rad/s, "
                          f"period {2 * np.pi / missing[0]:.6g} s)")
-        if extra:
+        if extra.size:
             found.append(f"{len(extra)} frequencies not in {reference} (e.g. {extra[0]:.6g} rad/s)")
         raise ParseError(name, None, f"the frequencies of {reference}", "; ".join(found))
 
@@ -808,7 +845,8 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     co_in_source: position of CO in WAMIT global coordinates (m); default the origin, as MSS
         requires for ships.
     drift_method: ``"auto"`` (control surface .7, else pressure .9, else momentum .8) or one of
-        ``".7" ".8" ".9"`` for ``mean_drift_force``; every drift file is kept as its own variable.
+        ``".7"``/``"control_surface"``, ``".8"``/``"momentum"``, ``".9"``/``"pressure"`` for
+        ``mean_drift_force``; every drift file is kept as its own variable.
     x_forward: the WAMIT x axis points to the bow (the default and MSS's requirement).
     """
     import xarray as xr  # noqa: F401  (type only)
@@ -820,15 +858,16 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         raise FormatError("only WAMIT models with x towards the bow are supported: rotate the model "
                           "(or give co_in_source) so that x points forward")
     files = case_files(path)
+    sources = SourceFiles()
     notes: list[str] = []
-    cfg = _parse_file(files[".cfg"], parse_cfg) if ".cfg" in files else {}
-    pot = _parse_file(files[".pot"], parse_pot, _cfg_int(cfg, "IALTPOT")) if ".pot" in files else None
-    out = _parse_file(files[".out"], parse_out) if ".out" in files else None
-    mmx = _parse_file(files[".mmx"], parse_mmx) if ".mmx" in files else None
+    cfg = _parse_file(sources, files[".cfg"], parse_cfg) if ".cfg" in files else {}
+    pot = _parse_file(sources, files[".pot"], parse_pot, _cfg_int(cfg, "IALTPOT")) if ".pot" in files else None
+    out = _parse_file(sources, files[".out"], parse_out) if ".out" in files else None
+    mmx = _parse_file(sources, files[".mmx"], parse_mmx) if ".mmx" in files else None
 
     nbody = len(pot.bodies) if pot else (len(out.bodies) if out and out.bodies else
                                          (len(mmx.bodies) if mmx and mmx.bodies else 1))
-    frc = _parse_file(files[".frc"], parse_frc, _cfg_int(cfg, "IALTFRC"), nbody) if ".frc" in files else None
+    frc = _parse_file(sources, files[".frc"], parse_frc, _cfg_int(cfg, "IALTFRC"), nbody) if ".frc" in files else None
 
     # body names, origins, IMODE, generalised modes
     names = []
@@ -894,7 +933,7 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     for ext in NUMERIC_EXTENSIONS:
         if ext in files and ext not in (".hst", ".mmx"):
             parser = parse_radiation if ext == ".1" else (parse_drift if ext in DRIFT_FILES else parse_response)
-            parsed[ext] = _parse_file(files[ext], parser)
+            parsed[ext] = _parse_file(sources, files[ext], parser)
     # the case's frequency list: from the first numeric file, checked against all others
     omegas = {ext: _unique_sorted(_omega_from_per(rec.per, iperout, g_value, L, depth))
               for ext, rec in parsed.items() if rec.per.size}
@@ -979,9 +1018,12 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     if drift_method == "auto":
         chosen = next((e for e in DRIFT_PREFERENCE if e in parsed), None)
     else:
-        chosen = drift_method if drift_method.startswith(".") else "." + drift_method
-        if chosen not in DRIFT_FILES:
-            raise FormatError(f"drift_method must be auto, .7, .8 or .9, not {drift_method!r}")
+        key = str(drift_method).strip().lower().lstrip("0").lstrip(".").replace("-", "_").replace(" ", "_")
+        chosen = {"7": ".7", "8": ".8", "9": ".9", "control_surface": ".7", "momentum": ".8",
+                  "pressure": ".9"}.get(key)
+        if chosen is None:
+            raise FormatError(f"drift_method must be auto, .7 (control_surface), .8 (momentum) or "
+                              f".9 (pressure), not {drift_method!r}")
         if chosen not in parsed:
             raise FormatError(f"drift_method {chosen}: no {chosen} file in this case")
     if chosen:
@@ -990,7 +1032,7 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     # restoring
     restoring_source = None
     if ".hst" in files:
-        i, j, c = _parse_file(files[".hst"], parse_hst)
+        i, j, c = _parse_file(sources, files[".hst"], parse_hst)
         if max(i.max(), j.max()) > n:
             raise FormatError(f"{files['.hst']}: mode index {max(i.max(), j.max())} > {n} modes of the case")
         C = np.full((n, n), np.nan)
@@ -1091,7 +1133,7 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     attrs = {
         "source_code": {"wamit": "WAMIT", "capytaine": "capytaine (WAMIT format)", "hams": "HAMS (WAMIT format)"}[source_code],
         "source_version": (out.version if out and out.version else "unknown"),
-        "source_files": [dsm.file_record(p) for p in files.values()],
+        "source_files": sources.records(),
         "hull_origin_definition": "source global origin (in the still waterline)",
         "hull_symmetry": "xz" if symmetric else "none",
         "mirrored_headings": "false",
@@ -1119,11 +1161,11 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         _note_mass_consistency(ds, mass_matrix, cgs[0] - xbody[0])
     ds = transforms.to_canonical(ds, transforms.HAMS if source_code == "hams" else transforms.WAMIT,
                                  co_in_source=co_in_source)
-    ds.attrs["reference_point_name"] = "source_origin" if not per_body else "body origins (XBODY)"
-    ds.attrs["reference_point"] = np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0]
-    ds.attrs["phase_reference_point"] = ds["phase_reference_point"].values.astype(float)
-    for key in ("center_of_gravity", "center_of_buoyancy"):
-        ds.attrs[key] = np.asarray(ds[key].values, float).ravel()
+    dsm.set_attrs(ds, reference_point_name="source_origin" if not per_body else "body origins (XBODY)",
+                  reference_point=np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0],
+                  phase_reference_point=ds["phase_reference_point"].values.astype(float),
+                  **{key: np.asarray(ds[key].values, float).ravel()
+                     for key in ("center_of_gravity", "center_of_buoyancy")})
     return ds
 
 

@@ -1,0 +1,71 @@
+"""netCDF storage: identical round trip, capytaine's complex layout, atomic writes (issue 2, item 5)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import hydro2vessel as h2v
+from hydro2vessel.errors import Hydro2VesselError
+
+
+def test_save_load_round_trip_is_identical(tanker, tmp_path):
+    path = tmp_path / "tanker.nc"
+    h2v.save(tanker, path)
+    back = h2v.load(path)
+    xr.testing.assert_identical(back, tanker)
+    assert np.iscomplexobj(back.excitation_force.values)
+
+
+def test_complex_values_use_capytaines_layout(tanker, tmp_path):
+    path = tmp_path / "tanker.nc"
+    h2v.save(tanker, path)
+    with xr.open_dataset(path) as raw:
+        var = raw["excitation_force"]
+        assert var.dims[0] == "complex" and list(raw["complex"].values) == ["re", "im"]
+        np.testing.assert_array_equal(var.sel(complex="re").values, tanker.excitation_force.real.values)
+        np.testing.assert_array_equal(var.sel(complex="im").values, tanker.excitation_force.imag.values)
+
+
+def test_failed_save_leaves_no_file(tanker, tmp_path, monkeypatch):
+    path = tmp_path / "out.nc"
+
+    def explode(*args, **kwargs):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", explode)
+    with pytest.raises(RuntimeError):
+        h2v.save(tanker, path)
+    assert not path.exists()
+    assert os.listdir(tmp_path) == []
+
+
+def test_failed_save_keeps_the_previous_file(tanker, tmp_path, monkeypatch):
+    path = tmp_path / "out.nc"
+    h2v.save(tanker, path)
+    before = path.read_bytes()
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt()))
+    with pytest.raises(KeyboardInterrupt):
+        h2v.save(tanker, path)
+    assert path.read_bytes() == before
+    assert sorted(os.listdir(tmp_path)) == ["out.nc"]
+
+
+def test_attributes_that_cannot_round_trip_are_refused(tanker, tmp_path):
+    bad = tanker.copy()
+    bad.attrs["flag"] = True
+    with pytest.raises(TypeError, match="set_attrs"):
+        h2v.save(bad, tmp_path / "bad.nc")
+    assert not (tmp_path / "bad.nc").exists()
+
+
+def test_load_reports_missing_and_unreadable_files(tmp_path):
+    with pytest.raises(Hydro2VesselError, match="no such file"):
+        h2v.load(tmp_path / "none.nc")
+    junk = tmp_path / "junk.nc"
+    junk.write_text("not netcdf")
+    with pytest.raises(Hydro2VesselError, match="not a readable netCDF"):
+        h2v.load(junk)
