@@ -76,4 +76,23 @@ def finish(ds: xr.Dataset, *, reference="co", mirror="auto", particulars=None) -
     elif mirror not in (False, "auto"):
         raise ConventionError(f"mirror must be 'auto', True or False, not {mirror!r}")
     ds = transforms.add_encounter_frequency(ds)
-    return ds
+    return mirror_particulars_in_attrs(ds)
+
+
+PARTICULAR_VARIABLES = ("Lpp", "beam", "draught", "displacement_volume", "mass", "center_of_gravity",
+                        "center_of_buoyancy", "radii_of_gyration", "rho", "g")
+
+
+def mirror_particulars_in_attrs(ds: xr.Dataset) -> xr.Dataset:
+    """conventions §12: particulars, rho, g and depth are global attributes too (where known), so
+    that ``ncdump -h`` tells what the file describes."""
+    values = {}
+    for name in PARTICULAR_VARIABLES:
+        if name in ds.variables and np.isfinite(ds.variables[name].values).all():
+            v = np.asarray(ds.variables[name].values, float)
+            values[name] = float(v) if v.ndim == 0 else v.ravel()
+    depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+    values["water_depth"] = depth if np.isfinite(depth) else "inf"
+    out = ds.copy(deep=False)
+    dsm.set_attrs(out, **values)
+    return out

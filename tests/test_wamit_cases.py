@@ -343,3 +343,22 @@ def test_no_warnings_on_clean_fixtures():
         warnings.simplefilter("error")
         h2v.read(sample("mss-tanker-wamit", "tanker.out"))
         h2v.read(sample("wecsim-cylinder", "wamit", "cyl.out"), rho=1000.0)
+
+
+def test_cylinder_excitation_is_froude_krylov_plus_diffraction():
+    """.3 = .3fk + .3sc (three files, one identity), and finite depth (3 m) read from the .out."""
+    ds = h2v.read(sample("wecsim-cylinder", "wamit", "cyl.out"), rho=1000.0)
+    total = ds.excitation_force.values
+    parts = ds.Froude_Krylov_force.values + ds.diffraction_force.values
+    np.testing.assert_allclose(parts, total, rtol=0, atol=2e-6 * np.abs(total).max())
+    assert float(ds.water_depth) == 3.0 and ds.attrs["water_depth"] == 3.0
+
+
+def test_frequency_output_column(tmp_path):
+    """IPEROUT=2: the first column is omega (rad/s), not a period."""
+    path = _mini_case(tmp_path, cfg=False)
+    (tmp_path / "mini.cfg").write_text("IPERIN=2\nIPEROUT=2\n")  # .pot values are frequencies too
+    ds = h2v.read(path, rho=1000.0, g=9.81, mirror=False)
+    np.testing.assert_allclose(ds.omega.values, [5.0, 10.0])
+    # damping is B = rho omega Bbar with omega the frequency itself: B(1,1) at omega 5 = 1000*5*(1+5)
+    np.testing.assert_allclose(ds.radiation_damping.values[0, 0, 0, 0], 1000 * 5.0 * (1 + 5.0))
