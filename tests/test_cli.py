@@ -101,3 +101,14 @@ def test_template_particulars_is_valid(tmp_path):
     from hydro2vessel.particulars import load_particulars
     assert load_particulars(out)["vessel"]["Lpp"] == 246.0
     assert "particulars" in runner.invoke(main, ["template", "list"]).output
+
+
+def test_several_inputs_must_be_one_case(tmp_path):
+    runner = CliRunner()
+    ok = runner.invoke(main, ["convert", str(sample("mss-tanker-wamit", "tanker.1")),
+                              str(sample("mss-tanker-wamit", "tanker.3")), "-o", str(tmp_path / "a.nc")])
+    assert ok.exit_code == 0, ok.output
+    bad = runner.invoke(main, ["convert", str(sample("mss-tanker-wamit", "tanker.1")),
+                               str(sample("wecsim-rm3-wamit", "rm3.1")), "-o", str(tmp_path / "b.nc")])
+    assert bad.exit_code == 2 and "not part of the case" in bad.output
+    assert not (tmp_path / "b.nc").exists()

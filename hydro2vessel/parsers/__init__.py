@@ -58,7 +58,27 @@ def read(path, format: str | None = None, *, reference="co", mirror="auto", part
     """
     from ..completion import finish  # the shared post-processing steps
 
+    path = _one_case(path, format)
     name = format or detect_format(path)
     module = format_module(name)
     ds = module.read(os.fspath(path), **options)
     return finish(ds, reference=reference, mirror=mirror, particulars=particulars)
+
+
+def _one_case(paths, format: str | None):
+    """A list of inputs must name the files of one case: return the first one."""
+    if isinstance(paths, (str, os.PathLike)):
+        return paths
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise FormatError("no input given")
+    first = paths[0]
+    module = format_module(format or detect_format(first))
+    case_files = getattr(module, "case_files", None)
+    if case_files is not None and len(paths) > 1:
+        members = {Path(p).resolve() for p in case_files(first).values()}
+        strangers = [str(p) for p in paths[1:] if p.resolve() not in members and p.resolve() != first.resolve()]
+        if strangers:
+            raise FormatError(f"{', '.join(strangers)}: not part of the case of {first}; give the files of one "
+                              "case (or use 'hydro2vessel batch' for several cases)")
+    return first

@@ -691,8 +691,7 @@ def _radiation(rad: RadiationFile, modes: _Modes, omega: np.ndarray, iperout, g,
         w = _omega_from_per(rad.per, iperout, g, L, depth)
         f = _frequency_index(w, omega, name, rad.lines)
         keys = np.stack([f, rad.i - 1, rad.j - 1], axis=1)
-        count = np.zeros((omega.size, n, n), int)
-        np.add.at(count, tuple(keys.T), 1)
+        count = _count_keys(keys, (omega.size, n, n))
         _check_blocks(count, keys, rad.lines, name, "mode pair (I, J)", 1)
         present = np.zeros(n, bool)
         present[rad.i - 1] = True
@@ -749,14 +748,19 @@ def _responses(resp: ResponseFile, modes: _Modes, omega, beta_deg, iperout, g, L
     f = _frequency_index(w, omega, name, resp.lines)
     b = _heading_index(resp.beta, beta_deg)
     keys = np.stack([f, b, resp.i - 1], axis=1)
-    count = np.zeros((omega.size, beta_deg.size, n), int)
-    np.add.at(count, tuple(keys.T), 1)
+    count = _count_keys(keys, (omega.size, beta_deg.size, n))
     _check_blocks(count, keys, resp.lines, name, "mode I", 2)
     present = count.any(axis=(0, 1))
     fill = np.where(present | ~modes.solved, np.nan, 0.0)
     X = np.broadcast_to(fill.astype(complex), (omega.size, beta_deg.size, n)).copy()
     X[f, b, resp.i - 1] = resp.value
     return X
+
+
+def _count_keys(keys: np.ndarray, shape: tuple) -> np.ndarray:
+    """How many rows carry each key (period, heading, mode...)."""
+    flat = np.ravel_multi_index(tuple(keys.T), shape)
+    return np.bincount(flat, minlength=int(np.prod(shape))).reshape(shape)
 
 
 def _check_blocks(count: np.ndarray, keys: np.ndarray, lines: np.ndarray, name: str, what: str,
@@ -803,8 +807,7 @@ def _drift(drift: DriftFile, modes: _Modes, omega, beta_deg, iperout, g, L, dept
     neg = drift.i < 0
     column = np.where(neg, n + np.abs(drift.i) - 1, drift.i - 1)
     keys = np.stack([f, b, column], axis=1)
-    count = np.zeros((omega.size, beta_deg.size, 2 * n), int)
-    np.add.at(count, tuple(keys.T), 1)
+    count = _count_keys(keys, (omega.size, beta_deg.size, 2 * n))
     _check_blocks(count, keys, drift.lines, name, "mode I", 2)
     D = np.full((omega.size, beta_deg.size, 2 * n), np.nan)
     D[f, b, column] = drift.value
