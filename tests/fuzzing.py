@@ -25,8 +25,24 @@ def _number_spans(line: str):
     return [m.span() for m in NUMBER.finditer(line)]
 
 
-def mutate(text: str, kind: str, rng: np.random.Generator) -> tuple[str, str]:
-    lines = text.splitlines(keepends=True)
+class _Prepared:
+    """The lines of a text and (lazily) which of them hold numbers: computed once per text, so that
+    many mutants of a large file cost one split, not one per mutant."""
+
+    def __init__(self, text: str):
+        self.lines = text.splitlines(keepends=True)
+        self._candidates = None
+
+    @property
+    def candidates(self) -> list[int]:
+        if self._candidates is None:
+            self._candidates = [i for i, line in enumerate(self.lines) if _number_spans(line)]
+        return self._candidates
+
+
+def mutate(text: str, kind: str, rng: np.random.Generator, prepared: _Prepared | None = None) -> tuple[str, str]:
+    prepared = prepared or _Prepared(text)
+    lines = list(prepared.lines)
     if not lines:
         return "empty", ""
     k = int(rng.integers(len(lines)))
@@ -44,7 +60,7 @@ def mutate(text: str, kind: str, rng: np.random.Generator) -> tuple[str, str]:
         lines[k], lines[j] = lines[j], lines[k]
         return f"lines {k + 1} and {j + 1} swapped", "".join(lines)
     # field-level mutations: pick a line with numbers
-    candidates = [i for i, line in enumerate(lines) if _number_spans(line)]
+    candidates = prepared.candidates
     if not candidates:
         return "unchanged", text
     k = candidates[int(rng.integers(len(candidates)))]
@@ -64,9 +80,10 @@ def mutate(text: str, kind: str, rng: np.random.Generator) -> tuple[str, str]:
 
 def mutants(text: str, seed: int, count: int):
     rng = np.random.default_rng(seed)
+    prepared = _Prepared(text)
     for n in range(count):
         kind = KINDS[n % len(KINDS)]
-        yield mutate(text, kind, rng)
+        yield mutate(text, kind, rng, prepared)
 
 
 def check_outcome(read, description: str, filename: str, *, need_line: bool = True):
