@@ -139,11 +139,37 @@ VARIABLES: dict[str, VarSpec] = {
     "mean_drift_force_control_surface_alternative_moments": VarSpec(
         "force", "mean drift moments, control surface, WAMIT modes -4..-6 (a second set of moments; "
         "WAMIT's definition unverified); translations NaN", "SI (see units_by_block)", FORCE, block="drift"),
+    "diffraction_force_without_speed_terms": VarSpec(
+        "force", "diffraction part of the excitation force without the forward-speed terms (VERES .re8 "
+        "9-number variant)", "SI (see units_by_block)", FORCE, complex=True, block="force"),
+    "mean_drift_force_seaway_r1": VarSpec(
+        "force", "first of the two surge added-resistance numbers R1 of the ShipX SEAWAY export (split "
+        "guessed: motion-induced part); other DOFs NaN", "SI (see units_by_block)", FORCE, block="drift"),
+    "mean_drift_force_seaway_r2": VarSpec(
+        "force", "second of the two surge added-resistance numbers R2 of the ShipX SEAWAY export (split "
+        "guessed: reflection part); other DOFs NaN", "SI (see units_by_block)", FORCE, block="drift"),
+    # viscous roll damping of strip-theory codes (VERES .re7 roll line); roll-roll scalars about the
+    # x axis through the reference point, unchanged by the frame and reference-point transforms
+    "roll_damping_linear": VarSpec("other", "linear viscous roll damping (VERES VISCDL)", "N m s rad-1",
+                                   (SPEED, OMEGA, DIRECTION)),
+    "roll_damping_quadratic": VarSpec("other", "quadratic viscous roll damping coefficient (VERES VISCDN)",
+                                      "N m s2 rad-2", (SPEED, OMEGA, DIRECTION)),
+    "roll_damping_equivalent_linear": VarSpec(
+        "other", "equivalent linear value of the quadratic roll damping at the source's linearisation "
+        "amplitude (VERES VISCDNL)", "N m s rad-1", (SPEED, OMEGA, DIRECTION)),
+    "roll_damping_wave_amplitude": VarSpec(
+        "other", "wave amplitude at which the source linearised the quadratic roll damping "
+        "(recovered: VISCDNL / ((8/(3 pi)) omega |roll RAO| VISCDN), median)", "m", (SPEED,)),
+    "sinkage": VarSpec("other", "sinkage at this forward speed (source sign convention)", "m", (SPEED,)),
+    "trim": VarSpec("other", "trim at this forward speed, positive by the stern (bow up)", "rad", (SPEED,)),
     # positions (relative to CO, canonical axes)
     "center_of_gravity": VarSpec("position", "centre of gravity relative to CO", "m", (SPACE_DIM,)),
     "center_of_buoyancy": VarSpec("position", "centre of buoyancy relative to CO", "m", (SPACE_DIM,)),
     "reference_point": VarSpec("position", "reference point of matrices, forces and motions, relative to CO",
                                "m", (SPACE_DIM,)),
+    "source_reference_point": VarSpec("position", "the source's own reference point of each forward speed "
+                                      "(e.g. VERES XMTN, ZMTN), relative to CO", "m", (SPACE_DIM,),
+                                      optional_dims=(SPEED,)),
     "phase_reference_point": VarSpec("position", "horizontal point whose incident-wave elevation is the "
                                      "phase reference, relative to CO", "m", (SPACE_DIM,)),
     "radii_of_gyration": VarSpec("other", "radii of gyration about the centre of gravity", "m", (SPACE_DIM,)),

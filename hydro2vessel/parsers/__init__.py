@@ -19,6 +19,8 @@ from ..errors import FormatError
 # name -> module (imported lazily so that a broken optional importer cannot break the others)
 FORMATS: dict[str, str] = {
     "wamit": "hydro2vessel.parsers.wamit",
+    "veres": "hydro2vessel.parsers.veres",
+    "seaway": "hydro2vessel.parsers.seaway",
 }
 
 
@@ -30,7 +32,12 @@ def format_module(name: str):
 
 
 def detect_format(path) -> str:
-    """The name of the format that can read ``path`` (file or folder)."""
+    """The name of the format that can read ``path`` (file or folder; for a list of files, the
+    format of the first one; its reader checks the others)."""
+    if isinstance(path, (list, tuple)):
+        if not path:
+            raise FormatError("no input files")
+        return detect_format(path[0])
     path = Path(path)
     if not path.exists():
         raise FormatError(f"{path}: no such file or folder")
@@ -42,7 +49,7 @@ def detect_format(path) -> str:
 
 
 def read(path, format: str | None = None, *, reference="co", mirror="auto", particulars=None,
-         **options) -> xr.Dataset:
+         surge_estimate=None, viscous=None, **options) -> xr.Dataset:
     """Read hydrodynamic output into a canonical vessel dataset.
 
     Parameters
@@ -54,11 +61,19 @@ def read(path, format: str | None = None, *, reference="co", mirror="auto", part
     mirror: ``"auto"`` completes the heading circle when the data cover one half and the hull is
         declared or shown symmetric; ``True`` requires it; ``False`` never mirrors.
     particulars: a mapping or a TOML file of vessel particulars (see ``templates/particulars.toml``).
+    surge_estimate: ``"none"`` or ``"soding"`` for strip-theory data without surge added mass and
+        damping (:func:`hydro2vessel.completion.estimate_surge`); default: the particulars'
+        ``[surge_estimate]``, else ``"none"``.
+    viscous: ``{"time_constants": {"Surge": s, ...}, "damping_ratios": {"Roll": zeta, ...}}``
+        (:func:`hydro2vessel.completion.add_viscous_damping`); default: the particulars'
+        ``[viscous_damping]``, else none.
     options: passed to the format's reader (e.g. ``rho``, ``g`` for WAMIT).
     """
     from ..completion import finish  # the shared post-processing steps
 
     name = format or detect_format(path)
     module = format_module(name)
-    ds = module.read(os.fspath(path), **options)
-    return finish(ds, reference=reference, mirror=mirror, particulars=particulars)
+    ds = module.read([os.fspath(p) for p in path] if isinstance(path, (list, tuple)) else os.fspath(path),
+                     **options)
+    return finish(ds, reference=reference, mirror=mirror, particulars=particulars,
+                  surge_estimate=surge_estimate, viscous=viscous)
