@@ -18,6 +18,13 @@ VESSEL_KEYS = {
 }
 SECTIONS = ("vessel", "viscous_damping", "surge_estimate", "wind", "current", "mooring")
 
+# [viscous_damping]: time constants (s) for the DOFs without restoring, extra damping ratios
+# (fraction of critical) for the DOFs with restoring; see completion.add_viscous_damping.
+TIME_CONSTANT_KEYS = {"surge_time_constant": "Surge", "sway_time_constant": "Sway", "yaw_time_constant": "Yaw"}
+DAMPING_RATIO_KEYS = {"heave_damping_ratio": "Heave", "roll_damping_ratio": "Roll", "pitch_damping_ratio": "Pitch"}
+# [surge_estimate]: the added mass/damping estimate for strip-theory data (completion.SURGE_METHODS)
+SURGE_ESTIMATE_KEYS = {"method": str}
+
 
 def load_particulars(source) -> dict:
     """A particulars mapping from a TOML path or a mapping; checks names and types."""
@@ -50,8 +57,43 @@ def load_particulars(source) -> dict:
             raise Hydro2VesselError(f"{origin}: [vessel] {key} must be three numbers [x, y, z] (m)")
         if kind is float and key != "name" and value <= 0:
             raise Hydro2VesselError(f"{origin}: [vessel] {key} must be positive, not {value!r}")
+    _check_viscous(data.get("viscous_damping", {}), origin)
+    _check_surge_estimate(data.get("surge_estimate", {}), origin)
     data["_origin"] = origin
     return data
+
+
+def _check_viscous(section: dict, origin: str) -> None:
+    for key, value in section.items():
+        if key in TIME_CONSTANT_KEYS:
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+                raise Hydro2VesselError(f"{origin}: [viscous_damping] {key} must be a positive time constant "
+                                        f"(s), not {value!r}")
+        elif key in DAMPING_RATIO_KEYS:
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0 <= value < 1:
+                raise Hydro2VesselError(f"{origin}: [viscous_damping] {key} must be a damping ratio in [0, 1) "
+                                        f"(fraction of critical), not {value!r}")
+        else:
+            known = sorted(TIME_CONSTANT_KEYS) + sorted(DAMPING_RATIO_KEYS)
+            raise Hydro2VesselError(f"{origin}: [viscous_damping] has no key {key!r}; known: {known}")
+
+
+def _check_surge_estimate(section: dict, origin: str) -> None:
+    from .completion import SURGE_METHODS
+
+    for key, value in section.items():
+        if key not in SURGE_ESTIMATE_KEYS:
+            raise Hydro2VesselError(f"{origin}: [surge_estimate] has no key {key!r}; known: {sorted(SURGE_ESTIMATE_KEYS)}")
+        if key == "method" and value not in SURGE_METHODS:
+            raise Hydro2VesselError(f"{origin}: [surge_estimate] method must be one of {list(SURGE_METHODS)}, "
+                                    f"not {value!r}")
+
+
+def viscous_settings(particulars: dict | None) -> dict:
+    """``{"time_constants": {dof: s}, "damping_ratios": {dof: ratio}}`` from [viscous_damping]."""
+    section = (particulars or {}).get("viscous_damping", {})
+    return {"time_constants": {TIME_CONSTANT_KEYS[k]: float(v) for k, v in section.items() if k in TIME_CONSTANT_KEYS},
+            "damping_ratios": {DAMPING_RATIO_KEYS[k]: float(v) for k, v in section.items() if k in DAMPING_RATIO_KEYS}}
 
 
 def merge(particulars: dict, **overrides) -> dict:

@@ -15,6 +15,8 @@ QUANTITIES = (
     "viscous_damping", "external_damping", "external_stiffness", "excitation_force", "Froude_Krylov_force",
     "diffraction_force", "excitation_force_haskind", "motion_rao", "mean_drift_force",
     "mean_drift_force_momentum", "mean_drift_force_pressure", "mean_drift_force_control_surface",
+    "mean_drift_force_seaway_r1", "mean_drift_force_seaway_r2", "diffraction_force_without_speed_terms",
+    "roll_damping_linear", "roll_damping_quadratic", "roll_damping_equivalent_linear", "roll_damping_wave_amplitude",
 )
 
 
@@ -58,6 +60,7 @@ def summarise(ds: xr.Dataset) -> dict:
         "bodies": [b for b in dsm.body_names(ds) if b is not None],
         "quantities": {name: _present(ds[name]) for name in QUANTITIES if name in ds},
         "mirrored_headings": ds.attrs.get("mirrored_headings"),
+        "completion_steps": [step.get("step") for step in dsm.get_json_attr(ds, "completion_steps", [])],
         "history": ds.attrs.get("history", "").splitlines(),
         "validation": [{"level": f.level, "code": f.code, "message": f.message} for f in validate(ds)],
     }
@@ -94,6 +97,8 @@ def format_summary(summary: dict, title: str = "") -> str:
     lines.append("  quantities:")
     for name, state in summary["quantities"].items():
         lines.append(f"    {name:<40s} {state}")
+    if summary.get("completion_steps"):
+        lines.append(f"  completion steps: {', '.join(summary['completion_steps'])}")
     findings = [v for v in summary["validation"] if v["level"] != "info"]
     lines.append(f"  validation: {'no problems' if not findings else f'{len(findings)} finding(s)'}")
     for v in findings:

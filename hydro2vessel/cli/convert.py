@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ..completion import SURGE_METHODS
 from ._common import parse_options, parse_point, report_errors
 
 
@@ -26,18 +27,37 @@ from ._common import parse_options, parse_point, report_errors
 @click.option("--rho", type=float, default=None, help="Water density, kg/m3 (when the files do not give it).")
 @click.option("--g", "gravity", type=float, default=None, help="Gravity, m/s2 (when the files do not give it).")
 @click.option("-O", "--option", "options", multiple=True, metavar="KEY=VALUE",
-              help="Format-specific reader option, e.g. -O source_code=capytaine (repeatable).")
+              help="Format-specific reader option, e.g. -O source_code=capytaine, "
+                   "-O motion_reference=5.386,6.0 (VERES/SEAWAY XMTN,ZMTN) (repeatable).")
+@click.option("--surge-estimate", type=click.Choice(SURGE_METHODS), default=None,
+              help="Fill the surge added mass/damping strip theory (VERES, SEAWAY) does not compute: "
+                   "'soding' = A11 = alpha A22, B11 = alpha B22, alpha = A11(0)/A22(w1), "
+                   "A11(0) = 2.7 rho V^(5/3)/Lpp^2 (as MSS; recorded as a model assumption). "
+                   "[default: the particulars' [surge_estimate] method, else none: surge terms stay NaN]")
+@click.option("--time-constants", default=None, metavar="SURGE,SWAY,YAW",
+              help="Viscous damping from time constants in s, B_v = (M + A)/T per DOF ('-' skips one), "
+                   "e.g. 100,100,50. [default: the particulars' [viscous_damping], else no B_v]")
+@click.option("--damping-ratios", default=None, metavar="HEAVE,ROLL,PITCH",
+              help="Viscous damping as extra fractions of critical damping at the natural frequency, "
+                   "B_v = 2 zeta sqrt(C (M + A)) ('-' skips one), e.g. -,0.05,-. "
+                   "[default: the particulars' [viscous_damping], else no B_v]")
 @report_errors
-def convert(inputs, output, fmt, lpp, beam, draught, particulars, reference, mirror, rho, gravity, options):
+def convert(inputs, output, fmt, lpp, beam, draught, particulars, reference, mirror, rho, gravity, options,
+            surge_estimate, time_constants, damping_ratios):
     """Convert the output of a hydrodynamic code into a canonical vessel dataset.
 
     INPUTS are the files of one case (any one of them is enough; the reader finds the others
     with the same name stem) or its folder. The result is in hydro2vessel's frame: x forward,
     y starboard, z down, exp(+i omega t), wave direction = propagation direction (pi = head
     seas), SI units, about the chosen reference point.
+
+    Completion steps (each recorded in the output's completion_steps and history attributes):
+    heading mirroring (--mirror-headings), the strip-theory surge estimate (--surge-estimate)
+    and viscous damping (--time-constants, --damping-ratios, or [viscous_damping] in the
+    particulars file). Nothing is asked interactively.
     """
     import hydro2vessel as h2v
-    from ..particulars import load_particulars, merge
+    from ..particulars import load_particulars, merge, viscous_settings
 
     reader_options = parse_options(options)
     if rho is not None:
@@ -46,9 +66,36 @@ def convert(inputs, output, fmt, lpp, beam, draught, particulars, reference, mir
         reader_options["g"] = gravity
     vessel = merge(load_particulars(particulars) if particulars else {}, Lpp=lpp, beam=beam, draught=draught)
     vessel.setdefault("_origin", particulars or "command line")
+    viscous = viscous_settings(vessel)
+    viscous["time_constants"].update(_triple(time_constants, ("Surge", "Sway", "Yaw"), "--time-constants"))
+    viscous["damping_ratios"].update(_triple(damping_ratios, ("Heave", "Roll", "Pitch"), "--damping-ratios"))
+    has_particulars = any(vessel.get(k) for k in ("vessel", "surge_estimate", "viscous_damping"))
     ds = h2v.read(list(inputs) if len(inputs) > 1 else inputs[0], format=fmt,
                   reference=parse_point(reference), mirror="auto" if mirror is None else mirror,
-                  particulars=vessel if vessel.get("vessel") else None, **reader_options)
+                  particulars=vessel if has_particulars else None, surge_estimate=surge_estimate,
+                  viscous=viscous, **reader_options)
     h2v.save(ds, output)
     click.echo(f"wrote {output}: {ds.sizes['omega']} frequencies, {ds.sizes['wave_direction']} headings, "
                f"{ds.sizes['forward_speed']} speed(s), {ds.sizes['influenced_dof']} DOFs")
+    if ds.attrs.get("strip_theory") == "true" and "added_mass" in ds and "added_mass_surge_source" not in ds.attrs:
+        click.echo("note: strip theory gives no surge added mass/damping (stored as NaN); "
+                   "--surge-estimate soding fills them as a recorded model assumption")
+
+
+def _triple(text, dofs, option) -> dict:
+    """``a,b,c`` (numbers or '-') -> {dof: value} for the given values."""
+    if text is None:
+        return {}
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != len(dofs):
+        raise click.BadParameter(f"{text!r}: give {len(dofs)} values {','.join(dofs).upper()} ('-' skips one)",
+                                 param_hint=option)
+    out = {}
+    for dof, part in zip(dofs, parts):
+        if part in ("-", ""):
+            continue
+        try:
+            out[dof] = float(part)
+        except ValueError:
+            raise click.BadParameter(f"{part!r} is not a number", param_hint=option) from None
+    return out

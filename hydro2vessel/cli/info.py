@@ -9,15 +9,30 @@ import click
 from ._common import report_errors
 
 
+NETCDF_MAGIC = (b"CDF\x01", b"CDF\x02", b"CDF\x05", b"\x89HDF")
+
+
+def _is_netcdf(path) -> bool:
+    import os
+
+    if os.path.isdir(path):
+        return False
+    with open(path, "rb") as handle:
+        return handle.read(4) in NETCDF_MAGIC
+
+
 @click.command()
-@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.argument("file", type=click.Path(exists=True))
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @report_errors
 def info(file, as_json):
     """Summarise a vessel dataset: particulars, frequencies, headings, speeds, DOFs, which
-    quantities are present, and validation findings."""
+    quantities are present, and validation findings.
+
+    FILE is a vessel netCDF, or the output of a hydrodynamic code (a file of the case or its
+    folder; any format 'convert' reads), which is then read with convert's defaults."""
     import hydro2vessel as h2v
     from ..summary import format_summary, summarise
 
-    summary = summarise(h2v.load(file))
+    summary = summarise(h2v.load(file) if _is_netcdf(file) else h2v.read(file))
     click.echo(json.dumps(summary, indent=2) if as_json else format_summary(summary, file))
