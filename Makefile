@@ -33,6 +33,7 @@ test: $(VENV)/.installed-test
 
 bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/parse_wamit.py
+	$(BIN)/python benchmarks/parse_veres.py
 
 clean:
 	rm -rf $(VENV) build
