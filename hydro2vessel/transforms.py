@@ -18,6 +18,7 @@ along ``radiating_dof`` of a matrix the inverse-transpose of the motion map, alo
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,11 @@ from .dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM, SPEED, 
 from .errors import ConventionError
 
 TWO_PI = 2.0 * np.pi
+
+
+class ConventionWarning(UserWarning):
+    """A transform did what was asked, with a consequence the user should know about."""
+
 # Headings closer than this (rad) are the same heading.
 HEADING_TOL = 1e-6
 
@@ -338,6 +344,7 @@ def move_reference_point(ds: xr.Dataset, point="co", *, move_phase_reference: bo
         force_map = _dof_map(ds, lambda b: H_matrix(-d[b]).T)
         motion_map = _dof_map(ds, lambda b: H_matrix(d[b]))
         out = apply_dof_maps(ds, force_map, motion_map)
+        _note_spread_gaps(ds, out)
         ref = out["reference_point"]
         out["reference_point"] = ref.copy(data=new_points.reshape(ref.shape))
         for b, db in enumerate(d):
@@ -353,6 +360,23 @@ def move_reference_point(ds: xr.Dataset, point="co", *, move_phase_reference: bo
         out = shift_phase_reference(out, new_points[0])
     out.attrs["phase_reference_point"] = out["phase_reference_point"].values.astype(float)
     return out
+
+
+def _note_spread_gaps(before: xr.Dataset, after: xr.Dataset) -> None:
+    """Missing (NaN) entries that the move mixed into entries that were known, e.g. strip theory's
+    unknown surge terms into the pitch added mass about a point off the waterline: say so."""
+    spread = []
+    for name, var in after.data_vars.items():
+        if INFLUENCED not in var.dims and RADIATING not in var.dims:
+            continue
+        lost = int(np.count_nonzero(np.isnan(var.values)) - np.count_nonzero(np.isnan(before[name].values)))
+        if lost > 0:
+            spread.append(f"{name} ({lost} values)")
+    if spread:
+        text = ("the reference-point move mixed missing (NaN) entries into known ones: " + ", ".join(spread)
+                + " are now NaN (fill the missing terms first, e.g. the strip-theory surge estimate)")
+        warnings.warn(text, ConventionWarning, stacklevel=3)
+        dsm.add_history(after, "warning: " + text)
 
 
 def _warn_static_load(ds: xr.Dataset) -> None:

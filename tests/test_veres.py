@@ -248,7 +248,8 @@ def test_mss_deviation_D6_radii_of_gyration_about_cg(supply, mss):
     .hyd's r44 = 6.72 m, which the inertia matrix moved to the CG reproduces."""
     assert mss["main"]["k44"] == pytest.approx(np.sqrt(mss["MRB"][3, 3] / mss["main"]["m"]), rel=1e-9)
     assert supply.radii_of_gyration.values.tolist() == [6.72, 20.7, 20.7]
-    at_cg = transforms.move_reference_point(supply, "cg")
+    with pytest.warns(transforms.ConventionWarning, match="mixed missing"):   # A55 at CG needs A11, A15
+        at_cg = transforms.move_reference_point(supply, "cg")
     radii = np.sqrt(np.diag(at_cg.inertia_matrix.values)[3:] / supply.mass.item())
     print("k44 MSS (about CO)", mss["main"]["k44"], "ours (about CG)", radii[0])
     assert radii == pytest.approx([6.72, 20.7, 20.7], abs=2e-4)
@@ -470,7 +471,8 @@ def write_synthetic_run(folder: Path, speeds) -> None:
 def test_forward_speed_round_trip(tmp_path, raw):
     speeds = [(5.0, 10.0, 6.0, 2.0), (0.0, 5.38592, 6.0, 1.0), (2.5, -3.0, 7.5, 3.0)]  # not in speed order
     write_synthetic_run(tmp_path, speeds)
-    with pytest.warns(veres.VeresWarning, match="ZMTN"):
+    # the 2.5 m/s block's point is 1.5 m lower: moving it mixes the unknown surge terms into A55 (said)
+    with pytest.warns(transforms.ConventionWarning, match="mixed missing"):
         source = veres.read(tmp_path / "synth.re1")      # canonical, at the first block's point
     assert source.forward_speed.values.tolist() == [0.0, 2.5, 5.0]
     assert np.allclose(source.sinkage.values, [0.0, 0.025, 0.05])
@@ -511,7 +513,7 @@ def test_forward_speed_round_trip(tmp_path, raw):
     # p = (XMTN, ZMTN) = (-3, 7.5) VERES = (+3, 0, -1.5) canonical): d = CO - p = (-3, 0, 1.5),
     # translations gain theta x d, so heave_CO = heave_p - pitch_p d_x, and the phase reference
     # moves by d_x: factor exp(+i k d_x cos beta)
-    with pytest.warns(veres.VeresWarning, match="ZMTN"):
+    with pytest.warns(transforms.ConventionWarning, match="mixed missing"):
         ds = h2v.read(tmp_path)
     k2 = int(np.nonzero(ds.forward_speed.values == 2.5)[0][0])
     omega, beta = ds.omega.values, ds.wave_direction.values

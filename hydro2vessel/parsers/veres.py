@@ -29,7 +29,6 @@ import json
 import math
 import os
 import re
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
@@ -56,10 +55,6 @@ MAX_DOF = 12                      # NDOF >= 6 (7 for surface-effect ships); more
 ROLL = 3                          # 0-based index of roll
 SURGE_PAIRS = ((0, 0), (0, 2), (2, 0), (0, 4), (4, 0))  # strip theory does not compute these
 TEN_PERCENT = 0.1
-
-
-class VeresWarning(UserWarning):
-    """Something in a VERES run the user should know about."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -394,7 +389,7 @@ def parse_transfer(stream: TextIO, kind: str = "re1") -> TransferFile:
     swy = kind == "swy"
     speed_tokens, extra = (3, 2) if swy else (5, 0)
     counts, codes = transfer_layout(nv, nh, nf, n, dof_tokens, speed_tokens=speed_tokens, resist=swy)
-    what = dict(WHAT, **({SPEED: "the speed line VEL SINK TRIM"} if swy else {}))
+    what = {**WHAT, SPEED: "the speed line VEL SINK TRIM"} if swy else WHAT
     body = structured_body(reader, counts, codes, what)
     per_speed = body.values.reshape(nv, -1)
     speed_lines = per_speed[:, :speed_tokens]
@@ -1027,13 +1022,6 @@ def assemble_speeds(datasets, draught: float, notes: list[str], point_name: str)
     converted = [transforms.to_canonical(ds, transforms.VERES, co_in_source=(0.0, 0.0, draught))
                  for ds in datasets]
     common = converted[0]["reference_point"].values.astype(float)
-    heights = {round(float(ds["reference_point"].values[2]), 9) for ds in converted}
-    if len(heights) > 1 and "added_mass" in converted[0] and np.isnan(converted[0]["added_mass"].values).any():
-        text = ("the speeds' motion reference points differ in height (ZMTN): moving them to one point mixes "
-                "the strip-theory surge terms, which are not known (NaN), into the heave/pitch couplings and "
-                "A55/B55 of the moved speeds")
-        warnings.warn(text, VeresWarning, stacklevel=3)
-        notes.append("warning: " + text)
     moved = []
     for k, ds in enumerate(converted):
         here = ds["reference_point"].values.astype(float)
