@@ -191,7 +191,10 @@ def test_sphere_modes_of_each_drift_method(sphere):
     assert np.isfinite(m8.sel(influenced_dof=["Surge", "Sway", "Yaw"]).values).all()
     assert np.isfinite(sphere.mean_drift_force_control_surface.values).all()
     alt = sphere.mean_drift_force_pressure_alternative_moments
-    assert np.isnan(alt.sel(influenced_dof=["Surge", "Sway", "Heave"]).values).all()
+    pressure = sphere.mean_drift_force_pressure
+    np.testing.assert_array_equal(alt.sel(influenced_dof=["Surge", "Sway", "Heave"]).values,
+                                  pressure.sel(influenced_dof=["Surge", "Sway", "Heave"]).values)
+    assert np.isfinite(alt.values).all()
     assert sphere.attrs["mean_drift_force_source"].startswith("WAMIT .7")
 
 

@@ -1017,7 +1017,12 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
             D, negative, negative_present = _drift(parsed[ext], modes, omega, beta_deg, iperout, g_value, L, depth)
             data[var] = (D * drift_scale)[None]
             if negative_present.any():
-                data[f"{var}_alternative_moments"] = (negative * drift_scale)[None]
+                # the second set of moments with the forces of the same method, so that it moves
+                # between reference points like any force vector
+                alternative = np.where(np.isnan(negative), D, negative) * drift_scale
+                rotational = np.isin(np.arange(n), np.nonzero(power == 1)[0])
+                alternative[..., rotational & ~negative_present] = np.nan
+                data[f"{var}_alternative_moments"] = alternative[None]
     if drift_method == "auto":
         chosen = next((e for e in DRIFT_PREFERENCE if e in parsed), None)
     else:
