@@ -34,3 +34,8 @@ class FormatError(Hydro2VesselError, ValueError):
 
 class ConventionError(Hydro2VesselError, ValueError):
     """A frame, reference-point or mirroring operation is not defined for this dataset."""
+
+
+class ExportError(Hydro2VesselError, ValueError):
+    """The dataset holds something the target format cannot represent (or an output would
+    overwrite part of another case)."""

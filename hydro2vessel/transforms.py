@@ -242,18 +242,9 @@ def to_canonical(ds: xr.Dataset, convention: SourceConvention, co_in_source=(0.0
         for name, var in ds.data_vars.items():
             if np.iscomplexobj(var.values):
                 out[name] = var.copy(data=np.conj(var.values))
-    T6 = np.zeros((6, 6))
-    T6[:3, :3] = R
-    T6[3:, 3:] = R
-    T6[np.abs(T6) < 1e-15] = 0.0
-    full = _dof_map(out, lambda _: T6)
+    full = _dof_map(out, lambda _: _six_dof_rotation(R))
     out = apply_dof_maps(out, full, full)
-    co = np.asarray(co_in_source, float)
-    for name in dsm.variables_of_kind(out, "position"):
-        var = out[name]
-        moved = np.moveaxis(var.values, var.dims.index(SPACE_DIM), -1)
-        moved = (moved - co) @ R.T
-        out[name] = var.copy(data=np.moveaxis(moved, -1, var.dims.index(SPACE_DIM)))
+    _map_positions(out, lambda p: (p - np.asarray(co_in_source, float)) @ R.T)
     beta = heading_to_canonical(out[DIRECTION].values, R)
     out = out.assign_coords({DIRECTION: (DIRECTION, beta, dsm.COORD_ATTRS[DIRECTION])})
     out = normalise_headings(out)
@@ -262,6 +253,56 @@ def to_canonical(ds: xr.Dataset, convention: SourceConvention, co_in_source=(0.0
     dsm.add_history(out, f"converted from {convention.name} ({convention.frame}; "
                          f"{convention.time_convention}): axis map R = {R.astype(int).tolist()}, "
                          f"heading e_can = R e_src, {'conjugated' if convention.conjugate else 'no conjugation'}")
+    return out
+
+
+def _six_dof_rotation(R: np.ndarray) -> np.ndarray:
+    """T6 = blkdiag(R, R): translations and rotations (forces and moments) alike."""
+    T6 = np.zeros((6, 6))
+    T6[:3, :3] = R
+    T6[3:, 3:] = R
+    T6[np.abs(T6) < 1e-15] = 0.0
+    return T6
+
+
+def _map_positions(ds: xr.Dataset, mapping) -> None:
+    """Apply ``mapping`` (rows of xyz -> rows of xyz) to every position variable, in place."""
+    for name in dsm.variables_of_kind(ds, "position"):
+        var = ds[name]
+        axis = var.dims.index(SPACE_DIM)
+        moved = mapping(np.moveaxis(var.values.astype(float), axis, -1))
+        ds[name] = var.copy(data=np.moveaxis(moved, -1, axis))
+
+
+def from_canonical(ds: xr.Dataset, convention: SourceConvention, co_in_source=(0.0, 0.0, 0.0)) -> xr.Dataset:
+    """The inverse of :func:`to_canonical`, for exporters: canonical values in a source code's
+    axes, heading definition and time convention.
+
+    Vectors become T6^T v, matrices T6^T X T6 (T6 = blkdiag(R, R)); headings e_src = R^T e_can,
+    in [0, 2 pi) and sorted; complex amplitudes are conjugated for exp(-i omega t) sources;
+    positions become R^T p + co_in_source (``co_in_source``: where CO lies in source
+    coordinates). The phase reference point is not moved (only its coordinates change): shift it
+    first with :func:`shift_phase_reference` where the target format fixes it. The result is no
+    longer canonical; the canonical attributes are replaced by ``time_convention`` and ``frame``.
+    """
+    R = convention.R
+    if not np.allclose(R @ R.T, np.eye(3)) or np.linalg.det(R) < 0:
+        raise ConventionError(f"{convention.name}: the axis map must be a proper rotation")
+    full = _dof_map(ds, lambda _: _six_dof_rotation(R.T))
+    out = apply_dof_maps(ds, full, full)
+    _map_positions(out, lambda p: p @ R + np.asarray(co_in_source, float))
+    beta = heading_to_canonical(out[DIRECTION].values, R.T)
+    out = out.assign_coords({DIRECTION: (DIRECTION, beta, out[DIRECTION].attrs)}).sortby(DIRECTION)
+    if convention.conjugate:
+        for name, var in out.data_vars.items():
+            if np.iscomplexobj(var.values):
+                out[name] = var.copy(data=np.conj(var.values))
+    for key in dsm.CANONICAL_ATTRS:
+        out.attrs.pop(key, None)
+    dsm.set_attrs(out, frame=convention.frame, time_convention=convention.time_convention)
+    dsm.add_history(out, f"converted to {convention.name} ({convention.frame}; {convention.time_convention}): "
+                         f"vectors R^T v, R = {R.astype(int).tolist()}, "
+                         f"{'conjugated' if convention.conjugate else 'no conjugation'}")
     return out
 
 
@@ -316,6 +357,40 @@ def shift_phase_reference(ds: xr.Dataset, new_point) -> xr.Dataset:
             out[name] = (var * factor).transpose(*var.dims).assign_attrs(var.attrs)
     dsm.add_history(out, f"phase reference moved by ({d[0]:.6g}, {d[1]:.6g}) m to "
                          f"({new[0]:.6g}, {new[1]:.6g}) m")
+    return out
+
+
+def shift_phase_reference_per_body(ds: xr.Dataset, old_points, new_point) -> xr.Dataset:
+    """Refer the phases of every body's DOFs, given relative to the wave at ``old_points[b]``
+    (one horizontal point per body, m, canonical axes), to the single ``new_point`` (§8.3).
+
+    For sources that refer each body's phases to its own point (AQWA: each structure's CoG).
+    Complex variables over (omega, wave_direction) are multiplied, DOF by DOF, by
+    exp(+i k (dx cos beta + dy sin beta)) with d = new_point - old_points[body of the DOF].
+    """
+    new = np.asarray(new_point, float)
+    old = _per_body_points(ds, old_points)
+    d = new[None, :] - old
+    dofs = dsm.dof_info(ds[INFLUENCED].values)
+    dx = np.array([d[dof.body_index, 0] for dof in dofs])
+    dy = np.array([d[dof.body_index, 1] for dof in dofs])
+    out = ds.copy()
+    ref = ds["phase_reference_point"].values.astype(float)
+    out["phase_reference_point"] = ds["phase_reference_point"].copy(data=np.array([new[0], new[1], ref[2]]))
+    if np.all(np.abs(dx) < 1e-12) and np.all(np.abs(dy) < 1e-12):
+        return out
+    k = wavenumber(ds[OMEGA].values, float(ds["water_depth"].values), float(ds["g"].values))
+    beta = ds[DIRECTION].values
+    phase = k[:, None, None] * (dx[None, None, :] * np.cos(beta)[None, :, None]
+                                + dy[None, None, :] * np.sin(beta)[None, :, None])
+    for name, var in ds.data_vars.items():
+        if not (np.iscomplexobj(var.values) and OMEGA in var.dims and DIRECTION in var.dims):
+            continue
+        dof_dim = INFLUENCED if INFLUENCED in var.dims else RADIATING
+        factor = xr.DataArray(np.exp(1j * phase), dims=(OMEGA, DIRECTION, dof_dim))
+        out[name] = (var * factor).transpose(*var.dims).assign_attrs(var.attrs)
+    moves = "; ".join(f"body {b}: ({db[0]:.6g}, {db[1]:.6g}) m" for b, db in zip(dsm.body_names(ds), d))
+    dsm.add_history(out, f"phase reference of each body moved to ({new[0]:.6g}, {new[1]:.6g}) m: {moves}")
     return out
 
 

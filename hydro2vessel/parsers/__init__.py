@@ -17,8 +17,14 @@ import xarray as xr
 from ..errors import FormatError
 
 # name -> module (imported lazily so that a broken optional importer cannot break the others)
+# Detection tries them in this order: HAMS claims only its Output/Wamit_format folders, so it
+# comes before WAMIT, whose reader would accept those files too.
 FORMATS: dict[str, str] = {
+    "hams": "hydro2vessel.parsers.hams",
     "wamit": "hydro2vessel.parsers.wamit",
+    "capytaine": "hydro2vessel.parsers.capytaine",
+    "nemoh": "hydro2vessel.parsers.nemoh",
+    "aqwa": "hydro2vessel.parsers.aqwa",
 }
 
 

@@ -792,7 +792,8 @@ def _check_periods(omega_case: np.ndarray, omega_file: np.ndarray, name: str, re
 
 def read(path, *, rho: float | None = None, g: float | None = None, length_scale: float | None = None,
          source_code: str = "wamit", iperout: int | None = None, co_in_source=(0.0, 0.0, 0.0),
-         drift_method: str = "auto", x_forward: bool = True) -> "xr.Dataset":
+         drift_method: str = "auto", x_forward: bool = True,
+         water_depth: float | None = None) -> "xr.Dataset":
     """Read a WAMIT case into a canonical vessel dataset.
 
     Parameters
@@ -810,6 +811,8 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     drift_method: ``"auto"`` (control surface .7, else pressure .9, else momentum .8) or one of
         ``".7" ".8" ".9"`` for ``mean_drift_force``; every drift file is kept as its own variable.
     x_forward: the WAMIT x axis points to the bow (the default and MSS's requirement).
+    water_depth: m (``inf`` for deep water) when neither ``.out`` nor ``.pot`` gives it (HAMS
+        output, exported numeric files); default then deep water, recorded in the history.
     """
     import xarray as xr  # noqa: F401  (type only)
 
@@ -882,7 +885,14 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     if any(newmds) and L != 1.0:
         raise FormatError("generalised modes with ULEN != 1 need the user's non-dimensionalisation exponents; "
                           "rescale the case to ULEN = 1")
-    depth = out.depth if out and out.depth is not None else (pot.depth if pot else np.inf)
+    depth = out.depth if out and out.depth is not None else (pot.depth if pot else None)
+    if water_depth is not None:
+        if depth is not None and not np.isclose(depth, water_depth):
+            raise FormatError(f"{path}: water depth {depth:g} of the case files contradicts the stated {water_depth:g}")
+        depth = float(water_depth)
+    elif depth is None:
+        depth = np.inf
+        notes.append("water depth not in the case files (no .out or .pot): assumed infinite")
     if iperout is None:
         iperout = _cfg_int(cfg, "IPEROUT", _cfg_int(cfg, "IPERIO", 1))
     if source_code == "hams" and iperout != 1:

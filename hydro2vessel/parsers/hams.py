@@ -1,0 +1,97 @@
+"""HAMS's WAMIT-format output (``formats/capytaine-nemoh-aqwa-hams.md`` §4, ``wamit.md`` P7).
+
+HAMS writes ``Output/Wamit_format/*.1 .3 .hst`` in WAMIT's layout and non-dimensionalisation, but
+with the opposite sign of the imaginary part of the excitation (HAMS issue #26). This module is a
+thin layer over the WAMIT reader (``source_code="hams"``: ``.3`` conjugated, non-period files
+refused). It claims files only inside a HAMS ``Output/Wamit_format`` folder, or when the format is
+named explicitly, so that WAMIT's own files keep being read as WAMIT's.
+
+From ``Input/ControlFile.in`` (when the case folder has it) it takes the water depth (negative =
+infinite), the output frequency type (only 4 = period is accepted) and ``Reference_body_length``
+as the length scale. These keys follow HAMS's example control files (unverified: no fixture).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+import xarray as xr
+
+from .. import dataset as dsm
+from ..errors import FormatError, ParseError
+from . import wamit
+from ._text import Lines, open_text, to_float
+
+PERIOD_OUTPUT = 4   # HAMS output frequency types: 1, 2 wavenumbers, 3 frequency, 4 period, 5 wavelength
+_KEYS = {"water_depth": r"Waterdepth", "output_frequency_type": r"Output_frequency_type",
+         "length_scale": r"Reference_body_length"}
+
+
+def hams_case_root(path) -> Path | None:
+    """The HAMS case folder when ``path`` is (a file in) its ``Output/Wamit_format`` folder."""
+    path = Path(path)
+    folder = path if path.is_dir() else path.parent
+    if folder.name.lower() == "wamit_format" and folder.parent.name.lower() == "output":
+        return folder.parent.parent
+    return None
+
+
+def can_read(path) -> bool:
+    """True only for WAMIT-format files inside a HAMS ``Output/Wamit_format`` folder."""
+    return hams_case_root(path) is not None and wamit.can_read(path)
+
+
+def parse_control(stream: TextIO) -> dict:
+    """The keys of ``ControlFile.in`` this reader uses: ``water_depth`` (inf when negative),
+    ``output_frequency_type``, ``length_scale``; absent keys are left out."""
+    reader = Lines.from_stream(stream)
+    out = {}
+    for number, line in enumerate(reader.lines, start=1):
+        for key, label in _KEYS.items():
+            if m := re.match(r"^\s*" + label + r"\b[\s:=]*(\S+)", line, re.IGNORECASE):
+                try:
+                    value = to_float(m.group(1))
+                except ValueError:
+                    raise ParseError(reader.name, number, f"a number after {label}", repr(m.group(1))) from None
+                if not np.isfinite(value):
+                    raise ParseError(reader.name, number, f"a finite number after {label}", repr(m.group(1)))
+                out[key] = value
+    if "water_depth" in out and out["water_depth"] <= 0:
+        out["water_depth"] = np.inf
+    return out
+
+
+def read(path, *, rho: float | None = None, g: float | None = None, water_depth: float | None = None,
+         length_scale: float | None = None, **options) -> xr.Dataset:
+    """Read HAMS's WAMIT-format output (any of its files, or the ``Wamit_format`` folder).
+
+    ``rho`` and ``g`` are needed (HAMS's numeric files do not give them); ``water_depth`` and
+    ``length_scale`` default to ``Input/ControlFile.in`` when it exists, else deep water and 1.
+    Further options go to :func:`hydro2vessel.parsers.wamit.read`.
+    """
+    root = hams_case_root(path)
+    control_file = None
+    control = {}
+    if root is not None:
+        control_file = next((p for p in (root / "Input").glob("*") if p.name.lower() == "controlfile.in"), None) \
+            if (root / "Input").is_dir() else None
+    if control_file is not None:
+        with open_text(control_file) as handle:
+            control = parse_control(handle)
+        kind = control.get("output_frequency_type")
+        if kind is not None and int(kind) != PERIOD_OUTPUT:
+            raise FormatError(f"{control_file}: Output_frequency_type = {int(kind)}; only period output (4) has "
+                              "an unambiguous meaning of the limit lines: rerun HAMS with period output")
+    depth = water_depth if water_depth is not None else control.get("water_depth")
+    scale = length_scale if length_scale is not None else control.get("length_scale")
+    ds = wamit.read(path, rho=rho, g=g, length_scale=scale, water_depth=depth, source_code="hams", **options)
+    if control_file is not None:
+        records = dsm.get_json_attr(ds, "source_files", [])
+        dsm.set_attrs(ds, source_files=records + [dsm.file_record(control_file)])
+        dsm.add_history(ds, f"HAMS {control_file.name}: " + ", ".join(f"{k} = {v:g}" for k, v in control.items()))
+    else:
+        dsm.add_history(ds, "HAMS: no Input/ControlFile.in; output taken as periods (the only accepted type)")
+    return ds
