@@ -41,6 +41,53 @@ def atomic_path(path, suffix: str | None = None):
         raise
 
 
+@contextlib.contextmanager
+def atomic_paths(paths):
+    """:func:`atomic_path` for a set of files that belong together (e.g. WAMIT's .1 .3 .hst).
+
+    Yields one temporary path per target. Only when the block succeeds are they renamed over
+    the targets; should a rename fail, the targets already replaced are restored from backups,
+    so the set is never left half old, half new (or half written).
+    """
+    targets = [os.path.abspath(os.fspath(p)) for p in paths]
+    temporaries = []
+    try:
+        for target in targets:
+            os.makedirs(os.path.dirname(target), exist_ok=True)
+            handle, tmp = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".", suffix=".tmp",
+                                           dir=os.path.dirname(target))
+            os.close(handle)
+            temporaries.append(tmp)
+        yield list(temporaries)
+        backups, done = {}, []
+        try:
+            for target in targets:
+                if os.path.exists(target):
+                    handle, backup = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".",
+                                                      suffix=".bak", dir=os.path.dirname(target))
+                    os.close(handle)
+                    os.replace(target, backup)
+                    backups[target] = backup
+            for tmp, target in zip(temporaries, targets):
+                os.replace(tmp, target)
+                done.append(target)
+        except BaseException:
+            for target in done:
+                with contextlib.suppress(OSError):
+                    os.remove(target)
+            for target, backup in backups.items():
+                with contextlib.suppress(OSError):
+                    os.replace(backup, target)
+            raise
+        for backup in backups.values():
+            with contextlib.suppress(OSError):
+                os.remove(backup)
+    finally:
+        for tmp in temporaries:
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(tmp)
+
+
 def write_text_atomic(path, text: str) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as handle:

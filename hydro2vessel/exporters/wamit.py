@@ -2,7 +2,7 @@
 
 Writes ``STEM.1`` (added mass and damping, with the ω = 0 line ``PER = -1`` and the ω = ∞ line
 ``PER = 0`` when the dataset knows them), ``.3`` (excitation) and ``.3fk`` ``.3sc`` (its
-Froude–Krylov and scattering parts) when present, ``.4`` (motion RAOs), ``.hst`` (restoring),
+Froude–Krylov and scattering parts) and ``.2`` (Haskind) when present, ``.4`` (motion RAOs), ``.hst`` (restoring),
 ``.8`` (momentum drift, modes 1, 2, 6), ``.7`` and ``.9`` when the dataset has control-surface or
 pressure drift, and ``.mmx`` (gravity, length scale, body volumes, CB, CG and mass matrix), in
 WAMIT's layout and non-dimensionalisation with length scale ``ULEN``:
@@ -23,8 +23,7 @@ present mode (WAMIT marks missing data only by leaving a whole mode out).
 
 from __future__ import annotations
 
-import contextlib
-import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -36,11 +35,17 @@ from .. import transforms
 from .._version import __version__
 from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
 from ..errors import ExportError
-from . import require_canonical
+from . import ExportWarning, require_canonical
 
 # every extension this writer may produce (a stale file of the same stem would mix two cases)
-EXTENSIONS = (".1", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")
-EXCITATION = {".3": "excitation_force", ".3fk": "Froude_Krylov_force", ".3sc": "diffraction_force"}
+EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")
+EXCITATION = {".2": "excitation_force_haskind", ".3": "excitation_force", ".3fk": "Froude_Krylov_force",
+              ".3sc": "diffraction_force"}
+WRITTEN = {"added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",
+           "motion_rao", "hydrostatic_stiffness", "inertia_matrix", "mean_drift_force", "mean_drift_force_momentum",
+           "center_of_gravity", "center_of_buoyancy", "reference_point", "phase_reference_point", "rho", "g",
+           "water_depth", "mass", "displacement_volume", "draught", "Lpp", "beam",
+           *EXCITATION.values()}
 DRIFT = {".7": "mean_drift_force_control_surface", ".9": "mean_drift_force_pressure"}
 MOMENTUM_MODES = (0, 1, 5)   # surge, sway, yaw: what WAMIT's .8 lists
 
@@ -276,15 +281,18 @@ def write(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool = Fal
     if stem.suffix.lower() in EXTENSIONS:
         stem = stem.with_suffix("")
     texts = file_texts(ds, stem, length_scale=length_scale, header=header)
+    left_out = [name for name in ds.data_vars if name not in WRITTEN and name not in DRIFT.values()]
+    if left_out:
+        warnings.warn(f"not in the WAMIT files (WAMIT's numeric outputs have no place for them): "
+                      f"{', '.join(left_out)}", ExportWarning, stacklevel=2)
     targets = {ext: stem.parent / (stem.name + ext) for ext in texts}
     stale = [stem.parent / (stem.name + ext) for ext in EXTENSIONS
              if ext not in texts and (stem.parent / (stem.name + ext)).exists()]
     if stale:
         raise ExportError(f"{', '.join(str(p) for p in stale)} already exist(s) and would not be rewritten: "
                           "remove them or choose another name, so that the case does not mix two datasets")
-    with contextlib.ExitStack() as stack:
-        for ext, text in texts.items():
-            tmp = stack.enter_context(h2v_io.atomic_path(targets[ext]))
+    with h2v_io.atomic_paths(targets.values()) as temporaries:
+        for tmp, text in zip(temporaries, texts.values()):
             with open(tmp, "w", encoding="ascii", newline="\n") as handle:
                 handle.write(text)
     return list(targets.values())

@@ -76,9 +76,13 @@ def parse_netcdf(stream: BinaryIO) -> xr.Dataset:
     name = stream_name(stream, "<netCDF stream>")
     data = stream.read()
     try:
-        # netCDF-4 (HDF5) may hold native complex variables (compound r/i types): auto_complex
-        # returns them complex; classic netCDF-3 files have no such types (and refuse the option)
-        handle = netCDF4.Dataset("in-memory.nc", mode="r", memory=data, auto_complex=data[:4] == b"\x89HDF")
+        handle = netCDF4.Dataset("in-memory.nc", mode="r", memory=data)
+        # native complex variables are netCDF compound types (r, i); netCDF4's auto_complex
+        # decodes them, but refuses some ordinary files, so it is used only when needed
+        if any(set(getattr(var.dtype, "names", None) or ()) in ({"r", "i"}, {"real", "imag"})
+               for var in handle.variables.values()):
+            handle.close()
+            handle = netCDF4.Dataset("in-memory.nc", mode="r", memory=data, auto_complex=True)
     except (OSError, RuntimeError, ValueError) as exc:
         raise ParseError(name, None, "a readable netCDF file", f"{type(exc).__name__}: {exc}") from None
     try:
