@@ -66,7 +66,11 @@ def atomic_paths(paths):
                     handle, backup = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".",
                                                       suffix=".bak", dir=os.path.dirname(target))
                     os.close(handle)
-                    os.replace(target, backup)
+                    try:
+                        os.replace(target, backup)
+                    except BaseException:
+                        os.remove(backup)
+                        raise
                     backups[target] = backup
             for tmp, target in zip(temporaries, targets):
                 os.replace(tmp, target)
@@ -128,7 +132,11 @@ def decode_complex(ds: xr.Dataset) -> xr.Dataset:
             real = var.isel({COMPLEX_DIM: re}).values
             imag = var.isel({COMPLEX_DIM: im}).values
             dims = tuple(d for d in var.dims if d != COMPLEX_DIM)
-            out[name] = xr.Variable(dims, real + 1j * imag, var.attrs)
+            # assembled part by part: real + 1j * imag would turn an infinite imaginary part
+            # into a NaN real part (inf * 0j)
+            values = np.empty(real.shape, dtype=np.result_type(real.dtype, imag.dtype, np.complex64))
+            values.real, values.imag = real, imag
+            out[name] = xr.Variable(dims, values, var.attrs)
     return out.drop_vars(COMPLEX_DIM, errors="ignore")
 
 

@@ -142,7 +142,7 @@ def test_the_compared_range():
     assert 8.1 < first_irregular_frequency() < 8.3   # AQWA's listing shows its spike at 8.15 rad/s
     omega = np.arange(1, 526) * 0.04
     assert comparable(omega, "Nemoh").sum() == 205                          # 0.04 - 8.20 rad/s
-    assert comparable(omega, "capytaine").sum() == np.sum((omega > 3.2) & (omega < 8.2))
+    assert comparable(omega, "capytaine").sum() == 126                      # 3.20 - 8.20 rad/s
 
 
 # Nemoh v2's heave damping oscillates by up to 17 % around the other three codes between 4.5

@@ -407,6 +407,10 @@ def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = 
     for key in ("body", "body_name"):
         if key in raw.variables and raw[key].ndim == 0:
             attrs["capytaine_body_name"] = _text(raw[key].values)
+    for key, value in data.items():
+        values = np.asarray(value)
+        if key != "water_depth" and values.dtype.kind in "fc" and np.isinf(values).any():
+            raise ParseError(name, None, f"finite values (or NaN for missing ones) in {key}", "inf")
     omega = omega_all[finite]
     ds = dsm.build_dataset(omega=omega, wave_direction=beta, forward_speed=[0.0], dofs=dofs, data=data,
                            attrs=attrs, bodies=names if multi else None)
