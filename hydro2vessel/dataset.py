@@ -328,6 +328,17 @@ PER_BODY = {"center_of_gravity", "center_of_buoyancy", "reference_point", "radii
             "mass", "displacement_volume"}
 
 
+def set_position_attrs(ds: xr.Dataset, reference_point_name: str) -> xr.Dataset:
+    """Copy the stored points into the global attributes (§12): the reference point (the first
+    body's for several bodies) with its name, the phase reference point, CG and CB. In place."""
+    ds.attrs["reference_point_name"] = reference_point_name
+    ds.attrs["reference_point"] = np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0]
+    ds.attrs["phase_reference_point"] = ds["phase_reference_point"].values.astype(float)
+    for key in ("center_of_gravity", "center_of_buoyancy"):
+        ds.attrs[key] = np.asarray(ds[key].values, float).ravel()
+    return ds
+
+
 # ---------------------------------------------------------------------------------------------
 # history and provenance
 # ---------------------------------------------------------------------------------------------

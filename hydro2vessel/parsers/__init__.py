@@ -9,6 +9,7 @@ encounter frequency.
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 from pathlib import Path
 
@@ -47,6 +48,17 @@ def detect_format(path) -> str:
     return matches[0]
 
 
+def _check_options(name: str, reader, options: dict) -> None:
+    """Unknown reader options are a user error (named), not an internal one."""
+    parameters = inspect.signature(reader).parameters
+    if any(p.kind is p.VAR_KEYWORD for p in parameters.values()):
+        return
+    known = [k for k, p in parameters.items() if p.kind is p.KEYWORD_ONLY]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise FormatError(f"the {name} reader has no option {', '.join(unknown)}; its options: {', '.join(known)}")
+
+
 def read(path, format: str | None = None, *, reference="co", mirror="auto", particulars=None,
          **options) -> xr.Dataset:
     """Read hydrodynamic output into a canonical vessel dataset.
@@ -66,5 +78,6 @@ def read(path, format: str | None = None, *, reference="co", mirror="auto", part
 
     name = format or detect_format(path)
     module = format_module(name)
+    _check_options(name, module.read, options)
     ds = module.read(os.fspath(path), **options)
     return finish(ds, reference=reference, mirror=mirror, particulars=particulars)

@@ -412,7 +412,8 @@ def _lis_tables(lis: LisFile, ah1: Ah1File, omega: np.ndarray) -> dict[str, np.n
     return out
 
 
-def read(path, *, lis: bool | None = None, x_forward: bool = True) -> xr.Dataset:
+def read(path, *, lis: bool | None = None, x_forward: bool = True, rho: float | None = None,
+         g: float | None = None, water_depth: float | None = None) -> xr.Dataset:
     """Read an AQWA case into a canonical dataset (about each structure's CoG; phases referred
     to the global origin).
 
@@ -422,6 +423,7 @@ def read(path, *, lis: bool | None = None, x_forward: bool = True) -> xr.Dataset
     lis: read the ``.LIS`` of the same name for the Froude–Krylov/diffraction split and the RAOs:
         ``None`` (default) when it exists, ``True`` requires it, ``False`` ignores it.
     x_forward: AQWA's global X axis points to the bow (the only supported case).
+    rho, g, water_depth: the file's GENERAL values are used; stated values must agree with them.
     """
     if not x_forward:
         raise FormatError("only AQWA models with global X towards the bow are supported")
@@ -435,12 +437,16 @@ def read(path, *, lis: bool | None = None, x_forward: bool = True) -> xr.Dataset
     nstruct, n = ah1.nstruct, 6 * ah1.nstruct
     omega = ah1.omega
 
+    rho_given, g_given = rho, g
     general = _per_structure(ah1, "GENERAL", required=False)
     if not general:
         raise FormatError(f"{ah1.name}: no GENERAL section (water depth, density, gravity)")
     depth, rho, g = general[min(general)].values[:3]
     if not (depth > 0 and rho > 0 and g > 0):
         raise ParseError(ah1.name, general[min(general)].line, "positive DEPTH RHO G", f"{depth:g} {rho:g} {g:g}")
+    for key, stated, value in (("water_depth", water_depth, depth), ("rho", rho_given, rho), ("g", g_given, g)):
+        if stated is not None and not np.isclose(stated, value):
+            raise FormatError(f"{ah1.name}: {key} = {value:g} in the GENERAL section contradicts the stated {stated:g}")
     if listing:
         for key, value in (("depth", depth), ("rho", rho), ("g", g)):
             if key in listing.environment and not np.isclose(listing.environment[key], value, rtol=1e-3):
@@ -564,9 +570,5 @@ def read(path, *, lis: bool | None = None, x_forward: bool = True) -> xr.Dataset
     ds = transforms.to_canonical(ds, transforms.AQWA)
     # one phase reference for all structures: the global origin (canonical coordinates)
     ds = transforms.shift_phase_reference_per_body(ds, np.atleast_2d(ds["reference_point"].values), np.zeros(3))
-    ds.attrs["reference_point_name"] = "CoG" if not multi else "CoG of each structure"
-    ds.attrs["reference_point"] = np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0]
-    ds.attrs["phase_reference_point"] = ds["phase_reference_point"].values.astype(float)
-    for key in ("center_of_gravity", "center_of_buoyancy"):
-        ds.attrs[key] = np.asarray(ds[key].values, float).ravel()
+    dsm.set_position_attrs(ds, "CoG" if not multi else "CoG of each structure")
     return ds

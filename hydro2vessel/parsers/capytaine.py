@@ -420,11 +420,7 @@ def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = 
     for note in notes:
         dsm.add_history(ds, note)
     ds = transforms.to_canonical(ds, convention, co_in_source=co_in_source)
-    ds.attrs["reference_point_name"] = "rotation_center" if not multi else "rotation centres of the bodies"
-    ds.attrs["reference_point"] = np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0]
-    ds.attrs["phase_reference_point"] = ds["phase_reference_point"].values.astype(float)
-    for key in ("center_of_gravity", "center_of_buoyancy"):
-        ds.attrs[key] = np.asarray(ds[key].values, float).ravel()
+    dsm.set_position_attrs(ds, "rotation_center" if not multi else "rotation centres of the bodies")
     return ds
 
 

@@ -656,9 +656,5 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
     for note in notes:
         dsm.add_history(ds, note)
     ds = transforms.to_canonical(ds, MESH_AXES[mesh_axes], co_in_source=co_in_source)
-    ds.attrs["reference_point_name"] = "rotation point (Nemoh.cal)" if cal else "rotation_center"
-    ds.attrs["reference_point"] = np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0]
-    ds.attrs["phase_reference_point"] = ds["phase_reference_point"].values.astype(float)
-    for key in ("center_of_gravity", "center_of_buoyancy"):
-        ds.attrs[key] = np.asarray(ds[key].values, float).ravel()
+    dsm.set_position_attrs(ds, "rotation point (Nemoh.cal)" if cal else "rotation_center")
     return ds

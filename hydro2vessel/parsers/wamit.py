@@ -1129,11 +1129,7 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         _note_mass_consistency(ds, mass_matrix, cgs[0] - xbody[0])
     ds = transforms.to_canonical(ds, transforms.HAMS if source_code == "hams" else transforms.WAMIT,
                                  co_in_source=co_in_source)
-    ds.attrs["reference_point_name"] = "source_origin" if not per_body else "body origins (XBODY)"
-    ds.attrs["reference_point"] = np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0]
-    ds.attrs["phase_reference_point"] = ds["phase_reference_point"].values.astype(float)
-    for key in ("center_of_gravity", "center_of_buoyancy"):
-        ds.attrs[key] = np.asarray(ds[key].values, float).ravel()
+    dsm.set_position_attrs(ds, "source_origin" if not per_body else "body origins (XBODY)")
     return ds
 
 
