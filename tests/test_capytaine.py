@@ -12,7 +12,7 @@ import xarray as xr
 import hydro2vessel as h2v
 from hydro2vessel import io as h2v_io
 from hydro2vessel import transforms
-from hydro2vessel.errors import FormatError, Hydro2VesselError, ParseError
+from hydro2vessel.errors import Hydro2VesselError
 from hydro2vessel.parsers import capytaine
 
 from conftest import sample

@@ -56,15 +56,19 @@ def capytaines_reader(path):
 # capytaine
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("source, reference", [("capytaine", "co"), ("capytaine", [1.0, 0.5, 2.0]),
-                                               ("tanker", "co"), ("tanker", "cg")])
-def test_capytaine_round_trip_through_capytaines_reader(tmp_path, capy, tanker, source, reference):
-    original = {"capytaine": capy, "tanker": tanker}[source]
-    original = transforms.move_reference_point(original, reference)
+                                               ("tanker", "co"), ("tanker", "cg"), ("rm3", "source")])
+def test_capytaine_round_trip_through_capytaines_reader(tmp_path, capy, tanker, wamit_cases, source, reference):
+    original = {"capytaine": capy, "tanker": tanker, "rm3": wamit_cases["rm3"]}[source]
+    if reference != "source":
+        original = transforms.move_reference_point(original, reference)
     path = tmp_path / "export.nc"
-    with pytest.warns(ExportWarning) if source == "tanker" else _no_warning():
+    with pytest.warns(ExportWarning) if source == "tanker" else _no_warning():   # RAOs, drift
         capytaine_export.write(original, path)
     merged = capytaines_reader(path)
     assert merged["excitation_force"].dtype.kind == "c"
+    if source == "rm3":   # two bodies: labels body__DOF, one rotation centre per body
+        assert merged["rotation_center"].dims == ("body", "space_coordinate")
+        assert list(merged["body"].values) == ["float", "spar"]
     back = capytaine_reader.parse_dataset(merged, "export.nc")
     back = finish(back, reference=reference, mirror=False)
     for name in EXPORTED:
