@@ -358,6 +358,16 @@ PER_BODY = {"center_of_gravity", "center_of_buoyancy", "reference_point", "radii
             "mass", "displacement_volume"}
 
 
+def set_position_attrs(ds: xr.Dataset, reference_point_name: str) -> xr.Dataset:
+    """Copy the stored points into the global attributes (§12): the reference point (the first
+    body's for several bodies) with its name, the phase reference point, CG and CB."""
+    return set_attrs(ds, reference_point_name=reference_point_name,
+                     reference_point=np.asarray(ds["reference_point"].values, float).reshape(-1, 3)[0],
+                     phase_reference_point=ds["phase_reference_point"].values.astype(float),
+                     **{key: np.asarray(ds[key].values, float).ravel()
+                        for key in ("center_of_gravity", "center_of_buoyancy") if key in ds})
+
+
 # ---------------------------------------------------------------------------------------------
 # history and provenance
 # ---------------------------------------------------------------------------------------------

@@ -9,6 +9,7 @@ encounter frequency.
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 from pathlib import Path
 
@@ -17,10 +18,16 @@ import xarray as xr
 from ..errors import FormatError
 
 # name -> module (imported lazily so that a broken optional importer cannot break the others)
+# Detection tries them in this order: HAMS claims only its Output/Wamit_format folders, so it
+# comes before WAMIT, whose reader would accept those files too.
 FORMATS: dict[str, str] = {
+    "hams": "hydro2vessel.parsers.hams",
     "wamit": "hydro2vessel.parsers.wamit",
     "veres": "hydro2vessel.parsers.veres",
     "seaway": "hydro2vessel.parsers.seaway",
+    "capytaine": "hydro2vessel.parsers.capytaine",
+    "nemoh": "hydro2vessel.parsers.nemoh",
+    "aqwa": "hydro2vessel.parsers.aqwa",
 }
 
 
@@ -46,6 +53,17 @@ def detect_format(path) -> str:
         raise FormatError(f"{path}: not a file of a known format ({', '.join(FORMATS)}); "
                           "use --format to say which it is")
     return matches[0]
+
+
+def _check_options(name: str, reader, options: dict) -> None:
+    """Unknown reader options are a user error (named), not an internal one."""
+    parameters = inspect.signature(reader).parameters
+    if any(p.kind is p.VAR_KEYWORD for p in parameters.values()):
+        return
+    known = [k for k, p in parameters.items() if p.kind is p.KEYWORD_ONLY]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise FormatError(f"the {name} reader has no option {', '.join(unknown)}; its options: {', '.join(known)}")
 
 
 def read(path, format: str | None = None, *, reference="co", mirror="auto", particulars=None,
@@ -75,6 +93,7 @@ def read(path, format: str | None = None, *, reference="co", mirror="auto", part
     module = format_module(name)
     if isinstance(path, (list, tuple)) and not getattr(module, "READS_FILE_LISTS", False):
         path = _one_case(path, module)
+    _check_options(name, module.read, options)
     ds = module.read([os.fspath(p) for p in path] if isinstance(path, (list, tuple)) else os.fspath(path),
                      **options)
     return finish(ds, reference=reference, mirror=mirror, particulars=particulars,
