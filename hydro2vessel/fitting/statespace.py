@@ -106,3 +106,37 @@ def radiation_state_space(ds: xr.Dataset, speed_index: int = 0):
     B = ds["radiation_model_B"].values[speed_index, :n, :]
     C = ds["radiation_model_C"].values[speed_index, :, :n]
     return A, B, C
+
+
+def split_mimo(A_r, B_r, C_r) -> dict:
+    """The SISO blocks of an assembled model: the inverse of :func:`assemble_mimo`.
+
+    Returns ``{(i, k): (A, B, C)}`` (B of shape (n, 1), C of shape (1, n)) for every set of
+    decoupled states driven by input k alone and read by output i alone. States that no input
+    drives or no output reads (the padding of :func:`store_state_space`) are left out. Raises
+    ValueError when a decoupled set of states is shared by several inputs or outputs: such a model
+    has no per-coupling transfer functions.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    A_r, B_r, C_r = (np.asarray(x, float) for x in (A_r, B_r, C_r))
+    n = A_r.shape[0]
+    if n == 0:
+        return {}
+    _, label = connected_components(np.abs(A_r) + np.abs(A_r.T) > 0, directed=False)
+    states: dict[tuple[int, int], list[int]] = {}
+    for component in np.unique(label):
+        idx = np.nonzero(label == component)[0]
+        inputs = np.nonzero(np.any(B_r[idx] != 0, axis=0))[0]
+        outputs = np.nonzero(np.any(C_r[:, idx] != 0, axis=1))[0]
+        if not inputs.size or not outputs.size:
+            continue
+        if inputs.size > 1 or outputs.size > 1:
+            raise ValueError(f"states {idx.tolist()} couple inputs {inputs.tolist()} to outputs "
+                             f"{outputs.tolist()}: not a stack of SISO blocks")
+        states.setdefault((int(outputs[0]), int(inputs[0])), []).extend(idx.tolist())
+    blocks = {}
+    for (i, k), idx in sorted(states.items()):
+        idx = np.sort(idx)
+        blocks[(i, k)] = (A_r[np.ix_(idx, idx)], B_r[idx, k].reshape(-1, 1), C_r[i, idx].reshape(1, -1))
+    return blocks

@@ -1,0 +1,644 @@
+"""The Marine Systems Simulator's MAT-files: ``vessel`` (``<name>.mat``) and ``vesselABC``
+(``<name>ABC.mat``), as MSS's ``wamit2vessel``/``veres2vessel`` and ``vessel2ss`` write them
+(``../shared/docs/mss-export.md``).
+
+MSS uses the canonical axes, time convention, units and wave direction, so the export is mostly a
+relabelling. What it does (mss-export.md §1, §4):
+
+* moves everything to CO, phase reference included (conventions §8), when the dataset is elsewhere;
+* puts the RAOs on MSS's 36 headings 0:10:350 deg (copied when the data have exactly those,
+  otherwise interpolated periodically in Re/Im, as MSS's own loaders do) and into 10 speed slots;
+* WAMIT style (A(inf) computed): ``freqs = [0, w_1..w_N, 10]`` with A(0) in the first slot (when
+  computed) and A(inf) at the placeholder 10 rad/s; VERES style: ``freqs = [w_1..w_N]``;
+* ``main.CG``/``main.CB`` third component = height above keel (T - z), drift cells surge, sway, yaw;
+* doubles only, row vectors, MSS's field names and field order.
+
+``mss_compat=True`` reproduces MSS's known defects (mss-export.md §5) and its interactive defaults
+(viscous damping, the GM_L approximation) only to compare bit for bit with MSS-made files; never
+for use.
+
+The ``vesselABC`` part takes per-coupling transfer functions ``{(i, k): (numerator, denominator)}``
+(0-based DOF indices, coefficients in descending powers of s) and realises them in the
+controllable canonical form of MATLAB's ``tf2ss``, as ``vessel2ss`` does.
+:func:`transfer_functions_from_dataset` derives them from a fitted dataset's stored model.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import numpy as np
+import xarray as xr
+
+from .. import transforms
+from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, dof_info
+from ..errors import ConventionError
+from ..io import atomic_path
+
+MSS_HEADINGS_DEG = np.arange(0, 360, 10)
+MSS_HEADINGS = np.deg2rad(MSS_HEADINGS_DEG)
+INFINITY_PLACEHOLDER = 10.0  # rad/s: where WAMIT-style MSS files keep A(inf)
+SPEED_SLOTS = 10
+DRIFT_DOFS = (0, 1, 5)  # surge, sway, yaw
+# The MSS importers' viscous-damping defaults (viscous.m, as used for the reference files).
+MSS_VISCOUS_TIME_CONSTANTS = {0: 50.0, 1: 100.0, 5: 20.0}
+MSS_ROLL_DAMPING_RATIOS = (0.05, 0.10, 0.15, 0.20, 0.25)
+# Largest gap between data headings (deg) that periodic interpolation may bridge.
+MAX_HEADING_GAP_DEG = 90.0
+
+# The 18 SISO blocks MSS's Simulink DP model wires (0-based): the port/starboard-symmetric set.
+_SYMMETRIC_UPPER = ((0, 0), (0, 2), (0, 4), (1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (3, 3), (3, 5), (4, 4), (5, 5))
+SIMULINK_COUPLINGS = frozenset(_SYMMETRIC_UPPER + tuple((k, i) for i, k in _SYMMETRIC_UPPER if i != k))
+
+# Field order of MSS's own files (tanker.mat from wamit2vessel, supply.mat from veres2vessel).
+_ORDER = {
+    "wamit": ("main", "velocities", "headings", "MRB", "C", "freqs", "A", "B", "motionRAO", "forceRAO",
+              "driftfrc", "Bv"),
+    "veres": ("main", "MRB", "A", "B", "C", "roll", "freqs", "headings", "velocities", "Bv", "forceRAO",
+              "motionRAO", "driftfrc"),
+}
+_MAIN_ORDER = {
+    "wamit": ("name", "T", "B", "Lpp", "m", "rho", "k44", "k55", "k66", "k46", "g", "nabla", "CB", "GM_T",
+              "GM_L", "CG", "C_B", "Lwl", "S"),
+    "veres": ("g", "Lpp", "T", "B", "rho", "CG", "m", "k44", "k55", "k66", "k46", "nabla", "name", "GM_L",
+              "GM_T", "C_B", "CB", "Lwl", "S"),
+}
+_RAO_ORDER = {"wamit": ("w", "amp", "phase"), "veres": ("amp", "phase", "w")}
+_DRIFT_ORDER = {"wamit": ("w", "amp"), "veres": ("amp", "w")}
+
+
+# ---------------------------------------------------------------------------------------------
+# small helpers
+# ---------------------------------------------------------------------------------------------
+def _row(values) -> np.ndarray:
+    return np.asarray(values, dtype=np.float64).reshape(1, -1)
+
+
+def _scalar(value) -> np.float64:
+    return np.float64(value)
+
+
+def _cell(items, shape) -> np.ndarray:
+    cell = np.empty(shape, dtype=object)
+    for index, item in zip(np.ndindex(shape), items):
+        cell[index] = item
+    return cell
+
+
+def wrap_phase(phase) -> np.ndarray:
+    """Phase wrapped to (-pi, pi] (rad)."""
+    wrapped = np.angle(np.exp(1j * np.asarray(phase, float)))
+    return np.where(wrapped <= -np.pi, np.pi, wrapped)
+
+
+def source_style(ds: xr.Dataset) -> str:
+    """``"veres"`` for strip-theory (ShipX VERES) origin, ``"wamit"`` otherwise: it decides the
+    field order and the drift cell layout (1x6 for VERES, 1x3 otherwise)."""
+    code = str(ds.attrs.get("source_code", "")).lower()
+    return "veres" if ("veres" in code or "shipx" in code) else "wamit"
+
+
+def _finite(ds: xr.Dataset, name: str) -> bool:
+    return name in ds and bool(np.isfinite(np.asarray(ds[name].values, float)).all())
+
+
+def _value(ds: xr.Dataset, name: str, what: str) -> float:
+    if not _finite(ds, name):
+        raise ConventionError(f"MSS needs {what} ({name}); give it with the particulars "
+                              "('hydro2vessel template particulars')")
+    return float(ds[name].values)
+
+
+def _zero_nan(array: np.ndarray, what: str, log: list) -> np.ndarray:
+    array = np.asarray(array)
+    array = array.astype(np.complex128 if np.iscomplexobj(array) else np.float64)
+    missing = np.isnan(array)
+    if missing.any():
+        warnings.warn(f"{what}: {int(missing.sum())} value(s) not provided by the source (NaN) are "
+                      "written as 0, because MSS cannot use NaN", stacklevel=3)
+        log.append(f"{what}: NaN written as 0")
+        array = np.where(missing, 0.0, array)
+    return array
+
+
+# ---------------------------------------------------------------------------------------------
+# preparing the dataset: one body, CO, MSS's headings
+# ---------------------------------------------------------------------------------------------
+def _require_single_rigid_body(ds: xr.Dataset) -> None:
+    dofs = dof_info(ds[INFLUENCED].values)
+    if len(dofs) != 6 or [d.rigid for d in dofs] != list(range(6)) or dofs[0].body is not None:
+        raise ConventionError("MSS's vessel structure holds one rigid body with 6 DOFs; this dataset has "
+                              f"DOFs {[d.label for d in dofs]}")
+
+
+def to_co(ds: xr.Dataset, log: list) -> xr.Dataset:
+    """The dataset with every matrix, RAO and phase referred to CO (mss-export.md §4.3)."""
+    ref = np.asarray(ds["reference_point"].values, float) if "reference_point" in ds else np.zeros(3)
+    phase = np.asarray(ds["phase_reference_point"].values, float) if "phase_reference_point" in ds else np.zeros(3)
+    if np.all(np.abs(ref) < 1e-12) and np.all(np.abs(phase[:2]) < 1e-12):
+        return ds
+    if any(str(v).startswith("radiation_model_") for v in ds.data_vars):
+        raise ConventionError("the dataset is not at CO and carries a fitted radiation model, which cannot be "
+                              "moved: move the unfitted dataset to CO ('hydro2vessel convert --reference co'), "
+                              "fit again, then export")
+    log.append(f"moved from {ds.attrs.get('reference_point_name', 'the reference point')} at "
+               f"{np.round(ref, 6).tolist()} m to CO (phase reference included)")
+    return transforms.move_reference_point(ds, "co")
+
+
+def _periodic_gap_deg(beta: np.ndarray) -> float:
+    if beta.size == 0:
+        return 360.0
+    b = np.sort(np.mod(beta, 2 * np.pi))
+    return float(np.degrees(np.max(np.diff(np.concatenate([b, [b[0] + 2 * np.pi]])))))
+
+
+def _headings_complete(ds: xr.Dataset, log: list) -> xr.Dataset:
+    """Mirror a half circle for a symmetric hull; refuse data MSS's grid cannot be filled from."""
+    beta = ds[DIRECTION].values
+    if _periodic_gap_deg(beta) > MAX_HEADING_GAP_DEG and ds.attrs.get("hull_symmetry") == "xz":
+        ds = transforms.mirror_headings(ds)
+        log.append("headings mirrored for the port/starboard-symmetric hull (conventions §9)")
+        beta = ds[DIRECTION].values
+    gap = _periodic_gap_deg(beta)
+    if gap > MAX_HEADING_GAP_DEG:
+        raise ConventionError(
+            f"MSS needs wave loads over the full circle of headings; the data have {beta.size} heading(s) "
+            f"({', '.join(f'{b:g}' for b in np.round(np.degrees(beta), 3))} deg) with a gap of {gap:.0f} deg"
+            + ("" if ds.attrs.get("hull_symmetry") == "xz" else " and the hull is not declared symmetric"))
+    return ds
+
+
+def periodic_interpolation_weights(beta, target):
+    """Indices (lo, hi) into ``beta`` and weights w so that x(target) = (1 - w) x[lo] + w x[hi]:
+    linear interpolation, periodic over 2 pi (``beta`` ascending in [0, 2 pi))."""
+    beta = np.asarray(beta, float)
+    ext = np.concatenate([beta, [beta[0] + 2 * np.pi]])
+    t = np.mod(np.asarray(target, float) - beta[0], 2 * np.pi) + beta[0]
+    hi = np.clip(np.searchsorted(ext, t, side="right"), 1, ext.size - 1)
+    lo = hi - 1
+    w = (t - ext[lo]) / (ext[hi] - ext[lo])
+    return lo, np.mod(hi, beta.size), w
+
+
+def on_mss_headings(values: np.ndarray, beta: np.ndarray, axis: int) -> tuple[np.ndarray, bool]:
+    """Values over the data headings (along ``axis``) on MSS's 0:10:350 grid: copied when the data
+    have exactly those headings, otherwise interpolated linearly and periodically (Re and Im
+    separately for complex values). Returns (values, interpolated)."""
+    if beta.size == MSS_HEADINGS.size and np.allclose(beta, MSS_HEADINGS, atol=transforms.HEADING_TOL):
+        return values, False
+    lo, hi, w = periodic_interpolation_weights(beta, MSS_HEADINGS)
+    shape = [1] * values.ndim
+    shape[axis] = w.size
+    w = w.reshape(shape)
+    return (1 - w) * np.take(values, lo, axis=axis) + w * np.take(values, hi, axis=axis), True
+
+
+# ---------------------------------------------------------------------------------------------
+# the vessel structure
+# ---------------------------------------------------------------------------------------------
+def _frequency_grid(ds: xr.Dataset, ainf_slot: str, a0_slot: str, log: list):
+    """(data frequency indices, WAMIT style?, A(0) slot?) following mss-export.md §4.1."""
+    omega = ds[OMEGA].values
+    keep = np.nonzero(omega < INFINITY_PLACEHOLDER)[0]
+    if keep.size < omega.size:
+        warnings.warn(f"{omega.size - keep.size} frequency(ies) at or above {INFINITY_PLACEHOLDER:g} rad/s left out of "
+                      "vessel.freqs: MSS keeps A(inf) at that placeholder", stacklevel=3)
+        log.append(f"A, B: frequencies >= {INFINITY_PLACEHOLDER:g} rad/s dropped")
+    ainf_source = str(ds.attrs.get("added_mass_infinite_frequency_source", "missing"))
+    has_ainf = _finite(ds, "added_mass_infinite_frequency")
+    if ainf_slot not in ("computed", "estimated", "none"):
+        raise ValueError("ainf_slot must be 'computed', 'estimated' or 'none'")
+    wamit_style = has_ainf and (ainf_source == "computed" if ainf_slot == "computed" else ainf_slot == "estimated")
+    if ainf_slot == "estimated" and wamit_style and ainf_source != "computed":
+        log.append(f"WAMIT-style grid forced with the estimated A(inf) ({ainf_source})")
+    a0_source = str(ds.attrs.get("added_mass_zero_frequency_source", "missing"))
+    zero_slot = False
+    if wamit_style:
+        has_a0 = _finite(ds, "added_mass_zero_frequency")
+        if has_a0 and (a0_source == "computed" or (a0_slot == "estimated" and a0_source.startswith("estimated"))):
+            zero_slot = True
+            if a0_source != "computed":
+                log.append(f"A(0) slot written from the estimated A(0) ({a0_source})")
+        else:
+            warnings.warn("A(0) is not known: vessel.freqs has no zero slot (vessel2ss needs only the infinity "
+                          "slot; viscous.m and DPperiods.m will take A(w_1) as the low-frequency value)",
+                          stacklevel=3)
+            log.append("no A(0) slot")
+    return keep, wamit_style, zero_slot
+
+
+def _speed_block(var: xr.DataArray, log: list) -> xr.DataArray:
+    """A or B without a heading dimension: the 90 deg block for U > 0 heading-dependent data."""
+    if DIRECTION not in var.dims:
+        return var
+    beta = var[DIRECTION].values
+    k = int(np.argmin(np.abs(np.angle(np.exp(1j * (beta - np.pi / 2))))))
+    log.append(f"{var.name}: heading dependence dropped, the {np.degrees(beta[k]):.4g} deg block exported "
+               "(MSS's choice: there the encounter frequency equals the wave frequency)")
+    return var.isel({DIRECTION: k})
+
+
+def _matrices(ds: xr.Dataset, keep, wamit_style: bool, zero_slot: bool, log: list) -> dict:
+    """A, B, C over the MSS frequency slots: arrays 6 x 6 x Nf (x Nv)."""
+    nv = ds.sizes[SPEED]
+    A = _speed_block(ds["added_mass"], log).transpose(SPEED, OMEGA, INFLUENCED, RADIATING).values[:, keep]
+    B = _speed_block(ds["radiation_damping"], log).transpose(SPEED, OMEGA, INFLUENCED, RADIATING).values[:, keep]
+    freqs = ds[OMEGA].values[keep]
+    if wamit_style:
+        ainf = ds["added_mass_infinite_frequency"].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
+        binf = np.zeros_like(ainf)
+        if _finite(ds, "radiation_damping_infinite_frequency"):
+            binf = ds["radiation_damping_infinite_frequency"].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
+        A, B = np.concatenate([A, ainf], axis=1), np.concatenate([B, binf], axis=1)
+        freqs = np.concatenate([freqs, [INFINITY_PLACEHOLDER]])
+        if zero_slot:
+            a0 = ds["added_mass_zero_frequency"].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
+            A, B = np.concatenate([a0, A], axis=1), np.concatenate([np.zeros_like(a0), B], axis=1)
+            freqs = np.concatenate([[0.0], freqs])
+    nf = freqs.size
+    C = np.broadcast_to(ds["hydrostatic_stiffness"].values, (nv, nf, 6, 6))
+    out = {}
+    for name, values in (("A", A), ("B", B), ("C", C)):
+        values = _zero_nan(np.moveaxis(np.asarray(values), (0, 1), (3, 2)), f"vessel.{name}", log)  # 6x6xNfxNv
+        out[name] = values[..., 0] if nv == 1 else values
+    out["freqs"] = freqs
+    return out
+
+
+def mss_default_viscous_damping(freqs, A, B, C, MRB, log: list | None = None) -> np.ndarray:
+    """MSS's importer defaults for ``Bv`` (6 x 6 x Nf; mss-export.md §2.3), on MSS's own arrays
+    (first speed): Bv_ii(w) = beta_i exp(-w), beta_i = (MRB_ii + A_ii(freqs(1)))/T_i with
+    T = 50, 100, 20 s in surge, sway and yaw; in roll a constant that raises the damping ratio at
+    the roll natural frequency to the next of 0.05, 0.10, ... 0.25."""
+    from scipy.optimize import brentq
+
+    A = A if A.ndim == 3 else A[..., 0]
+    B = B if B.ndim == 3 else B[..., 0]
+    G = C[:, :, -1] if C.ndim == 3 else C[:, :, -1, 0]
+    w = np.asarray(freqs, float)
+    Bv = np.zeros((6, 6, w.size))
+    for i, T in MSS_VISCOUS_TIME_CONSTANTS.items():
+        Bv[i, i] = (MRB[i, i] + A[i, i, 0]) / T * np.exp(-w)
+    if G[3, 3] <= 0:
+        if log is not None:
+            log.append("Bv: no default roll damping (C44 <= 0)")
+        return Bv
+    m44 = MRB[3, 3] + A[3, 3]
+
+    def residual(x):
+        return x - np.sqrt(G[3, 3] / np.interp(x, w, m44))
+
+    w0 = np.sqrt(G[3, 3] / m44[0])
+    grid = np.linspace(max(w[0], 1e-6), w[-1], 2000)
+    values = residual(grid)
+    roots = [brentq(residual, grid[k], grid[k + 1]) for k in np.nonzero(np.diff(np.sign(values)) != 0)[0]]
+    if not roots:
+        if log is not None:
+            log.append("Bv: no roll natural frequency in the band; no default roll damping")
+        return Bv
+    w4 = min(roots, key=lambda r: abs(r - w0))
+    M44 = MRB[3, 3] + np.interp(w4, w, A[3, 3])
+    zeta = 0.5 * np.interp(w4, w, B[3, 3]) / (M44 * w4)
+    target = next((z for z in MSS_ROLL_DAMPING_RATIOS if zeta < z), zeta)
+    Bv[3, 3] = 2 * (target - zeta) * w4 * M44
+    if log is not None:
+        log.append(f"Bv: MSS defaults (roll damping ratio {zeta:.4f} raised to {target:.2f} at {w4:.4g} rad/s)")
+    return Bv
+
+
+def _viscous(ds: xr.Dataset, freqs, mats: dict, MRB, viscous: str, log: list) -> np.ndarray:
+    if viscous == "mss":
+        return mss_default_viscous_damping(freqs, mats["A"], mats["B"], mats["C"], MRB, log)
+    if viscous != "dataset":
+        raise ValueError("viscous must be 'dataset' or 'mss'")
+    if "viscous_damping" not in ds:
+        log.append("Bv: the dataset has no viscous damping; zeros written (MSS users fill it with viscous.m)")
+        return np.zeros((6, 6, freqs.size))
+    var = ds["viscous_damping"]
+    if SPEED in var.dims:
+        if var.sizes[SPEED] > 1:
+            log.append("Bv: viscous damping of the first forward speed exported")
+        var = var.isel({SPEED: 0})
+    if OMEGA in var.dims:
+        values = var.transpose(OMEGA, INFLUENCED, RADIATING).values
+        w = var[OMEGA].values
+        flat = values.reshape(w.size, -1)
+        out = np.stack([np.interp(freqs, w, flat[:, c]) for c in range(36)], axis=-1).reshape(freqs.size, 6, 6)
+        return _zero_nan(np.moveaxis(out, 0, -1), "vessel.Bv", log)
+    return _zero_nan(np.repeat(var.values[:, :, None], freqs.size, axis=2), "vessel.Bv", log)
+
+
+def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bool, log: list) -> dict:
+    T = _value(ds, "draught", "the draught T at CO")
+    Lpp = _value(ds, "Lpp", "the length between perpendiculars Lpp")
+    beam = _value(ds, "beam", "the beam B")
+    rho, g = _value(ds, "rho", "the water density"), _value(ds, "g", "gravity")
+    m = float(ds["mass"].values) if _finite(ds, "mass") else float(MRB[0, 0])
+    nabla = float(ds["displacement_volume"].values) if _finite(ds, "displacement_volume") else m / rho
+    if not _finite(ds, "center_of_gravity"):
+        raise ConventionError("MSS needs the centre of gravity (center_of_gravity)")
+    cg = np.asarray(ds["center_of_gravity"].values, float)
+    main = {"name": name, "T": T, "B": beam, "Lpp": Lpp, "m": m, "rho": rho, "g": g, "nabla": nabla}
+    for k, label in ((3, "k44"), (4, "k55"), (5, "k66")):
+        main[label] = np.sqrt(MRB[k, k] / m)  # MSS: about CO (mss-export.md §2.1)
+    main["CG"] = _row([cg[0], cg[1], T - cg[2]])
+    if _finite(ds, "center_of_buoyancy"):
+        cb = np.asarray(ds["center_of_buoyancy"].values, float)
+        main["CB"] = _row([cb[0], cb[1], T - cb[2]])
+    C = np.nan_to_num(ds["hydrostatic_stiffness"].values)
+    if ds.attrs.get("restoring_includes_gravity", "true") == "false":
+        log.append("GM_T, GM_L: the restoring matrix has no gravity terms, so neither do they")
+    source_gm = {key: ds.attrs.get(key) for key in ("GM_T", "GM_L")}
+    main["GM_T"] = float(source_gm["GM_T"]) if source_gm["GM_T"] is not None else C[3, 3] / (m * g)
+    if mss_compat and style == "wamit":
+        factor = 0.8 if Lpp >= 100 else (0.65 if Lpp >= 50 else 0.5)
+        lcf = -0.1 * Lpp
+        main["GM_L"] = (C[4, 4] - rho * g * factor * Lpp * beam * lcf**2) / (m * g)
+        log.append("GM_L: MSS's waterplane approximation (mss_compat)")
+    elif source_gm["GM_L"] is not None:
+        main["GM_L"] = float(source_gm["GM_L"])
+    else:
+        main["GM_L"] = (C[4, 4] - (C[2, 4] ** 2 / C[2, 2] if C[2, 2] != 0 else 0.0)) / (m * g)
+    for key, variable in (("C_B", "block_coefficient"), ("Lwl", "waterline_length"), ("S", "wetted_surface")):
+        if _finite(ds, variable):
+            main[key] = float(ds[variable].values)
+    ordered = {key: main[key] for key in _MAIN_ORDER[style] if key in main}
+    return {key: (value if isinstance(value, (str, np.ndarray)) else _scalar(value)) for key, value in ordered.items()}
+
+
+def _rao_struct(values: np.ndarray, omega: np.ndarray, style: str) -> dict:
+    """values: complex (Nv, Nr, 36, 6) -> {w, amp, phase}, each cell Nr x 36 x 10."""
+    nv, nr = values.shape[:2]
+    amp, phase = [], []
+    for dof in range(6):
+        a = np.zeros((nr, 36, SPEED_SLOTS))
+        p = np.zeros((nr, 36, SPEED_SLOTS))
+        a[:, :, :nv] = np.moveaxis(np.abs(values[..., dof]), 0, -1)
+        p[:, :, :nv] = np.moveaxis(wrap_phase(np.angle(values[..., dof])), 0, -1)
+        amp.append(a)
+        phase.append(p)
+    parts = {"w": _row(omega), "amp": _cell(amp, (1, 6)), "phase": _cell(phase, (1, 6))}
+    return {key: parts[key] for key in _RAO_ORDER[style]}
+
+
+def _mss_drift_mirroring(D: np.ndarray, style: str) -> np.ndarray:
+    """MSS's drift mirroring defects on the 36-heading grid (mss-export.md §5, bugs 1 and 2).
+    D: (Nv, Nr, 36, 3) surge, sway, yaw."""
+    D = D.copy()
+    if style == "wamit":  # 190..350 deg copied from 10..170 deg (no reversal), signs +, -, -
+        D[:, :, 19:36] = D[:, :, 1:18] * np.array([1.0, -1.0, -1.0])
+    else:  # heading order reversed correctly, but the yaw moment keeps its sign
+        D[:, :, 19:36, 2] = D[:, :, 17:0:-1, 2]
+    return D
+
+
+def _drift_struct(D: np.ndarray, omega: np.ndarray, style: str) -> dict:
+    nv, nr = D.shape[:2]
+    cells = []
+    for c in range(6 if style == "veres" else 3):
+        a = np.zeros((nr, 36, SPEED_SLOTS))
+        if c < 3:
+            a[:, :, :nv] = np.moveaxis(D[..., c], 0, -1)
+        cells.append(a)
+    parts = {"w": _row(omega), "amp": _cell(cells, (1, len(cells)))}
+    return {key: parts[key] for key in _DRIFT_ORDER[style]}
+
+
+def _rao_point_dataset(ds_co: xr.Dataset, point, log: list) -> xr.Dataset:
+    """mss_compat for VERES data (bug 3): RAOs and drift at the VERES motion reference point."""
+    if point is None:
+        point = ds_co.attrs.get("source_reference_point")
+    if point is None:
+        raise ConventionError("mss_compat for VERES data needs the VERES motion reference point "
+                              "(veres_motion_reference_point=(x, y, z) m from CO, canonical axes)")
+    log.append(f"RAOs and drift left at the VERES motion reference point {np.asarray(point, float).tolist()} "
+               "(MSS bug 3, mss_compat)")
+    return transforms.move_reference_point(ds_co, np.asarray(point, float))
+
+
+def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool = False,
+                  viscous: str | None = None, ainf_slot: str = "computed", a0_slot: str = "computed",
+                  veres_motion_reference_point=None) -> tuple[dict, list[str]]:
+    """The MSS ``vessel`` structure as nested dicts/arrays (savemat-ready) and the export log.
+
+    Options: ``name`` (``main.name``; default the dataset's ``vessel_name``); ``viscous``:
+    ``"dataset"`` (default; the dataset's ``viscous_damping`` or zeros) or ``"mss"`` (MSS's
+    interactive defaults); ``ainf_slot``: ``"computed"`` (WAMIT style only when A(inf) was
+    computed by the source), ``"estimated"`` (force the WAMIT style with an estimated A(inf)) or
+    ``"none"``; ``a0_slot``: ``"computed"`` or ``"estimated"`` (allow an estimated A(0) in the zero
+    slot); ``mss_compat``: reproduce MSS's defects (mss-export.md §5) and its defaults.
+    """
+    log: list[str] = []
+    _require_single_rigid_body(ds)
+    style = source_style(ds)
+    speeds = ds[SPEED].values
+    if speeds.size > SPEED_SLOTS:
+        raise ConventionError(f"MSS holds at most {SPEED_SLOTS} forward speeds; the dataset has {speeds.size}")
+    for needed in ("added_mass", "radiation_damping", "hydrostatic_stiffness", "inertia_matrix"):
+        if needed not in ds:
+            raise ConventionError(f"MSS's vessel structure needs {needed}, which the dataset does not have")
+    ds = to_co(ds, log)
+    has_waves = any(v in ds for v in ("excitation_force", "motion_rao", "mean_drift_force"))
+    if has_waves:
+        ds = _headings_complete(ds, log)
+    name = name or str(ds.attrs.get("vessel_name", "vessel"))
+    MRB = _zero_nan(ds["inertia_matrix"].values, "vessel.MRB", log)
+    keep, wamit_style, zero_slot = _frequency_grid(ds, ainf_slot, a0_slot, log)
+    mats = _matrices(ds, keep, wamit_style, zero_slot, log)
+    freqs = mats.pop("freqs")
+    parts = {
+        "main": _main(ds, name, MRB, style, mss_compat, log),
+        "velocities": _row(speeds),
+        "headings": _row(MSS_HEADINGS),
+        "MRB": MRB,
+        "freqs": _row(freqs),
+        **mats,
+        "Bv": _viscous(ds, freqs, mats, MRB, "mss" if (viscous is None and mss_compat) else (viscous or "dataset"),
+                       log),
+    }
+    waves = _rao_point_dataset(ds, veres_motion_reference_point, log) if (mss_compat and style == "veres"
+                                                                          and has_waves) else ds
+    beta, omega = waves[DIRECTION].values, waves[OMEGA].values
+    interpolated = False
+    for field, variable in (("forceRAO", "excitation_force"), ("motionRAO", "motion_rao")):
+        if variable in waves:
+            values = waves[variable].transpose(SPEED, OMEGA, DIRECTION, ...).values
+        elif field == "motionRAO" and "excitation_force" in waves:
+            from ..physics import solve_motion_rao
+
+            values = solve_motion_rao(waves).transpose(SPEED, OMEGA, DIRECTION, RADIATING).values
+            log.append("motionRAO solved from the coefficients (the source gave no motion RAOs)")
+        else:
+            warnings.warn(f"the dataset has no {variable}: vessel.{field} is not written", stacklevel=2)
+            continue
+        values, interpolated = on_mss_headings(_zero_nan(values, f"vessel.{field}", log), beta, axis=2)
+        parts[field] = _rao_struct(values, omega, style)
+    if "mean_drift_force" in waves:
+        D = waves["mean_drift_force"].transpose(SPEED, OMEGA, DIRECTION, INFLUENCED).values[..., list(DRIFT_DOFS)]
+        D, interpolated_drift = on_mss_headings(_zero_nan(D, "vessel.driftfrc", log), beta, axis=2)
+        interpolated = interpolated or interpolated_drift
+        if mss_compat:
+            D = _mss_drift_mirroring(D, style)
+            log.append("drift mirrored as MSS does (mss_compat: "
+                       + ("190-350 deg copied from 10-170 deg" if style == "wamit" else "yaw sign kept") + ")")
+        parts["driftfrc"] = _drift_struct(D, omega, style)
+    elif has_waves:
+        warnings.warn("the dataset has no mean_drift_force: vessel.driftfrc is not written", stacklevel=2)
+    if interpolated:
+        log.append(f"RAOs interpolated in Re/Im (periodic, linear) from {beta.size} headings onto 0:10:350 deg")
+    vessel = {key: parts[key] for key in _ORDER[style] if key in parts}
+    return vessel, log
+
+
+# ---------------------------------------------------------------------------------------------
+# the vesselABC structure
+# ---------------------------------------------------------------------------------------------
+def tf2ss(numerator, denominator):
+    """Controllable canonical form of MATLAB's ``tf2ss`` for a strictly proper SISO K(s).
+
+    numerator, denominator: coefficients in descending powers of s. Returns (A, B, C, D) with A's
+    first row [-q_{n-1} ... -q_0] and ones on the sub-diagonal, B = [1, 0, ..., 0]^T, C the
+    numerator coefficients padded to n (so C ends with 0 when K(0) = 0) and D = 0.
+    """
+    den = np.trim_zeros(np.atleast_1d(np.asarray(denominator, float)), "f")
+    num = np.trim_zeros(np.atleast_1d(np.asarray(numerator, float)), "f")
+    if den.size < 2:
+        raise ValueError("the denominator must have degree >= 1")
+    if num.size >= den.size:
+        raise ValueError("K(s) must be strictly proper (deg numerator < deg denominator)")
+    n = den.size - 1
+    den, num = den / den[0], num / den[0]
+    A = np.zeros((n, n))
+    A[0] = -den[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    C = np.concatenate([np.zeros(n - num.size), num]).reshape(1, n)
+    return A, B, C, np.zeros((1, 1))
+
+
+def transfer_function(A, B, C, *, zero_tol: float = 1e-9):
+    """(numerator, denominator) of C (sI - A)^-1 B, descending powers, monic denominator.
+
+    The constant numerator coefficient is set to exactly 0 when |K(0)| <= ``zero_tol`` times the
+    peak |K(i w)| (round-off of a model with the zero at s = 0, fluid-memory P2).
+    """
+    from scipy.signal import ss2tf
+
+    A = np.atleast_2d(np.asarray(A, float))
+    num, den = ss2tf(A, np.asarray(B, float).reshape(-1, 1), np.asarray(C, float).reshape(1, -1), np.zeros((1, 1)))
+    num = num[0, 1:] / den[0]  # strictly proper: drop the (zero) s^n term
+    den = den / den[0]
+    if den[-1] != 0:
+        scale = np.abs(np.linalg.eigvals(A))
+        w = np.logspace(np.log10(max(scale.min(), 1e-6)) - 2, np.log10(max(scale.max(), 1e-6)) + 2, 200)
+        peak = np.max(np.abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w)))
+        if abs(num[-1] / den[-1]) <= zero_tol * peak:
+            num = num.copy()
+            num[-1] = 0.0
+    return num, den
+
+
+def transfer_functions_from_dataset(ds: xr.Dataset, speed_index: int = 0) -> dict:
+    """{(i, k): (num, den)} of every SISO block of the dataset's stored fluid-memory model."""
+    from ..fitting.statespace import radiation_state_space, split_mimo
+
+    return {pair: transfer_function(*block) for pair, block in split_mimo(*radiation_state_space(ds, speed_index)).items()}
+
+
+NO_DATA = None  # value of a coupling "with no data": MSS writes the scalar 0 in all four cells
+
+
+def abc_struct(transfer_functions: dict, *, MRB, MA, G, r_g, Minv=None, symmetric_copies: bool = True,
+               ndof: int = 6) -> dict:
+    """The MSS ``vesselABC`` structure (mss-export.md §3).
+
+    ``transfer_functions``: {(i, k): (numerator, denominator)} with 0-based DOF indices, or
+    {(i, k): None} for a coupling with no data (scalar zeros, as ``supplyABC.mat``); couplings not
+    given are empty (``[]``). With ``symmetric_copies`` a missing (k, i) gets the model of (i, k)
+    (reciprocity, fluid-memory P12). ``Minv`` defaults to inv(MRB + MA).
+    """
+    tfs = dict(transfer_functions)
+    if symmetric_copies:
+        for (i, k), value in list(tfs.items()):
+            tfs.setdefault((k, i), value)
+    cells = {key: np.empty((ndof, ndof), dtype=object) for key in ("Ar", "Br", "Cr", "Dr")}
+    for index in np.ndindex(ndof, ndof):
+        for cell in cells.values():
+            cell[index] = np.zeros((0, 0))
+    outside = []
+    for (i, k), value in sorted(tfs.items()):
+        if value is NO_DATA:
+            for cell in cells.values():
+                cell[i, k] = np.zeros((1, 1))
+            continue
+        A, B, C, D = tf2ss(*value)
+        cells["Ar"][i, k], cells["Br"][i, k], cells["Cr"][i, k], cells["Dr"][i, k] = A, B, C, D
+        if (i, k) not in SIMULINK_COUPLINGS:
+            outside.append(f"{i + 1}{k + 1}")
+    if outside:
+        warnings.warn(f"vesselABC: couplings {', '.join(outside)} are written, but MSS's Simulink DP model wires "
+                      "only the 18 port/starboard-symmetric blocks and ignores them", stacklevel=2)
+    MRB, MA, G = (np.asarray(x, np.float64) for x in (MRB, MA, G))
+    Minv = np.linalg.inv(MRB + MA) if Minv is None else np.asarray(Minv, np.float64)
+    return {**cells, "MRB": MRB, "MA": MA, "G": G, "Minv": Minv, "r_g": _row(r_g)}
+
+
+def vessel_abc_struct(ds: xr.Dataset, transfer_functions: dict | None = None, *, speed_index: int = 0,
+                      mss_compat: bool = False) -> tuple[dict, list[str]]:
+    """``vesselABC`` for a dataset: MRB, MA = A(inf) (computed or estimated), G = C, r_g from the
+    dataset at CO; the couplings from ``transfer_functions`` or, when omitted, from the dataset's
+    fitted model. ``mss_compat`` for VERES data takes Minv from MRB + A(w_max) (MSS bug 4)."""
+    log: list[str] = []
+    _require_single_rigid_body(ds)
+    ds = to_co(ds, log)
+    if transfer_functions is None:
+        transfer_functions = transfer_functions_from_dataset(ds, speed_index)
+    if not _finite(ds, "added_mass_infinite_frequency"):
+        raise ConventionError("vesselABC needs A(inf) (computed, or estimated by the fluid-memory fit)")
+    MA = ds["added_mass_infinite_frequency"].isel({SPEED: speed_index}).values
+    MRB = ds["inertia_matrix"].values
+    Minv = None
+    if mss_compat and source_style(ds) == "veres":
+        Minv = np.linalg.inv(MRB + ds["added_mass"].isel({SPEED: speed_index}).values[-1])
+        log.append("Minv from MRB + A(w_max) (MSS bug 4, mss_compat)")
+    log.append(f"MA from A(inf) ({ds.attrs.get('added_mass_infinite_frequency_source', 'unknown source')})")
+    structure = abc_struct(transfer_functions, MRB=MRB, MA=MA, G=np.nan_to_num(ds["hydrostatic_stiffness"].values),
+                           r_g=np.asarray(ds["center_of_gravity"].values, float), Minv=Minv)
+    return structure, log
+
+
+# ---------------------------------------------------------------------------------------------
+# writing
+# ---------------------------------------------------------------------------------------------
+def write_mat(path, variable: str, structure: dict) -> None:
+    """One MATLAB variable in a v5 MAT-file (compressed, 'v7' flavour), written atomically."""
+    from scipy.io import savemat
+
+    with atomic_path(path, suffix=".mat") as tmp:
+        with open(tmp, "wb") as handle:
+            savemat(handle, {variable: structure}, format="5", do_compression=True, oned_as="row")
+
+
+def export_mss(ds: xr.Dataset, path, abc_path=None, *, transfer_functions: dict | None = None,
+               speed_index: int = 0, **options) -> list[str]:
+    """Write ``vessel`` to ``path`` and, with ``abc_path``, ``vesselABC`` (options: see
+    :func:`vessel_struct`). Returns the export log."""
+    options.setdefault("name", os.path.splitext(os.path.basename(os.fspath(path)))[0])
+    vessel, log = vessel_struct(ds, **options)
+    abc = None
+    if abc_path is not None:
+        abc, abc_log = vessel_abc_struct(ds, transfer_functions, speed_index=speed_index,
+                                         mss_compat=options.get("mss_compat", False))
+        log += abc_log
+    write_mat(path, "vessel", vessel)
+    if abc is not None:
+        write_mat(abc_path, "vesselABC", abc)
+    return log
+
+
+__all__ = ["export_mss", "vessel_struct", "vessel_abc_struct", "abc_struct", "tf2ss", "transfer_function",
+           "transfer_functions_from_dataset", "mss_default_viscous_damping", "write_mat", "MSS_HEADINGS",
+           "SIMULINK_COUPLINGS"]
