@@ -88,9 +88,9 @@ def solve_motion_rao(ds: xr.Dataset, force: xr.DataArray | None = None, **option
     return out.transpose(SPEED, OMEGA, DIRECTION, RADIATING, missing_dims="ignore")
 
 
-def rao_agreement(reference: xr.DataArray, candidate: xr.DataArray, significance: float = 0.1) -> dict:
-    """Relative error |candidate - reference| / |reference| per DOF, over components whose
-    amplitude is at least ``significance`` of that DOF's peak. Returns {dof: (median, max)}."""
+def rao_relative_errors(reference: xr.DataArray, candidate: xr.DataArray, significance: float = 0.1) -> dict:
+    """Relative errors |candidate - reference| / |reference| per DOF, over the components whose
+    amplitude is at least ``significance`` of that DOF's peak: {dof: 1-D array}."""
     out = {}
     for dof in reference[RADIATING].values:
         ref = np.abs(reference.sel({RADIATING: dof}).values)
@@ -98,6 +98,12 @@ def rao_agreement(reference: xr.DataArray, candidate: xr.DataArray, significance
         peak = np.nanmax(ref) if np.isfinite(ref).any() else 0.0
         mask = ref >= significance * peak if peak > 0 else np.zeros_like(ref, bool)
         if mask.any():
-            rel = err[mask] / ref[mask]
-            out[str(dof)] = (float(np.median(rel)), float(np.max(rel)))
+            out[str(dof)] = err[mask] / ref[mask]
     return out
+
+
+def rao_agreement(reference: xr.DataArray, candidate: xr.DataArray, significance: float = 0.1) -> dict:
+    """Relative error |candidate - reference| / |reference| per DOF, over components whose
+    amplitude is at least ``significance`` of that DOF's peak. Returns {dof: (median, max)}."""
+    return {dof: (float(np.median(rel)), float(np.max(rel)))
+            for dof, rel in rao_relative_errors(reference, candidate, significance).items()}

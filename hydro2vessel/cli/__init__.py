@@ -14,8 +14,12 @@ from .._version import __version__
 
 # command name -> "module:attribute"
 COMMANDS = {
+    "check": "hydro2vessel.cli.check:check",
     "convert": "hydro2vessel.cli.convert:convert",
+    "export": "hydro2vessel.cli.export:export",
     "info": "hydro2vessel.cli.info:info",
+    "plot": "hydro2vessel.cli.plot:plot",
+    "report": "hydro2vessel.cli.report:report",
     "template": "hydro2vessel.cli.template:template",
 }
 

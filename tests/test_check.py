@@ -1,0 +1,247 @@
+"""``hydro2vessel check`` (issue 7, point 4): passes on the fixtures, names the fixtures' own
+oddities (confirmed in their raw files), and fails with the right check on corrupted copies."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import scipy.io
+from click.testing import CliRunner
+
+import hydro2vessel as h2v
+from hydro2vessel import check
+from hydro2vessel.cli import main
+from hydro2vessel.fitting.statespace import assemble_mimo, store_state_space
+
+from conftest import FIXTURE_CASES, fixture_dataset, sample
+
+
+def _by_name(results) -> dict:
+    return {r.name: r for r in results}
+
+
+def _failing(results) -> set:
+    return {r.name for r in results if r.status == check.FAIL}
+
+
+# ---------------------------------------------------------------------------------------------
+# the fixtures
+# ---------------------------------------------------------------------------------------------
+# The fixtures' own unusual data, each confirmed from the raw files below.
+EXPECTED_FAILURES = {
+    "wecsim-cylinder-wamit": {"restoring_positive"},
+    "wecsim-rm3-wamit": {"symmetry_added_mass", "symmetry_radiation_damping"},
+}
+
+
+@pytest.mark.parametrize("name", list(FIXTURE_CASES))
+def test_fixtures_pass_or_fail_only_where_their_data_are_unusual(name):
+    results = check.run_checks(fixture_dataset(name))
+    assert len(results) == 12 and all(r.status in ("pass", "warn", "fail", "n/a", "not available") for r in results)
+    assert _failing(results) == EXPECTED_FAILURES.get(name, set()), check.format_table(results)
+    assert _by_name(results)["structure"].status == "pass"
+
+
+def test_tanker_numbers():
+    """Haskind (WAMIT's own B33 against its own excitation) closes to 0.03 %; the RAOs follow
+    from the coefficients; the irregular-frequency glitches of this run (no IRR) warn."""
+    r = _by_name(check.run_checks(fixture_dataset("mss-tanker-wamit")))
+    assert r["haskind"].status == "pass" and r["haskind"].value < 1e-3
+    assert "integrated over the headings" in r["haskind"].message
+    assert r["rao_equation"].status == "pass" and r["rao_equation"].value < 0.01
+    assert r["restoring_positive"].status == "pass"
+    for name in ("symmetry_radiation_damping", "damping_positive"):
+        assert r[name].status == "warn" and "irregular" in r[name].message
+    assert r["inertia_cg"].status == "warn" and "M(2,6) = 0" in r["inertia_cg"].message
+    assert r["model_stability"].status == r["model_passivity"].status == "n/a"
+    try:
+        from hydro2vessel.fitting import kramers_kronig  # noqa: F401
+    except ImportError:
+        assert r["kramers_kronig"].status == "not available"
+
+
+def test_haskind_holds_for_another_code_and_in_finite_depth():
+    """capytaine (full circle after mirroring) and WAMIT at 3 m depth (one heading of an
+    axisymmetric body, so |X_3| does not depend on the heading)."""
+    capytaine = _by_name(check.run_checks(fixture_dataset("capytaine-cylinder-wamit")))["haskind"]
+    shallow = _by_name(check.run_checks(fixture_dataset("wecsim-cylinder-wamit")))["haskind"]
+    assert capytaine.status == "pass" and capytaine.value < 0.02
+    assert shallow.status == "pass" and shallow.value < 0.005
+    assert "axisymmetric" in shallow.message
+    assert float(fixture_dataset("wecsim-cylinder-wamit").water_depth) == 3.0
+
+
+def test_group_velocity_limits():
+    g = 9.81
+    w = np.array([0.5, 1.0, 2.0])
+    np.testing.assert_allclose(check.group_velocity(w, np.inf, g), g / (2 * w))
+    np.testing.assert_allclose(check.group_velocity(w, 1e4, g), g / (2 * w), rtol=1e-12)
+    np.testing.assert_allclose(check.group_velocity([0.01], 1.0, g), np.sqrt(g * 1.0), rtol=1e-4)
+
+
+def _hst_diagonal(path, i):
+    for line in open(path):
+        parts = line.split()
+        if len(parts) == 3 and int(parts[0]) == i and int(parts[1]) == i:
+            return float(parts[2])
+    raise AssertionError(f"no C({i},{i}) in {path}")
+
+
+def test_cylinder_negative_restoring_is_in_the_source_file():
+    r = _by_name(check.run_checks(fixture_dataset("wecsim-cylinder-wamit")))["restoring_positive"]
+    assert "Roll" in r.message and "Pitch" in r.message and "Heave" not in r.message
+    hst = sample("wecsim-cylinder", "wamit", "cyl.hst")
+    # WAMIT axes (y port, z up) map roll and pitch onto themselves with sign +1 (T6 C T6^T)
+    assert _hst_diagonal(hst, 4) < 0 and _hst_diagonal(hst, 5) < 0 and _hst_diagonal(hst, 3) > 0
+
+
+def test_rm3_asymmetry_is_in_the_source_file():
+    """WAMIT's own rm3.1 has A(1,5) != A(5,1) for the float at every period."""
+    r = _by_name(check.run_checks(fixture_dataset("wecsim-rm3-wamit")))["symmetry_added_mass"]
+    assert "float__Surge, float__Pitch" in r.message and "100%" in r.message
+    rows = [line.split() for line in open(sample("wecsim-rm3-wamit", "rm3.1")).read().splitlines()[1:]]
+    a15 = {p: float(a) for p, i, j, a, *_ in rows if (i, j) == ("1", "5") and float(p) > 0}
+    a51 = {p: float(a) for p, i, j, a, *_ in rows if (i, j) == ("5", "1") and float(p) > 0}
+    a11 = {p: float(a) for p, i, j, a, *_ in rows if (i, j) == ("1", "1") and float(p) > 0}
+    a55 = {p: float(a) for p, i, j, a, *_ in rows if (i, j) == ("5", "5") and float(p) > 0}
+    scale = np.sqrt(max(map(abs, a11.values())) * max(map(abs, a55.values())))
+    assert all(abs(a15[p] - a51[p]) > 0.1 * scale for p in a15)
+
+
+# ---------------------------------------------------------------------------------------------
+# corrupted copies: each must fail, with the right check named
+# ---------------------------------------------------------------------------------------------
+def _flip_one_side(ds, i, j, names=("added_mass",)):
+    for name in names:
+        ds[name].values[..., i, j] *= -1
+
+
+def _flip_coupling(ds, i, j):
+    for name in ("added_mass", "radiation_damping", "added_mass_infinite_frequency", "added_mass_zero_frequency"):
+        ds[name].values[..., i, j] *= -1
+        ds[name].values[..., j, i] *= -1
+
+
+def _negate_damping(ds, k):
+    ds["radiation_damping"].values[..., k, k] *= -1
+
+
+def _swap(ds):
+    A = ds["added_mass"].values.copy()
+    ds["added_mass"].values[:] = ds["radiation_damping"].values
+    ds["radiation_damping"].values[:] = A
+
+
+CORRUPTIONS = {
+    # name: (fixture, corrupt(ds), checks that must fail, a word the message must hold)
+    "A15 sign flipped on one side": ("mss-tanker-wamit", lambda ds: _flip_one_side(ds, 0, 4),
+                                     {"symmetry_added_mass"}, "Surge, Pitch"),
+    "B24 sign flipped on one side": ("mss-tanker-wamit", lambda ds: _flip_one_side(ds, 1, 3, ("radiation_damping",)),
+                                     {"symmetry_radiation_damping"}, "Sway, Roll"),
+    "heave-pitch coupling sign flipped": ("mss-tanker-wamit", lambda ds: _flip_coupling(ds, 2, 4),
+                                          {"rao_equation"}, "Pitch"),
+    "negative roll damping": ("mss-tanker-wamit", lambda ds: _negate_damping(ds, 3), {"damping_positive"}, "Roll"),
+    "negative heave damping (cylinder)": ("capytaine-cylinder-wamit", lambda ds: _negate_damping(ds, 2),
+                                          {"damping_positive", "haskind"}, "Heave"),
+    "A and B swapped": ("mss-tanker-wamit", _swap, {"high_frequency_limit", "haskind", "rao_equation"}, ""),
+    "A and B swapped (cylinder)": ("capytaine-cylinder-wamit", _swap, {"high_frequency_limit", "haskind"}, ""),
+}
+
+
+@pytest.mark.parametrize("corruption", list(CORRUPTIONS))
+def test_corrupted_copies_fail_with_the_right_check(corruption):
+    fixture, corrupt, expected, word = CORRUPTIONS[corruption]
+    ds = fixture_dataset(fixture).copy(deep=True)
+    corrupt(ds)
+    results = check.run_checks(ds)
+    failing = _failing(results)
+    assert expected <= failing, check.format_table(results)
+    assert "structure" not in failing
+    assert all(word in _by_name(results)[name].message for name in expected if name != "haskind"), word
+
+
+# ---------------------------------------------------------------------------------------------
+# the fitted model
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def mss_models():
+    abc = scipy.io.loadmat(sample("mss-tanker-wamit", "mss-reference", "tankerABC.mat"))["vesselABC"][0, 0]
+    return {(i, k): (abc["Ar"][i, k], abc["Br"][i, k], abc["Cr"][i, k])
+            for i in range(6) for k in range(6) if abc["Ar"][i, k].size > 0}
+
+
+def test_mss_fits_are_stable_but_not_passive_in_yaw(mss_models):
+    """MSS does not enforce passivity: its yaw model of the tanker has Re K66 < 0 near 0.2 rad/s
+    (1 % of its peak, the worst of its diagonal entries).
+    Confirmed here from the transfer function itself (MSS's Ar, Br, Cr in tf2ss form)."""
+    ds = store_state_space(fixture_dataset("mss-tanker-wamit"), [assemble_mimo(mss_models, 6)], "mss-reference")
+    r = _by_name(check.run_checks(ds))
+    assert r["model_stability"].status == "pass" and r["model_stability"].value < 0
+    assert r["model_passivity"].status == "fail" and "Yaw" in r["model_passivity"].message
+    re = _re_k(mss_models[(5, 5)], np.linspace(0.15, 0.25, 201))
+    assert re.min() < -1e-3 * np.abs(re).max()
+
+
+def _re_k(block, w):
+    """Re K(i w) of a tf2ss companion-form block, from its polynomials (not from the check's code)."""
+    A, _, C = block
+    num, den = C.ravel(), np.concatenate([[1.0], -A[0]])
+    return np.real(np.polyval(num, 1j * w) / np.polyval(den, 1j * w))
+
+
+def test_passive_and_unstable_models(mss_models):
+    w = np.logspace(-4, 3, 20000)
+    passive = {(k, k): mss_models[(k, k)] for k in range(6) if _re_k(mss_models[(k, k)], w).min() >= 0}
+    # MSS enforces no passivity: all but heave dip slightly below zero under the data band
+    # (fluid-memory §4.7: common for low-order FDI fits)
+    assert set(passive) == {(2, 2)}
+    ds = store_state_space(fixture_dataset("mss-tanker-wamit"), [assemble_mimo(passive, 6)], "mss-reference")
+    r = _by_name(check.run_checks(ds))
+    assert r["model_passivity"].status == "pass", r["model_passivity"].message
+    A, B, C = mss_models[(2, 2)]
+    unstable = dict(mss_models)
+    unstable[(2, 2)] = (np.array([[A[0, 0] * -1, A[0, 1]], [1.0, 0.0]]), B, C)  # q1 -> -q1: poles in the RHP
+    ds = store_state_space(fixture_dataset("mss-tanker-wamit"), [assemble_mimo(unstable, 6)], "mss-reference")
+    r = _by_name(check.run_checks(ds))
+    assert r["model_stability"].status == "fail" and r["model_stability"].value > 0
+
+
+def test_kramers_kronig_check_uses_the_fit_module_when_present(monkeypatch):
+    """The decision logic, with stand-ins for the transform that arrives with the fit."""
+    ds = fixture_dataset("capytaine-cylinder-wamit")
+    A, ainf = ds["added_mass"].values[0], ds["added_mass_infinite_frequency"].values[0]
+
+    def consistent(omega, damping):  # returns A(w) - A(inf) exactly, whichever entry is asked
+        k = next(k for k in range(6) if np.allclose(damping, ds["radiation_damping"].values[0, :, k, k]))
+        return A[:, k, k] - ainf[k, k]
+
+    monkeypatch.setattr(check, "_kramers_kronig_transform", lambda: consistent)
+    assert _by_name(check.run_checks(ds))["kramers_kronig"].status == "pass"
+    monkeypatch.setattr(check, "_kramers_kronig_transform", lambda: (lambda omega, damping: np.zeros_like(damping)))
+    result = _by_name(check.run_checks(ds))["kramers_kronig"]
+    assert result.status == "fail" and "Heave" in result.message
+
+
+# ---------------------------------------------------------------------------------------------
+# the command line
+# ---------------------------------------------------------------------------------------------
+def test_cli_exit_codes_and_json(tmp_path):
+    runner = CliRunner()
+    good, bad = tmp_path / "tanker.nc", tmp_path / "bad.nc"
+    ds = fixture_dataset("mss-tanker-wamit")
+    h2v.save(ds, good)
+    corrupted = ds.copy(deep=True)
+    corrupted["radiation_damping"].values[..., 3, 3] *= -1
+    h2v.save(corrupted, bad)
+    result = runner.invoke(main, ["check", str(good)])
+    assert result.exit_code == 0, result.output
+    assert "Haskind" in result.output and "0 failed" in result.output
+    result = runner.invoke(main, ["check", str(bad), "--json"])
+    assert result.exit_code == 1
+    report = json.loads(result.output)
+    assert report["status"] == "fail"
+    assert {c["name"] for c in report["checks"] if c["status"] == "fail"} >= {"damping_positive"}
+    result = runner.invoke(main, ["check", str(tmp_path / "missing.nc")])
+    assert result.exit_code == 2
