@@ -38,6 +38,7 @@ import xarray as xr
 
 from . import dataset as dsm
 from .dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
+from .physics import unit_consistent_factors
 from .transforms import wavenumber
 from .validation import validate
 
@@ -85,24 +86,6 @@ def _labels(ds) -> list[str]:
     return [str(d) for d in ds[INFLUENCED].values]
 
 
-def _length_scale(ds) -> float:
-    for name in ("Lpp",):
-        if name in ds and ds[name].ndim == 0 and np.isfinite(float(ds[name].values)) and float(ds[name].values) > 0:
-            return float(ds[name].values)
-    if "displacement_volume" in ds:
-        volume = np.atleast_1d(np.asarray(ds["displacement_volume"].values, float))
-        volume = volume[np.isfinite(volume) & (volume > 0)]
-        if volume.size:
-            return float(volume.max() ** (1 / 3))
-    return 1.0
-
-
-def _unit_factors(ds) -> np.ndarray:
-    """Per-DOF factor making entries comparable (fluid-memory §3.2): 1/L for rotations."""
-    L = _length_scale(ds)
-    return np.array([1.0 / L if d.rigid is not None and d.rigid >= 3 else 1.0 for d in dsm.dof_info(_labels(ds))])
-
-
 def _zero_speed(ds) -> list[int]:
     return [k for k, u in enumerate(ds[SPEED].values) if u == 0]
 
@@ -113,7 +96,7 @@ def _matrix_stack(ds, name, speeds) -> np.ndarray:
     order = [d for d in (SPEED, DIRECTION, OMEGA) if d in var.dims]
     values = np.nan_to_num(var.transpose(*order, INFLUENCED, RADIATING).values)
     values = values.reshape((-1, ds.sizes[OMEGA]) + values.shape[-2:])
-    f = _unit_factors(ds)
+    f = unit_consistent_factors(ds)
     return values * f[:, None] * f[None, :]
 
 
@@ -238,7 +221,7 @@ def _high_frequency_limit(ds) -> CheckResult:
     for s in range(ds.sizes[SPEED]):
         A = np.nan_to_num(_matrix_stack(ds, "added_mass", [s]))
         ainf = ds["added_mass_infinite_frequency"].isel({SPEED: s}).values
-        f = _unit_factors(ds)
+        f = unit_consistent_factors(ds)
         ainf = np.nan_to_num(ainf * f[:, None] * f[None, :])
         diag = np.diagonal(A, axis1=-2, axis2=-1)  # (case, omega, dof)
         excess = diag - np.diagonal(ainf)
@@ -452,7 +435,7 @@ def _passivity(ds) -> CheckResult:
     grid = np.union1d(np.logspace(np.log10(omega.min() / 100), np.log10(omega.max() * 100), 4000), omega)
     worst_diag, worst_mimo, detail = 0.0, 0.0, ""
     labels = _labels(ds)
-    f = _unit_factors(ds)
+    f = unit_consistent_factors(ds)
     for A_r, B_r, C_r in _models(ds):
         K = frequency_response(A_r, B_r, C_r, grid) * f[None, :, None] * f[None, None, :]  # unit-consistent
         diag = np.real(np.diagonal(K, axis1=1, axis2=2))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
+from .dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, dof_info
 
 ADDITIONAL = {"mass": "added_mass_additional", "damping": "radiation_damping_additional",
               "stiffness": "hydrostatic_stiffness_additional"}
@@ -107,3 +107,25 @@ def rao_agreement(reference: xr.DataArray, candidate: xr.DataArray, significance
     amplitude is at least ``significance`` of that DOF's peak. Returns {dof: (median, max)}."""
     return {dof: (float(np.median(rel)), float(np.max(rel)))
             for dof, rel in rao_relative_errors(reference, candidate, significance).items()}
+
+
+def length_scale(ds: xr.Dataset) -> float:
+    """A length for unit-consistent comparisons (m): Lpp, else the cube root of the displaced
+    volume, else 1."""
+    if "Lpp" in ds and ds["Lpp"].ndim == 0:
+        L = float(ds["Lpp"].values)
+        if np.isfinite(L) and L > 0:
+            return L
+    if "displacement_volume" in ds:
+        volume = np.atleast_1d(np.asarray(ds["displacement_volume"].values, float))
+        volume = volume[np.isfinite(volume) & (volume > 0)]
+        if volume.size:
+            return float(volume.max() ** (1 / 3))
+    return 1.0
+
+
+def unit_consistent_factors(ds: xr.Dataset) -> np.ndarray:
+    """Per-DOF factors f making matrix entries f_i X_ij f_j comparable across DOFs
+    (fluid-memory §3.2): 1 for translations, 1/L for rotations (L from :func:`length_scale`)."""
+    L = length_scale(ds)
+    return np.array([1.0 / L if d.rigid is not None and d.rigid >= 3 else 1.0 for d in dof_info(ds[INFLUENCED].values)])

@@ -545,7 +545,13 @@ def transfer_functions_from_dataset(ds: xr.Dataset, speed_index: int = 0) -> dic
     """{(i, k): (num, den)} of every SISO block of the dataset's stored fluid-memory model."""
     from ..fitting.statespace import radiation_state_space, split_mimo
 
-    return {pair: transfer_function(*block) for pair, block in split_mimo(*radiation_state_space(ds, speed_index)).items()}
+    if "radiation_model_A" not in ds:
+        raise ConventionError("vesselABC needs a fitted fluid-memory model: run 'hydro2vessel fit' first")
+    try:
+        blocks = split_mimo(*radiation_state_space(ds, speed_index))
+    except ValueError as why:
+        raise ConventionError(f"the stored fluid-memory model has no per-coupling form for vesselABC: {why}") from None
+    return {pair: transfer_function(*block) for pair, block in blocks.items()}
 
 
 NO_DATA = None  # value of a coupling "with no data": MSS writes the scalar 0 in all four cells

@@ -1,0 +1,155 @@
+"""Plots of the fluid-memory model: fit against the data per coupling, and the memory kernel K(t).
+
+Both read the stored model only through
+:func:`hydro2vessel.fitting.statespace.radiation_state_space` (the storage contract), so they
+work for any dataset carrying ``radiation_model_A/B/C``, whatever method produced it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..dataset import INFLUENCED, OMEGA, SPEED
+from ..errors import Hydro2VesselError
+from ._common import finish_axes, matrix_unit, new_figure, select_dofs, select_speed, suptitle
+from ._irf import impulse_response_from_damping, impulse_response_from_model
+from .frequency import _matrix_over_omega, _title, matrix_symbol, significant_pairs
+
+KERNEL_FLOOR = 5e-3  # the automatic time axis ends where |K| stays below this of its peak
+
+
+def _model(ds: xr.Dataset, s: int):
+    """(A_r, B_r, C_r) at speed index s and its SISO blocks ({} when it has no per-coupling form)."""
+    from ..fitting.statespace import radiation_state_space, split_mimo
+
+    if "radiation_model_A" not in ds:
+        raise Hydro2VesselError("the dataset has no fitted radiation model: run 'hydro2vessel fit' first")
+    mimo = radiation_state_space(ds, s)
+    try:
+        blocks = split_mimo(*mimo)
+    except ValueError:
+        blocks = {}
+    return mimo, blocks
+
+
+def _pairs(ds, dofs, s, blocks) -> list[tuple[int, int]]:
+    labels = [str(d) for d in ds[INFLUENCED].values]
+    chosen = {labels.index(label) for label in select_dofs(ds, dofs)}
+    if blocks:
+        return sorted({(min(i, k), max(i, k)) for i, k in blocks if i in chosen and k in chosen})
+    return significant_pairs(ds, [labels[i] for i in sorted(chosen)], s, names=("radiation_damping",))
+
+
+def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> "Figure":  # noqa: F821
+    """Data against the fitted model per coupling: A(w) with A_hat = A(inf) + Im K(iw)/w, B(w)
+    with B_hat = Re K(iw), and the poles of the coupling's realisation (rad/s).
+
+    omega: the model's frequency grid (default 0.1 w_min .. 1.5 w_max, 600 points).
+    """
+    from ..fitting.statespace import frequency_response
+
+    s = select_speed(ds, speed)
+    mimo, blocks = _model(ds, s)
+    labels = [str(d) for d in ds[INFLUENCED].values]
+    pairs = pairs or _pairs(ds, dofs, s, blocks)
+    if not pairs:
+        raise Hydro2VesselError("no fitted coupling to plot")
+    w_data = ds[OMEGA].values
+    grid = np.asarray(omega, float) if omega is not None else np.linspace(0.1 * w_data[0], 1.5 * w_data[-1], 600)
+    K = frequency_response(*mimo, grid)
+    A_data, _ = _matrix_over_omega(ds, "added_mass", s) if "added_mass" in ds else (None, "")
+    B_data, _ = _matrix_over_omega(ds, "radiation_damping", s)
+    ainf = ds["added_mass_infinite_frequency"].isel({SPEED: s}).values if "added_mass_infinite_frequency" in ds \
+        else np.full((len(labels),) * 2, np.nan)
+    fig, axes = new_figure(len(pairs), 3, sharex=False)
+    for row, (i, k) in enumerate(pairs):
+        ax_a, ax_b, ax_p = axes[row]
+        li, lk = labels[i], labels[k]
+        for ax, name in ((ax_a, "added_mass"), (ax_b, "radiation_damping")):
+            ax.set_gid(f"fit/{li}/{lk}/{name}")
+            symbol = matrix_symbol("A" if name == "added_mass" else "B", labels, i, k)
+            ax.set_ylabel(f"{symbol} [{matrix_unit(name, li, lk)}]")
+            ax.set_title(f"{symbol}  {li}–{lk}", fontsize="medium")
+            ax.set_xlabel("ω [rad/s]")
+        if A_data is not None:
+            ax_a.plot(w_data, A_data[:, i, k], "o", ms=3, label="data")
+        if np.isfinite(ainf[i, k]):
+            ax_a.plot(grid, ainf[i, k] + K[:, i, k].imag / grid, "-", label="model")
+            ax_a.axhline(ainf[i, k], ls="--", lw=1.0, color="0.3", label="A(∞)")
+        ax_b.plot(w_data, B_data[:, i, k], "o", ms=3, label="data")
+        ax_b.plot(grid, K[:, i, k].real, "-", label="model")
+        block = blocks.get((i, k)) or blocks.get((k, i))
+        poles = np.linalg.eigvals(block[0]) if block is not None else np.linalg.eigvals(mimo[0])
+        ax_p.set_gid(f"fit/{li}/{lk}/poles")
+        ax_p.plot(poles.real, poles.imag, "x", ms=6, label=f"{poles.size} poles")
+        ax_p.axvline(0.0, color="0.5", lw=0.6)
+        ax_p.set_xlabel("Re λ [rad/s]")
+        ax_p.set_ylabel("Im λ [rad/s]")
+        ax_p.set_title("poles" + ("" if block is not None else " (whole model)"), fontsize="medium")
+        if row == 0:
+            for ax in (ax_a, ax_b, ax_p):
+                ax.legend(fontsize="small", loc="best")
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+    method = ds.attrs.get("radiation_model", "fitted model")
+    suptitle(fig, _title(ds, f"fluid-memory fit ({method})", s))
+    return fig
+
+
+def kernel_time_grid(omega, damping) -> np.ndarray:
+    """Automatic times (s) for K(t): step <= 2 pi / (20 w_max), to where |K| stays below
+    0.5 % of its peak (plus 20 %). damping: (omega, n) columns that decide."""
+    omega = np.asarray(omega, float)
+    B = np.abs(np.nan_to_num(np.asarray(damping, float).reshape(omega.size, -1)))
+    weight = B.sum(axis=1)
+    centre = float(np.sum(omega * weight) / np.sum(weight)) if weight.sum() > 0 else float(omega.mean())
+    horizon = 40 * 2 * np.pi / centre
+    dt = min(2 * np.pi / (20 * omega[-1]), horizon / 400)
+    t = np.arange(0.0, horizon + dt, dt)
+    K = np.abs(impulse_response_from_damping(omega, np.nan_to_num(damping).reshape(omega.size, -1), t))
+    above = np.nonzero((K > KERNEL_FLOOR * K.max(axis=0, keepdims=True)).any(axis=1))[0]
+    end = t[above[-1]] * 1.2 if above.size else horizon
+    return t[t <= max(end, 10 * dt)]
+
+
+def irf(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, t=None, tail: bool = True) -> "Figure":  # noqa: F821
+    """Memory kernels K_ik(t): from the data by the cosine transform of B (fluid-memory §7.1,
+    with the w^-2 tail unless ``tail=False``) and, when the dataset is fitted, from the model
+    (C_r exp(A_r t) B_r). t: times in s (automatic by default)."""
+    if "radiation_damping" not in ds:
+        raise Hydro2VesselError("the dataset has no radiation damping")
+    s = select_speed(ds, speed)
+    fitted = "radiation_model_A" in ds
+    mimo, blocks = _model(ds, s) if fitted else (None, {})
+    pairs = pairs or _pairs(ds, dofs, s, blocks)
+    if not pairs:
+        raise Hydro2VesselError("no coupling to plot")
+    labels = [str(d) for d in ds[INFLUENCED].values]
+    omega = ds[OMEGA].values
+    B, _ = _matrix_over_omega(ds, "radiation_damping", s)
+    columns = np.stack([B[:, i, k] for i, k in pairs], axis=1)
+    if t is None:  # the diagonal kernels set the time axis: couplings ring longer on spiky data
+        diagonal = [row for row, (i, k) in enumerate(pairs) if i == k] or list(range(len(pairs)))
+        t = kernel_time_grid(omega, columns[:, diagonal])
+    t = np.asarray(t, float)
+    K_data = impulse_response_from_damping(omega, columns, t, tail=tail)
+    K_model = impulse_response_from_model(*mimo, t) if fitted else None
+    fig, axes = new_figure(len(pairs), 1, width=8.0)
+    for row, (i, k) in enumerate(pairs):
+        ax = axes[row, 0]
+        li, lk = labels[i], labels[k]
+        ax.set_gid(f"irf/{li}/{lk}")
+        if np.isfinite(columns[:, row]).all():
+            ax.plot(t, K_data[:, row], "-", lw=1.6, label="from B(ω) (cosine transform" + (" + tail)" if tail else ")"))
+        if K_model is not None:
+            ax.plot(t, K_model[:, i, k], "--", lw=1.2, label="model")
+        symbol = matrix_symbol("K", labels, i, k)
+        ax.set_ylabel(f"{symbol} [{matrix_unit('kernel', li, lk)}]")
+        ax.set_title(f"{symbol}(t)  {li}–{lk}", fontsize="medium")
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        if row == 0:
+            ax.legend(fontsize="small", loc="best")
+    finish_axes(axes, "t [s]")
+    suptitle(fig, _title(ds, "retardation functions K(t)", s))
+    return fig
