@@ -121,7 +121,8 @@ def _vector_rows(ds, variable, dofs, headings, speed):
     labels = [str(d) for d in var[dof_dim].values]
     # DOFs whose (unit-consistent) values are noise, e.g. the yaw moment on an axisymmetric body,
     # are left out unless asked for
-    peak = np.abs(np.nan_to_num(values)).max(axis=(0, 1)) * unit_consistent_factors(ds)
+    f = unit_consistent_factors(ds)  # moments / L; rotations (rad/m) * L
+    peak = np.abs(np.nan_to_num(values)).max(axis=(0, 1)) * (1 / f if dof_dim == RADIATING else f)
     with_data = [label for k, label in enumerate(labels) if np.isfinite(values[:, :, k]).any()
                  and peak[k] > (0.0 if dofs else NEGLIGIBLE_DIAGONAL * peak.max())]
     chosen = select_dofs(ds, dofs, available=with_data)
