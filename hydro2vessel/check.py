@@ -204,7 +204,12 @@ def _kramers_kronig(ds) -> CheckResult:
     for k, label in enumerate(labels):
         if negligible[k] or not np.isfinite(A[:, k, k]).all() or ainf[k, k] == 0:
             continue
-        estimate = float(np.median((A[:, k, k] - np.asarray(transform(omega, B[:, k, k])))[interior]))
+        try:
+            transformed = np.asarray(transform(omega, B[:, k, k]), float).reshape(omega.shape)
+        except (TypeError, ValueError) as why:  # an interface other than the one assumed here
+            return CheckResult("kramers_kronig", title, UNAVAILABLE, None,
+                               f"hydro2vessel.fitting.kramers_kronig(omega, damping) failed: {why}")
+        estimate = float(np.median((A[:, k, k] - transformed)[interior]))
         error = abs(estimate - ainf[k, k]) / abs(ainf[k, k])
         notes.append(f"{label} {error:.1%}")
         worst = max(worst, error)
@@ -385,6 +390,10 @@ def _rao_equation(ds) -> CheckResult:
     missing = [n for n in needed if n not in ds]
     if missing:
         return CheckResult("rao_equation", title, NA, None, f"needs {', '.join(missing)}")
+    speeds = _zero_speed(ds)
+    if not speeds:  # physics.impedance is written in the wave frequency: a zero-speed identity here
+        return CheckResult("rao_equation", title, NA, None, "needs zero-speed data")
+    ds = ds.isel({SPEED: speeds})
     from .physics import rao_relative_errors, solve_motion_rao
 
     try:

@@ -18,6 +18,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.io
+import xarray as xr
 
 from conftest import fixture_dataset, sample
 from hydro2vessel import transforms
@@ -32,13 +33,19 @@ class Case:
     reference: tuple          # path parts of MSS's vessel file
     abc_reference: tuple      # path parts of MSS's vesselABC file
     drift_correct_deg: tuple  # headings where MSS's drift is right (bug 1 / bug 2 elsewhere)
+    wamit_style: bool = True  # freqs = [0, w..., 10] with A(0) and A(inf) slots
+    drift_cells: int = 3      # 1x3 (WAMIT origin) or 1x6 (VERES origin)
 
 
 CASES = {
     "mss-tanker-wamit": Case("mss-tanker-wamit", ("mss-tanker-wamit", "mss-reference", "tanker.mat"),
                              ("mss-tanker-wamit", "mss-reference", "tankerABC.mat"), (0, 180)),
-    # "mss-supply-shipx": Case("mss-supply-shipx", (..., "supply.mat"), (..., "supplyABC.mat"), ...),
-    # expected differences for it: mss-export.md §7.1 (RAO reference point, yaw drift, Bv, Minv, MA)
+    # Once the VERES importer lands:
+    # "mss-supply-shipx": Case("mss-supply-shipx", ("mss-supply-shipx", "mss-reference", "supply.mat"),
+    #                          ("mss-supply-shipx", "mss-reference", "supplyABC.mat"), (0, 180),
+    #                          wamit_style=False, drift_cells=6),
+    # with the expected differences of mss-export.md §7.1 (RAO reference point, yaw drift, Bv,
+    # and Minv, MA in supplyABC.mat); the tanker-specific value tests then need a case filter.
 }
 
 
@@ -129,11 +136,16 @@ def test_structural_rules(case):
             phase = v[kind]["phase"][dof]
             assert np.all(phase > -np.pi) and np.all(phase <= np.pi)
             assert not v[kind]["amp"][dof][:, :, 1:].any() and not phase[:, :, 1:].any()
-    assert len(v["driftfrc"]["amp"]) == 3
-    assert v["freqs"][0] == 0 and v["freqs"][-1] == 10
-    np.testing.assert_array_equal(v["A"][:, :, -1], ds.added_mass_infinite_frequency.values[0])
-    np.testing.assert_array_equal(v["A"][:, :, 0], ds.added_mass_zero_frequency.values[0])
-    assert not v["B"][:, :, -1].any() and not v["B"][:, :, 0].any()
+    spec = case[0]
+    assert len(v["driftfrc"]["amp"]) == spec.drift_cells
+    assert all(not cell.any() for cell in v["driftfrc"]["amp"][3:])
+    if spec.wamit_style:
+        assert v["freqs"][0] == 0 and v["freqs"][-1] == 10
+        np.testing.assert_array_equal(v["A"][:, :, -1], ds.added_mass_infinite_frequency.values[0])
+        np.testing.assert_array_equal(v["A"][:, :, 0], ds.added_mass_zero_frequency.values[0])
+        assert not v["B"][:, :, -1].any() and not v["B"][:, :, 0].any()
+    else:
+        assert np.all(v["freqs"] < 10) and v["freqs"].size == ds.sizes["omega"]
     assert all(np.all(v["C"][:, :, k] == ds.hydrostatic_stiffness.values) for k in range(v["C"].shape[2]))
 
 
@@ -279,6 +291,18 @@ def test_refusals_are_clear(tanker):
     no_lpp = tanker.drop_vars("Lpp")
     with pytest.raises(ConventionError, match="Lpp"):
         _struct(no_lpp)
+
+
+def test_several_speeds_fill_the_speed_slots(tanker):
+    two = xr.concat([tanker, tanker.assign_coords(forward_speed=[2.5])], dim="forward_speed", data_vars="minimal",
+                    coords="minimal", compat="override", join="exact")
+    two["excitation_force"][1] = 2 * tanker.excitation_force[0]
+    v, _ = _struct(two)
+    np.testing.assert_array_equal(v["velocities"], [[0.0, 2.5]])
+    assert v["A"].shape == (6, 6, tanker.sizes["omega"] + 2, 2)
+    amp = v["forceRAO"]["amp"][0, 2]
+    np.testing.assert_allclose(amp[:, :, 1], 2 * amp[:, :, 0], rtol=1e-12)
+    assert not amp[:, :, 2:].any()
 
 
 def test_frequencies_at_the_placeholder_are_dropped_with_a_warning(tanker):
@@ -435,6 +459,55 @@ def test_octave_loads_the_exported_files(case):
     K33 = frequency_response(*assemble_mimo({(0, 0): tuple(_mss_blocks(case[4])[(2, 2)])}, 1), [0.5])[0, 0, 0]
     K_octave = float(got["K33"][0]) + 1j * float(got["K33"][1])
     assert abs(K_octave - K33) <= 1e-9 * abs(K33)
+
+
+def test_veres_origin_layout_follows_mss_own_veres_file(tanker):
+    """Field order, the 1x6 drift cell and the yaw-drift defect of veres2vessel (bug 2), checked
+    on the tanker relabelled as VERES output against the layout of MSS's supply.mat."""
+    veres = tanker.copy()
+    veres.attrs = {**tanker.attrs, "source_code": "ShipX VERES"}
+    v, _ = _struct(veres, ainf_slot="none")
+    ref = _load(sample("mss-supply-shipx", "mss-reference", "supply.mat"), mat_dtype=True)["vessel"][0, 0]
+    assert list(v) == [n for n in ref.dtype.names if n in v]
+    assert set(ref.dtype.names) - set(v) == {"roll"}  # VERES roll-damping data: not in a WAMIT dataset
+    main_ref = ref["main"][0, 0].dtype.names
+    assert list(v["main"]) == [n for n in main_ref if n in v["main"]]
+    assert list(v["forceRAO"]) == list(ref["forceRAO"][0, 0].dtype.names)
+    assert list(v["driftfrc"]) == list(ref["driftfrc"][0, 0].dtype.names)
+    assert v["driftfrc"]["amp"].shape == (1, 6) and not v["driftfrc"]["amp"][0, 5].any()
+    compat, _ = _struct(veres, ainf_slot="none", mss_compat=True, veres_motion_reference_point=(0.0, 0.0, 0.0))
+    yaw, sway = compat["driftfrc"]["amp"][0, 2][:, :, 0], compat["driftfrc"]["amp"][0, 1][:, :, 0]
+    np.testing.assert_array_equal(yaw[:, 32], yaw[:, 4])     # 320 deg = +(40 deg): the defect
+    np.testing.assert_array_equal(sway[:, 32], -sway[:, 4])  # sway mirrored right
+    right = v["driftfrc"]["amp"][0, 2][:, :, 0]
+    np.testing.assert_allclose(right[:, 32], -right[:, 4], rtol=1e-12)
+    with pytest.raises(ConventionError, match="motion reference point"):
+        _struct(veres, ainf_slot="none", mss_compat=True)
+
+
+def test_cli_export(tmp_path, case):
+    from click.testing import CliRunner
+
+    import hydro2vessel as h2v
+    from hydro2vessel.cli import main
+
+    _, ds, paths, _, ref = case
+    plain, fitted = tmp_path / "plain.nc", tmp_path / "fitted.nc"
+    h2v.save(ds, plain)
+    h2v.save(store_state_space(ds, [assemble_mimo(_mss_blocks(ref), 6)], method="mss-reference"), fitted)
+    runner = CliRunner()
+    out = tmp_path / "tanker.mat"
+    result = runner.invoke(main, ["export", "mss", str(plain), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert _load(out, simplify_cells=True)["vessel"]["main"]["name"] == "tanker"
+    result = runner.invoke(main, ["export", "mss", str(plain), "-o", str(out), "--abc", str(tmp_path / "a.mat")])
+    assert result.exit_code == 2 and "hydro2vessel fit" in result.output
+    assert not (tmp_path / "a.mat").exists()
+    result = runner.invoke(main, ["export", "mss", str(fitted), "-o", str(out), "--abc", str(tmp_path / "a.mat"),
+                                  "--mss-compat"])
+    assert result.exit_code == 0, result.output
+    abc = _load(tmp_path / "a.mat")["vesselABC"][0, 0]
+    np.testing.assert_allclose(abc["Ar"][2, 2], ref["Ar"][2, 2], rtol=1e-9)
 
 
 def test_export_is_atomic_and_leaves_nothing_on_failure(tmp_path, tanker):
