@@ -222,7 +222,7 @@ def _high_frequency_limit(ds) -> CheckResult:
     if "added_mass" not in ds or "added_mass_infinite_frequency" not in ds or \
             not np.isfinite(ds["added_mass_infinite_frequency"].values).any():
         return CheckResult("high_frequency_limit", title, NA, None, "A(inf) not known")
-    labels, worst, notes, below = _labels(ds), 0.0, [], []
+    labels, worst, worst_label, below = _labels(ds), 0.0, "–", []
     for s in range(ds.sizes[SPEED]):
         A = np.nan_to_num(_matrix_stack(ds, "added_mass", [s]))
         ainf = ds["added_mass_infinite_frequency"].isel({SPEED: s}).values
