@@ -73,3 +73,42 @@ def wamit(input, output, length_scale, header, fmt, options):
     ds = load_input(input, fmt, options)
     paths = exporter.write(ds, output, length_scale=length_scale, header=header)
     click.echo(f"wrote {', '.join(p.name for p in paths)} in {paths[0].parent} (ULEN = {length_scale:g})")
+
+
+@export.command("mss")
+@click.argument("input", type=click.Path(exists=True))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="The MSS vessel file, e.g. tanker.mat (written atomically).")
+@click.option("--abc", "abc_output", type=click.Path(dir_okay=False), default=None,
+              help="Also write the vesselABC file (MSS calls it <name>ABC.mat); needs a fitted dataset.")
+@click.option("--name", default=None, help="vessel.main.name [default: the output file name without .mat].")
+@click.option("--viscous", type=click.Choice(["dataset", "mss"]), default=None,
+              help="Bv: the dataset's viscous damping (zeros if none) or MSS's importer defaults "
+                   "[default: dataset; mss with --mss-compat].")
+@click.option("--ainf-slot", type=click.Choice(["computed", "estimated", "none"]), default="computed",
+              show_default=True, help="Write A(inf) at the 10 rad/s slot (WAMIT style) when computed by the "
+                                      "source, also when estimated, or never (VERES style).")
+@click.option("--a0-slot", type=click.Choice(["computed", "estimated"]), default="computed", show_default=True,
+              help="Write A(0) at the zero slot only when computed, or also when estimated.")
+@click.option("--speed-index", type=int, default=0, show_default=True,
+              help="Forward speed (index) of the fitted model written to vesselABC.")
+@click.option("--mss-compat", is_flag=True,
+              help="Reproduce MSS's own defects and defaults, only to compare with MSS-made files.")
+@_input_options
+@report_errors
+def mss(input, output, abc_output, name, viscous, ainf_slot, a0_slot, speed_index, mss_compat, fmt, options):
+    """Write MSS's vessel (and vesselABC) MAT-files from a canonical vessel dataset.
+
+    The result loads in MATLAB and GNU Octave as if MSS's wamit2vessel/veres2vessel (and
+    vessel2ss) had made it: data at CO, 36 headings 0:10:350 deg, 10 speed slots, A(inf) at the
+    10 rad/s placeholder, KG as height above keel.
+    """
+    from ..exporters.mss import export_mss
+
+    ds = load_input(input, fmt, options)
+    options = {"name": name, "viscous": viscous, "ainf_slot": ainf_slot, "a0_slot": a0_slot, "mss_compat": mss_compat}
+    log = export_mss(ds, output, abc_output, speed_index=speed_index,
+                     **{k: v for k, v in options.items() if v is not None})
+    for line in log:
+        click.echo(f"  {line}")
+    click.echo(f"wrote {output}" + (f" and {abc_output}" if abc_output else ""))
