@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 DEMO   := build/demo
 
-.PHONY: demo test venv test-venv clean bench
+.PHONY: demo test venv test-venv system-deps clean bench
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -28,7 +28,17 @@ demo: $(VENV)/.installed
 		--particulars sample_data/mss-tanker-wamit/particulars.toml
 	$(BIN)/hydro2vessel info $(DEMO)/tanker.nc
 
-test: $(VENV)/.installed-test
+# GNU Octave checks that MSS exports load outside Python; installed when we may (root), else
+# those tests skip and say why.
+system-deps:
+	@if ! command -v octave-cli >/dev/null 2>&1; then \
+		if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+			echo "installing GNU Octave (octave-cli) for the MSS export tests"; \
+			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends octave >/dev/null; \
+		else echo "note: octave-cli not installed (needs root and apt-get); the Octave tests will skip"; fi; \
+	fi
+
+test: $(VENV)/.installed-test system-deps
 	$(BIN)/python -m pytest -q
 
 bench: $(VENV)/.installed-test
