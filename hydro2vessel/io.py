@@ -19,6 +19,19 @@ from .errors import Hydro2VesselError
 COMPLEX_DIM = "complex"
 
 
+def _temporary_next_to(path: str, suffix: str) -> str:
+    """An empty temporary file in the target's folder (so the final rename is atomic), with the
+    permissions a plain ``open(path, "w")`` would give (mkstemp makes it 0600)."""
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=suffix, dir=directory)
+    os.close(handle)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    return tmp
+
+
 @contextlib.contextmanager
 def atomic_path(path, suffix: str | None = None):
     """Yield a temporary path next to ``path``; rename it over ``path`` only on success.
@@ -27,11 +40,7 @@ def atomic_path(path, suffix: str | None = None):
     write never leaves a partial or corrupt output behind.
     """
     path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".",
-                                   suffix=suffix or ".tmp", dir=directory)
-    os.close(handle)
+    tmp = _temporary_next_to(path, suffix or ".tmp")
     try:
         yield tmp
         os.replace(tmp, path)
@@ -53,11 +62,7 @@ def atomic_paths(paths):
     temporaries = []
     try:
         for target in targets:
-            os.makedirs(os.path.dirname(target), exist_ok=True)
-            handle, tmp = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".", suffix=".tmp",
-                                           dir=os.path.dirname(target))
-            os.close(handle)
-            temporaries.append(tmp)
+            temporaries.append(_temporary_next_to(target, ".tmp"))
         yield list(temporaries)
         backups, done = {}, []
         try:

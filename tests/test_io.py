@@ -69,3 +69,12 @@ def test_load_reports_missing_and_unreadable_files(tmp_path):
     junk.write_text("not netcdf")
     with pytest.raises(Hydro2VesselError, match="not a readable netCDF"):
         h2v.load(junk)
+
+
+def test_outputs_get_ordinary_permissions(tanker, tmp_path):
+    """mkstemp creates 0600 files; outputs must follow the umask like any other written file."""
+    path = tmp_path / "perm.nc"
+    h2v.save(tanker, path)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (path.stat().st_mode & 0o777) == (0o666 & ~umask)
