@@ -1,0 +1,71 @@
+"""Time integration (simulation.md §7).
+
+* :func:`exact_discretisation` — x_{k+1} = Phi x_k + Gamma0 u_k + Gamma1 (u_{k+1} - u_k) for
+  x' = F x + G u with u piecewise linear (first-order hold), from one matrix exponential of Van
+  Loan's augmented matrix; exact for the linear model whatever the step.
+* :func:`rk4_step` — the classical 4th-order Runge-Kutta step for the nonlinear options.
+* :func:`step_guidance` — the three step-size rules of §7.1, with the binding one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from ..errors import Hydro2VesselError
+
+
+def exact_discretisation(F: np.ndarray, G: np.ndarray, h: float):
+    """(Phi, Gamma0, Gamma1) of the first-order-hold discretisation with step ``h`` (s).
+
+    expm([[F h, G h, 0], [0, 0, I], [0, 0, 0]]) = [[Phi, Gamma0, Gamma1], [0, I, I], [0, 0, I]].
+    The augmented matrix is balanced by a diagonal similarity first (its block structure is kept),
+    because the input columns (1/mass ~ 1e-8) and the state entries differ by many decades.
+    """
+    if not h > 0:
+        raise Hydro2VesselError(f"time step must be positive, not {h}")
+    n, m = F.shape[0], G.shape[1]
+    Z = np.zeros((n + 2 * m, n + 2 * m))
+    Z[:n, :n] = F * h
+    Z[:n, n:n + m] = G * h
+    Z[n:n + m, n + m:] = np.eye(m)
+    Zb, T = scipy.linalg.matrix_balance(Z, permute=False, separate=True)
+    scale = T[0]
+    E = scipy.linalg.expm(Zb) * (scale[:, None] / scale[None, :])
+    return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+
+
+def rk4_step(f, t: float, x: np.ndarray, h: float) -> np.ndarray:
+    k1 = f(t, x)
+    k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
+    k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
+    k4 = f(t + h, x + h * k3)
+    return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def step_guidance(h: float, *, eigenvalues, omega_max_encounter: float | None, method: str,
+                  verification: bool = False) -> dict:
+    """The step-size rules of simulation.md §7.1 and which one binds.
+
+    1. accuracy in waves: omega_max,e h <= 0.2 (verification) or 0.5 (production); for the exact
+       method this bounds the first-order-hold sampling of the loads (amplitude error ~(w h)^2/12);
+    2. RK4 stability: h |lambda|max <= 2.5 (not a limit for the exact method);
+    3. natural periods: h <= T_n,min / 50 (RK4 only; the exact method is exact at any step).
+    """
+    lam = np.asarray(eigenvalues)
+    rules = {}
+    accuracy = 0.2 if verification else 0.5
+    if omega_max_encounter:
+        rules["waves"] = {"limit": accuracy / omega_max_encounter, "value": h * omega_max_encounter,
+                          "rule": f"omega_max,e h <= {accuracy}"}
+    if method == "rk4":
+        lam_max = float(np.abs(lam).max()) if lam.size else 0.0
+        if lam_max > 0:
+            rules["stability"] = {"limit": 2.5 / lam_max, "value": h * lam_max, "rule": "h |lambda|max <= 2.5"}
+        osc = np.abs(lam[np.abs(lam.imag) > 1e-6])
+        if osc.size:
+            Tmin = 2 * np.pi / osc.max()
+            rules["natural_periods"] = {"limit": Tmin / 50, "value": h / Tmin, "rule": "h <= T_n,min / 50"}
+    binding = min(rules, key=lambda k: rules[k]["limit"]) if rules else None
+    return {"method": method, "time_step": h, "rules": rules, "binding": binding,
+            "ok": all(h <= r["limit"] * (1 + 1e-9) for r in rules.values())}

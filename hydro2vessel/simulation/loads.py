@@ -1,0 +1,725 @@
+"""Environmental loads of the time-domain model (simulation.md §2.1, §5).
+
+* :class:`DirectionalTable` — the interpolation rules for RAO-type data over (omega, heading):
+  Re/Im linear in omega, periodic linear in heading, long-wave blend below the band, taper above.
+* :class:`HarmonicSum` — Re/complex sums sum_j c_j exp(i w_j t) on a uniform time grid, in chunks
+  of fixed length (the same BLAS call for every chunk, so results do not depend on the duration).
+* wind (:class:`WindLoad`, Blendermann/tabulated coefficients, NPD and Harris gust spectra),
+  current coefficients (:class:`CurrentLoad`), quasi-static mooring lines (:class:`MooringLines`),
+  nonlinear viscous loads (:class:`NonlinearDamping`, surge resistance and cross-flow drag).
+
+Every load vector is in body axes at the reference point o (N, N m).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import warnings
+from importlib import resources
+
+import numpy as np
+
+from ..errors import Hydro2VesselError
+
+TWO_PI = 2.0 * np.pi
+RHO_AIR = 1.225  # kg/m3, ISO standard atmosphere at 15 C
+
+
+# ---------------------------------------------------------------------------------------------
+# interpolation of RAO-type data
+# ---------------------------------------------------------------------------------------------
+class DirectionalTable:
+    """Data over (omega, heading, dof) with the interpolation rules of simulation.md §5.1.
+
+    ``values``: array (n_omega, n_heading, n_dof), real or complex. ``low``: the value at
+    omega = 0 (vector over dof) towards which the data blend linearly below omega_min; ``None``
+    holds the lowest-frequency value. ``high``: ``"taper"`` (linear to zero at 1.5 omega_max) or
+    ``"hold"`` (constant up to 1.5 omega_max); beyond 1.5 omega_max the value is zero. Headings
+    are periodic; a query inside a gap of the heading grid wider than twice its usual spacing is
+    refused (mirror the headings or compute the full circle).
+    """
+
+    def __init__(self, omega, heading, values, *, low=None, high: str = "taper", name: str = "data"):
+        omega = np.asarray(omega, float)
+        heading = np.mod(np.asarray(heading, float), TWO_PI)
+        values = np.asarray(values)
+        order = np.argsort(heading)
+        self.omega = omega
+        self.heading = heading[order]
+        self.values = values[:, order, :]
+        self.low = None if low is None else np.asarray(low)
+        self.high = high
+        self.name = name
+        if np.isnan(self.values).any():
+            raise Hydro2VesselError(f"{name}: the dataset has NaN entries (not provided); cannot simulate with them")
+        nb = self.heading.size
+        gaps = np.diff(np.concatenate([self.heading, [self.heading[0] + TWO_PI]])) if nb > 1 else np.array([TWO_PI])
+        usual = np.median(gaps) if nb > 2 else np.inf
+        self.gap_after = gaps > 2.0 * usual + 1e-9  # heading i -> i+1 interval is not interpolable
+
+    @property
+    def omega_max(self) -> float:
+        return float(self.omega[-1])
+
+    def _heading_weights(self, beta):
+        beta = np.mod(np.asarray(beta, float), TWO_PI)
+        nb = self.heading.size
+        if nb == 1:
+            if np.any(np.abs(np.angle(np.exp(1j * (beta - self.heading[0])))) > 1e-6):
+                raise Hydro2VesselError(f"{self.name}: the dataset has one heading "
+                                        f"({np.degrees(self.heading[0]):.1f} deg); cannot evaluate others")
+            return np.zeros(beta.shape, int), np.zeros(beta.shape, int), np.zeros(beta.shape)
+        ext = np.concatenate([self.heading, [self.heading[0] + TWO_PI]])
+        i = np.searchsorted(ext, beta, side="right") - 1
+        i = np.where(i < 0, nb - 1, i)  # beta below the first heading: interval wraps from the last
+        lo_h = np.where(beta < ext[0], ext[nb - 1] - TWO_PI, ext[np.minimum(i, nb)])
+        hi_h = np.where(beta < ext[0], ext[0], ext[np.minimum(i + 1, nb)])
+        i = np.minimum(i, nb - 1)
+        w = np.where(hi_h > lo_h, (beta - lo_h) / np.where(hi_h > lo_h, hi_h - lo_h, 1.0), 0.0)
+        exact = np.isclose(w, 0.0, atol=1e-9) | np.isclose(w, 1.0, atol=1e-9)
+        bad = self.gap_after[i] & ~exact
+        if np.any(bad):
+            b = np.degrees(beta[bad][0])
+            raise Hydro2VesselError(f"{self.name}: relative wave direction {b:.1f} deg lies outside the "
+                                    "dataset's headings; mirror the headings (symmetric hull) or compute "
+                                    "the full circle")
+        return i, (i + 1) % nb, w
+
+    def at_headings(self, omega):
+        """Values at the component frequencies for every data heading: (n_q, n_heading, n_dof)."""
+        omega = np.asarray(omega, float)
+        w_grid = self.omega
+        j = np.clip(np.searchsorted(w_grid, omega, side="right") - 1, 0, w_grid.size - 2)
+        t = np.clip((omega - w_grid[j]) / (w_grid[j + 1] - w_grid[j]), 0.0, 1.0)[:, None, None]
+        inside = (1 - t) * self.values[j] + t * self.values[j + 1]
+        out = inside
+        below = omega < w_grid[0]
+        if np.any(below):
+            first = self.values[0][None]
+            low = first if self.low is None else np.broadcast_to(self.low, first.shape)
+            s = (omega[below] / w_grid[0])[:, None, None]
+            out[below] = low + s * (first - low)
+        above = omega > w_grid[-1]
+        if np.any(above):
+            last = self.values[-1][None]
+            if self.high == "taper":
+                s = np.clip((1.5 * w_grid[-1] - omega[above]) / (0.5 * w_grid[-1]), 0.0, 1.0)
+            else:
+                s = (omega[above] <= 1.5 * w_grid[-1]).astype(float)
+            out[above] = s[:, None, None] * last
+        return out
+
+    def interpolate_heading(self, per_heading, beta):
+        """Periodic linear interpolation of :meth:`at_headings` output at headings ``beta`` (n_q,)."""
+        i0, i1, w = self._heading_weights(beta)
+        rows = np.arange(per_heading.shape[0])
+        return (1 - w)[:, None] * per_heading[rows, i0] + w[:, None] * per_heading[rows, i1]
+
+    def __call__(self, omega, beta):
+        """Values at (omega_q, beta_q) pairs: (n_q, n_dof)."""
+        omega = np.atleast_1d(np.asarray(omega, float))
+        beta = np.broadcast_to(np.asarray(beta, float), omega.shape)
+        return self.interpolate_heading(self.at_headings(omega), beta)
+
+
+def dropped_energy_fraction(components, omega_max: float) -> float:
+    """Fraction of the components' variance above 1.5 omega_max (loads dropped there)."""
+    var = components.amplitude**2
+    total = var.sum()
+    return float(var[components.omega > 1.5 * omega_max].sum() / total) if total > 0 else 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# harmonic sums on a time grid
+# ---------------------------------------------------------------------------------------------
+class HarmonicSum:
+    """z(t) = sum_j c_j,d exp(i w_j t) at t = m h, evaluated in chunks of ``chunk`` samples.
+
+    The chunk starting at sample q*chunk uses the angle-addition rule with the precomputed
+    cos/sin(w m h) of one chunk: two real matrix products per chunk, no transcendental function
+    per sample. Every chunk is computed in full (the last one padded), so sample m has the same
+    value whatever the total length. ``block`` returns the real part; ``block_complex`` both.
+    """
+
+    def __init__(self, omega, coefficients, h: float, chunk: int = 1024):
+        self.omega = np.asarray(omega, float)
+        c = np.asarray(coefficients, complex)
+        self.coefficients = c[:, None] if c.ndim == 1 else c
+        self.h = float(h)
+        self.chunk = int(chunk)
+        angle = np.multiply.outer(np.arange(self.chunk) * self.h, self.omega)
+        self.cos, self.sin = np.cos(angle), np.sin(angle)
+        self.re, self.im = self.coefficients.real.copy(), self.coefficients.imag.copy()
+
+    def _rotated(self, q: int):
+        theta = self.omega * (q * self.chunk * self.h)
+        ct, st = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        # c exp(i theta) = (re ct - im st) + i (re st + im ct)
+        return self.re * ct - self.im * st, self.re * st + self.im * ct
+
+    def block(self, q: int) -> np.ndarray:
+        """Re z at samples q*chunk ... (q+1)*chunk - 1: (chunk, n_out)."""
+        a, b = self._rotated(q)
+        return self.cos @ a - self.sin @ b
+
+    def block_complex(self, q: int) -> np.ndarray:
+        a, b = self._rotated(q)
+        return (self.cos @ a - self.sin @ b) + 1j * (self.sin @ a + self.cos @ b)
+
+    def samples(self, n: int, complex_values: bool = False) -> np.ndarray:
+        """The first ``n`` samples, (n, n_out)."""
+        blocks = [(self.block_complex if complex_values else self.block)(q) for q in range(-(-n // self.chunk))]
+        return np.concatenate(blocks)[:n]
+
+
+def ramp(t, T_ramp: float):
+    """r(t) = (1 - cos(pi t / T_ramp))/2 for t < T_ramp, 1 afterwards (simulation.md §4)."""
+    t = np.asarray(t, float)
+    if T_ramp <= 0:
+        return np.ones_like(t)
+    return np.where(t < T_ramp, 0.5 * (1 - np.cos(np.pi * np.clip(t, 0, None) / T_ramp)), 1.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# coefficient tables (wind, current): C(gamma) with gamma the relative angle the flow comes from
+# ---------------------------------------------------------------------------------------------
+COEFFICIENT_KEYS = ("CX", "CY", "CK", "CN")
+
+# Blendermann (1994) parameters (CD_t, CD_lAF(0), CD_lAF(pi), delta, kappa), as tabulated in
+# Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control (2021), Table 10.2.
+BLENDERMANN_TYPES = {
+    "car carrier": (0.95, 0.55, 0.60, 0.80, 1.2),
+    "cargo vessel, loaded": (0.85, 0.65, 0.55, 0.40, 1.7),
+    "cargo vessel, container on deck": (0.85, 0.55, 0.50, 0.40, 1.4),
+    "container ship, loaded": (0.90, 0.55, 0.55, 0.40, 1.4),
+    "destroyer": (0.85, 0.60, 0.65, 0.65, 1.1),
+    "diving support vessel": (0.90, 0.60, 0.80, 0.55, 1.7),
+    "drilling vessel": (1.00, 0.85, 0.925, 0.10, 1.7),
+    "ferry": (0.90, 0.45, 0.50, 0.80, 1.1),
+    "fishing vessel": (0.95, 0.70, 0.70, 0.40, 1.1),
+    "lng tanker": (0.70, 0.60, 0.65, 0.50, 1.1),
+    "offshore supply vessel": (0.90, 0.55, 0.80, 0.55, 1.2),
+    "passenger liner": (0.90, 0.40, 0.40, 0.80, 1.2),
+    "research vessel": (0.85, 0.55, 0.65, 0.60, 1.4),
+    "speed boat": (0.90, 0.55, 0.60, 0.60, 1.1),
+    "tanker, loaded": (0.70, 0.90, 0.55, 0.40, 3.1),
+    "tanker, in ballast": (0.70, 0.75, 0.55, 0.40, 2.2),
+    "tender": (0.85, 0.55, 0.55, 0.65, 1.1),
+}
+
+
+def blendermann_coefficients(gamma, vessel_type: str, frontal_to_lateral: float, sL_over_Loa: float = 0.0,
+                             sH_over_Hm: float = 1.0) -> dict:
+    """Wind coefficients of Blendermann (1994) in hydro2vessel's signs.
+
+    ``gamma`` (rad): relative angle the wind comes from, clockwise from the bow (0 head wind,
+    pi/2 from starboard). Loads: X = q A_F CX, Y = q A_L CY, K = q A_L H_m CK, N = q A_L L_oa CN,
+    with H_m = A_L/L_oa. Body axes (y starboard): head wind gives CX < 0, wind from starboard
+    CY < 0, and K < 0 for a lateral-area centroid above the waterline. sL is the centroid's
+    distance forward of midships, sH its height above the waterline.
+    """
+    key = vessel_type.lower()
+    if key not in BLENDERMANN_TYPES:
+        raise Hydro2VesselError(f"unknown Blendermann vessel type {vessel_type!r}; known: "
+                                f"{', '.join(sorted(BLENDERMANN_TYPES))}")
+    CDt, CDl_bow, CDl_stern, delta, kappa = BLENDERMANN_TYPES[key]
+    gamma = np.asarray(gamma, float)
+    g = np.abs(np.angle(np.exp(1j * gamma)))  # |gamma| in [0, pi]; sway/yaw take the sign of sin(gamma)
+    CDlAF = np.where(g <= np.pi / 2, CDl_bow, CDl_stern)
+    CDl = CDlAF * frontal_to_lateral
+    den = 1 - 0.5 * delta * (1 - CDl / CDt) * np.sin(2 * g) ** 2
+    side = np.sign(np.sin(gamma))
+    CX = -CDlAF * np.cos(g) / den
+    CY = -side * CDt * np.sin(g) / den       # wind from starboard pushes to port
+    CK = kappa * sH_over_Hm * CY
+    CN = (sL_over_Loa - 0.18 * (g - np.pi / 2)) * CY
+    return {"CX": CX, "CY": CY, "CK": CK, "CN": CN}
+
+
+class CoefficientTable:
+    """C_X, C_Y, C_K, C_N versus relative angle gamma (rad), periodic linear interpolation.
+
+    Tables given on [0, pi] only are completed by port/starboard symmetry: C_X(-g) = C_X(g),
+    C_Y, C_K, C_N change sign.
+    """
+
+    def __init__(self, angle, coefficients: dict, source: str = "table"):
+        angle = np.asarray(angle, float)
+        coeffs = {k: np.asarray(coefficients.get(k, np.zeros_like(angle)), float) for k in COEFFICIENT_KEYS}
+        for k, v in coeffs.items():
+            if v.shape != angle.shape:
+                raise Hydro2VesselError(f"{source}: coefficient {k} has {v.size} values for {angle.size} angles")
+        if angle.min() >= -1e-9 and angle.max() <= np.pi + 1e-9:
+            inner = (angle > 1e-9) & (angle < np.pi - 1e-9)
+            angle_full = np.concatenate([angle, TWO_PI - angle[inner]])
+            for k in coeffs:
+                sign = 1.0 if k == "CX" else -1.0
+                coeffs[k] = np.concatenate([coeffs[k], sign * coeffs[k][inner]])
+            angle = angle_full
+        angle = np.mod(angle, TWO_PI)
+        order = np.argsort(angle)
+        self.angle = angle[order]
+        self.coefficients = {k: v[order] for k, v in coeffs.items()}
+        self.source = source
+
+    def __call__(self, gamma) -> dict:
+        g = np.mod(np.asarray(gamma, float), TWO_PI)
+        xp = np.concatenate([self.angle - TWO_PI, self.angle, self.angle + TWO_PI])
+        return {k: np.interp(g, xp, np.tile(v, 3)) for k, v in self.coefficients.items()}
+
+
+def read_coefficient_csv(path_or_text, source: str | None = None) -> CoefficientTable:
+    """A coefficient table from CSV: columns angle_deg (or angle_rad), CX, CY, [CK], CN; '#' comments."""
+    if hasattr(path_or_text, "read"):
+        text, source = path_or_text.read(), source or "<stream>"
+    elif "\n" in str(path_or_text):
+        text, source = str(path_or_text), source or "<text>"
+    else:
+        source = source or str(path_or_text)
+        try:
+            with open(path_or_text, encoding="utf-8") as handle:
+                text = handle.read()
+        except FileNotFoundError:
+            raise Hydro2VesselError(f"{source}: no such coefficient file") from None
+    rows = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if not rows:
+        raise Hydro2VesselError(f"{source}: no coefficient rows")
+    reader = csv.DictReader(io.StringIO("\n".join(rows)))
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    if "angle_deg" not in header and "angle_rad" not in header:
+        raise Hydro2VesselError(f"{source}:1: expected a header with angle_deg or angle_rad, found {header}")
+    data = {h: [] for h in header}
+    for lineno, row in enumerate(reader, start=2):
+        for key, value in row.items():
+            try:
+                data[key.strip()].append(float(value))
+            except (TypeError, ValueError):
+                raise Hydro2VesselError(f"{source}:{lineno}: expected a number in column {key.strip()}, "
+                                        f"found {value!r}") from None
+    angle = np.radians(data["angle_deg"]) if "angle_deg" in data else np.asarray(data["angle_rad"])
+    return CoefficientTable(angle, {k: data[k] for k in COEFFICIENT_KEYS if k in data}, source)
+
+
+def default_wind_coefficients() -> CoefficientTable:
+    """The documented default set shipped in ``templates/wind_coefficients.csv``."""
+    text = resources.files("hydro2vessel.templates").joinpath("wind_coefficients.csv").read_text(encoding="utf-8")
+    return read_coefficient_csv(text, "templates/wind_coefficients.csv")
+
+
+def relative_flow(speed, direction, psi, u, v):
+    """Relative flow speed and the angle it comes from (rad, clockwise from the bow).
+
+    ``direction``: going-to direction of the flow in NED (rad). The flow relative to the hull in
+    body axes is R(psi)^T V [cos, sin] - [u, v].
+    """
+    ua = speed * np.cos(direction - psi) - u
+    va = speed * np.sin(direction - psi) - v
+    return np.hypot(ua, va), np.arctan2(-va, -ua)
+
+
+# ---------------------------------------------------------------------------------------------
+# gust spectra (m^2/s per rad/s, one-sided)
+# ---------------------------------------------------------------------------------------------
+def npd_gust_spectrum(omega, mean_speed: float, height: float = 10.0):
+    """NPD (Froya) wind spectrum, DNV-RP-C205 §2.3.5; ``mean_speed`` is the 1-hour mean at 10 m."""
+    f = np.asarray(omega, float) / TWO_PI
+    n = 0.468
+    ft = 172.0 * f * (height / 10.0) ** (2.0 / 3.0) * (mean_speed / 10.0) ** -0.75
+    S_f = 320.0 * (mean_speed / 10.0) ** 2 * (height / 10.0) ** 0.45 / (1 + ft**n) ** (5.0 / (3.0 * n))
+    return S_f / TWO_PI
+
+
+def harris_gust_spectrum(omega, mean_speed: float, length_scale: float = 1800.0, kappa: float = 0.002):
+    """Harris wind spectrum: f S(f) = 4 kappa U^2 x / (2 + x^2)^(5/6), x = f L / U."""
+    f = np.asarray(omega, float) / TWO_PI
+    x = f * length_scale / mean_speed
+    S_f = 4.0 * kappa * length_scale * mean_speed / (2.0 + x**2) ** (5.0 / 6.0)
+    return S_f / TWO_PI
+
+
+GUST_SPECTRA = {"npd": npd_gust_spectrum, "harris": harris_gust_spectrum}
+
+
+# ---------------------------------------------------------------------------------------------
+# state-dependent loads: f(t, eta, nu, nu_c) -> 6-vector per body (body axes)
+# ---------------------------------------------------------------------------------------------
+class WindLoad:
+    """tau_wind = q [A_F C_X, A_L C_Y, 0, A_L H_L C_K, 0, A_L L_oa C_N], q = rho_a V_rw^2 / 2.
+
+    ``speed(t)`` is the wind speed (mean plus gust, m/s), ``direction`` its going-to direction
+    in NED (rad).
+    """
+
+    def __init__(self, table: CoefficientTable, *, speed, direction: float, frontal_area: float,
+                 lateral_area: float, length: float, lateral_height: float, rho_air: float = RHO_AIR):
+        self.table, self.speed, self.direction = table, speed, float(direction)
+        self.AF, self.AL, self.L, self.HL = float(frontal_area), float(lateral_area), float(length), float(lateral_height)
+        self.rho = float(rho_air)
+
+    def __call__(self, k, eta, nu):
+        V, gamma = relative_flow(self.speed(k), self.direction, eta[5], nu[0], nu[1])
+        c = self.table(gamma)
+        q = 0.5 * self.rho * V**2
+        return np.array([q * self.AF * c["CX"], q * self.AL * c["CY"], 0.0, q * self.AL * self.HL * c["CK"],
+                         0.0, q * self.AL * self.L * c["CN"]])
+
+
+class CurrentLoad:
+    """Current loads from coefficients: q [A_F C_X, A_L C_Y, 0, 0, 0, A_L L C_N], q = rho V_rc^2/2."""
+
+    def __init__(self, table: CoefficientTable, *, speed: float, direction: float, frontal_area: float,
+                 lateral_area: float, length: float, rho: float):
+        self.table, self.V, self.direction = table, float(speed), float(direction)
+        self.AF, self.AL, self.L, self.rho = float(frontal_area), float(lateral_area), float(length), float(rho)
+
+    def __call__(self, k, eta, nu):
+        V, gamma = relative_flow(self.V, self.direction, eta[5], nu[0], nu[1])
+        c = self.table(gamma)
+        q = 0.5 * self.rho * V**2
+        return np.array([q * self.AF * c["CX"], q * self.AL * c["CY"], 0.0, 0.0, 0.0, q * self.AL * self.L * c["CN"]])
+
+
+class MooringLines:
+    """Quasi-static mooring lines: horizontal tension T(d) along the fairlead-anchor direction.
+
+    Each line: fairlead (body axes, m, relative to the reference point o), anchor [N, E] (m), and
+    its characteristic: horizontal fairlead-anchor distance d (m, ascending) vs horizontal tension
+    (N). Beyond the table the characteristic is extrapolated with its end slope (warned once).
+    The horizontal force acts at the fairlead, so it also gives roll and pitch moments.
+    """
+
+    def __init__(self, lines: list):
+        self.lines = []
+        for n, line in enumerate(lines):
+            d = np.asarray(line["distance"], float)
+            T = np.asarray(line["tension"], float)
+            if d.size < 2 or d.shape != T.shape or np.any(np.diff(d) <= 0):
+                raise Hydro2VesselError(f"mooring line {n + 1}: 'distance' must be ascending with one "
+                                        "'tension' per distance (at least two points)")
+            self.lines.append((np.asarray(line["fairlead"], float), np.asarray(line["anchor"], float)[:2], d, T))
+        self.warned = False
+
+    def tension(self, line, dist):
+        _, _, d, T = line
+        if (dist < d[0] or dist > d[-1]) and not self.warned:
+            warnings.warn(f"mooring line distance {dist:.1f} m outside its characteristic "
+                          f"[{d[0]:.1f}, {d[-1]:.1f}] m: extrapolated", stacklevel=3)
+            self.warned = True
+        if dist < d[0]:
+            return T[0] + (dist - d[0]) * (T[1] - T[0]) / (d[1] - d[0])
+        if dist > d[-1]:
+            return T[-1] + (dist - d[-1]) * (T[-1] - T[-2]) / (d[-1] - d[-2])
+        return np.interp(dist, d, T)
+
+    def __call__(self, k, eta, nu):
+        psi = eta[5]
+        c, s = np.cos(psi), np.sin(psi)
+        tau = np.zeros(6)
+        for line in self.lines:
+            r, anchor = line[0], line[1]
+            fair_ned = eta[:2] + np.array([c * r[0] - s * r[1], s * r[0] + c * r[1]])
+            delta = anchor - fair_ned
+            dist = float(np.hypot(*delta))
+            F_ned = self.tension(line, dist) * delta / max(dist, 1e-9)
+            f = np.array([c * F_ned[0] + s * F_ned[1], -s * F_ned[0] + c * F_ned[1], 0.0])
+            tau[:3] += f
+            tau[3:] += np.cross(r, f)
+        return tau
+
+
+def hoerner_crossflow(beam_over_2T: float) -> float:
+    """2-D cross-flow drag coefficient from Hoerner's curve versus B/(2T) (templates/hoerner_crossflow.csv)."""
+    text = resources.files("hydro2vessel.templates").joinpath("hoerner_crossflow.csv").read_text(encoding="utf-8")
+    rows = [r.split(",") for r in text.splitlines() if r.strip() and not r.startswith("#")][1:]
+    x, cd = np.array([[float(a), float(b)] for a, b in rows]).T
+    if not x[0] <= beam_over_2T <= x[-1]:
+        warnings.warn(f"B/(2T) = {beam_over_2T:.2f} outside Hoerner's curve [{x[0]:.2f}, {x[-1]:.2f}]: "
+                      "end value used", stacklevel=2)
+    return float(np.interp(beam_over_2T, x, cd))
+
+
+class NonlinearDamping:
+    """d_nl(nu_r): quadratic surge resistance and cross-flow drag by strip integration.
+
+    X = -rho/2 S C_X |u_r| u_r;  Y = -rho/2 int T C_d |v_r + x r| (v_r + x r) dx;
+    N = -rho/2 int T C_d x |v_r + x r| (v_r + x r) dx, x from o over the waterline length,
+    ``n_strips`` midpoint strips. Returns the load (the negative of d_nl).
+    """
+
+    def __init__(self, *, rho: float, length: float, draught: float, beam: float, x_o: float = 0.0,
+                 surge_area: float = 0.0, surge_coefficient: float = 0.0, crossflow_coefficient=None,
+                 n_strips: int = 40):
+        self.rho = float(rho)
+        edges = np.linspace(-length / 2, length / 2, n_strips + 1)
+        self.x = 0.5 * (edges[1:] + edges[:-1]) - x_o
+        self.dx = edges[1] - edges[0]
+        self.T = float(draught)
+        self.Cd = float(crossflow_coefficient) if crossflow_coefficient is not None else \
+            hoerner_crossflow(beam / (2 * draught))
+        self.surge = 0.5 * self.rho * surge_area * surge_coefficient
+
+    def __call__(self, nu_r):
+        u, v, r = nu_r[0], nu_r[1], nu_r[5]
+        vx = v + self.x * r
+        q = 0.5 * self.rho * self.T * self.Cd * np.abs(vx) * vx * self.dx
+        return np.array([-self.surge * abs(u) * u, -q.sum(), 0.0, 0.0, 0.0, -(q * self.x).sum()])
+
+
+# ---------------------------------------------------------------------------------------------
+# wave loads and wave-frequency motions of a vessel (simulation.md §5)
+# ---------------------------------------------------------------------------------------------
+def long_wave_motion(k, beta, n_bodies: int = 1):
+    """xi_w at omega -> 0: [-i cos b, -i sin b, -1, i k sin b, -i k cos b, 0] per body (conventions §5.3)."""
+    beta = np.asarray(beta, float)
+    xi = np.stack([-1j * np.cos(beta), -1j * np.sin(beta), -np.ones_like(beta) + 0j,
+                   1j * k * np.sin(beta), -1j * k * np.cos(beta), np.zeros_like(beta) + 0j], axis=-1)
+    return np.tile(xi, n_bodies)
+
+
+class WaveLoads:
+    """First-order wave loads, drift and wave-frequency motions of one vessel model.
+
+    Built from the dataset's ``excitation_force`` (force-RAO mode), ``mean_drift_force`` and
+    ``motion_rao`` (motion-RAO mode) at one forward speed. ``psi0``, ``origin`` ([N0, E0] of the
+    reference point at t = 0) and ``speed`` U define the equilibrium frame of linear kinematics,
+    which moves at U along psi0: the phases then see the encounter frequency.
+    """
+
+    def __init__(self, ds, components, *, n_bodies: int, speed_index: int = 0, load_mode: str = "force-rao",
+                 drift: str = "mean", rao_frequency: str = "wave", motion_rao: str = "auto",
+                 psi0: float = 0.0, origin=(0.0, 0.0), speed: float = 0.0, reference_points=None,
+                 T_ramp: float = 0.0, notes: list | None = None):
+        from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
+        from ..physics import solve_motion_rao
+
+        self.notes = notes if notes is not None else []
+        self.c = components
+        self.nb = n_bodies
+        self.n = 6 * n_bodies
+        self.load_mode, self.drift, self.rao_frequency = load_mode, drift, rao_frequency
+        self.psi0, self.origin, self.U = float(psi0), np.asarray(origin, float), float(speed)
+        self.T_ramp = float(T_ramp)
+        self.refs = np.zeros((n_bodies, 3)) if reference_points is None else np.atleast_2d(reference_points)
+        self.phase_ref = ds["phase_reference_point"].values.astype(float) if "phase_reference_point" in ds \
+            else np.zeros(3)
+        self.depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+        self.g = float(ds["g"].values) if "g" in ds else 9.80665
+        omega = ds[OMEGA].values
+        beta = ds[DIRECTION].values
+        sel = {SPEED: speed_index}
+        C = np.nan_to_num(ds["hydrostatic_stiffness"].values.astype(float)) if "hydrostatic_stiffness" in ds \
+            else np.zeros((self.n, self.n))
+        heave_columns = [6 * b + 2 for b in range(n_bodies)]
+        self.force = None
+        if load_mode == "force-rao" and components.size:
+            if "excitation_force" not in ds:
+                raise Hydro2VesselError("force-RAO mode needs excitation_force in the dataset")
+            F = ds["excitation_force"].isel(sel).transpose(OMEGA, DIRECTION, INFLUENCED).values
+            self.force = DirectionalTable(omega, beta, F, low=-C[:, heave_columns].sum(axis=1) + 0j,
+                                          high="taper", name="excitation_force")
+            self.dropped = dropped_energy_fraction(components, self.force.omega_max)
+            if self.dropped > 0:
+                self.notes.append(f"{100 * self.dropped:.3g} % of the wave variance lies above 1.5 omega_max "
+                                  "of the force RAOs: no load from it")
+        self.motion = None
+        if load_mode == "motion-rao" and components.size:
+            use = motion_rao
+            if use == "auto":
+                use = "dataset" if "motion_rao" in ds and np.isfinite(ds["motion_rao"].values).all() else "solved"
+            if use == "dataset":
+                if "motion_rao" not in ds:
+                    raise Hydro2VesselError("motion_rao = 'dataset' but the dataset has no motion_rao")
+                xi = ds["motion_rao"].isel(sel).transpose(OMEGA, DIRECTION, RADIATING).values
+            else:
+                xi = solve_motion_rao(ds).isel(sel).transpose(OMEGA, DIRECTION, RADIATING).values
+            self.notes.append(f"motion-RAO mode: wave-frequency motions from the {use} motion RAOs")
+            k0 = 0.0
+            low = long_wave_motion(k0, beta, n_bodies)  # per heading (n_beta, n)
+            self.motion = DirectionalTable(omega, beta, xi, low=None, high="taper", name="motion_rao")
+            self.motion.low = low[np.argsort(np.mod(beta, TWO_PI))][None]  # heading-dependent omega -> 0 limit
+        self.drift_table = None
+        if drift != "none" and components.size:
+            if "mean_drift_force" not in ds:
+                self.notes.append("no mean_drift_force in the dataset: drift loads off")
+            else:
+                D = ds["mean_drift_force"].isel(sel).transpose(OMEGA, DIRECTION, INFLUENCED).values
+                missing = ~np.isfinite(D).all(axis=(0, 1))
+                if missing.all():
+                    self.notes.append("mean_drift_force not given: drift loads off")
+                else:
+                    if missing.any():
+                        labels = [str(d) for d in ds[INFLUENCED].values]
+                        self.notes.append("mean drift not given (taken as 0) in: "
+                                          + ", ".join(l for l, m in zip(labels, missing) if m))
+                    self.drift_table = DirectionalTable(omega, beta, np.nan_to_num(D), low=np.zeros(self.n),
+                                                        high="hold", name="mean_drift_force")
+        if drift == "newman" and self.drift_table is not None and components.attrs.get("n_directions", 1) > 1:
+            self.notes.append("Newman drift in a short-crested sea pairs components of different directions "
+                              "with their diagonal drift coefficients (an additional approximation)")
+        self._prepare_linear()
+
+    # -- linear kinematics: fixed relative directions, phases on the moving equilibrium frame --
+    def _point_ned(self, body_xy):
+        c, s = np.cos(self.psi0), np.sin(self.psi0)
+        rel = body_xy - self.refs[0, :2]
+        return self.origin + np.array([c * rel[0] - s * rel[1], s * rel[0] + c * rel[1]])
+
+    def _prepare_linear(self):
+        c = self.c
+        self.beta = np.mod(c.direction - self.psi0, TWO_PI)
+        self.omega_e = c.omega - c.wavenumber * self.U * np.cos(self.beta)
+        w_R = np.abs(self.omega_e) if self.rao_frequency == "encounter" else c.omega
+        conj = (self.omega_e < 0) & (self.rao_frequency == "encounter")
+        p = self._point_ned(self.phase_ref[:2])
+        self.phase_at_reference = c.spatial_phase(*p)
+        a_e = c.amplitude * np.exp(1j * self.phase_at_reference)
+        self.columns = {}
+        if self.force is not None:
+            F = self.force(w_R, self.beta)
+            F = np.where(conj[:, None], np.conj(F), F)
+            self.columns["tau_wave1"] = a_e[:, None] * F
+        self.columns["wave_elevation_vessel"] = a_e[:, None]
+        if self.motion is not None:
+            xi = self.motion(w_R, self.beta)
+            xi = np.where(conj[:, None], np.conj(xi), xi)
+            self.columns["eta_wf"] = a_e[:, None] * xi
+            self.columns["nu_wf"] = (1j * self.omega_e * a_e)[:, None] * xi
+        self.mean_drift = np.zeros(self.n)
+        if self.drift_table is not None:
+            self.D = self.drift_table(c.omega, self.beta)  # (n_comp, n)
+            self.mean_drift = (c.amplitude[:, None] ** 2 * self.D).sum(axis=0)
+            if self.drift == "newman":
+                for b in range(self.nb):
+                    pb = self._point_ned(self.refs[b, :2])
+                    ab = c.amplitude * np.exp(1j * c.spatial_phase(*pb))
+                    self.columns[f"newman_Z{b}"] = ab[:, None]
+                    self.columns[f"newman_ZD{b}"] = ab[:, None] * self.D[:, 6 * b:6 * b + 6]
+        self.layout, start = {}, 0
+        for name, value in self.columns.items():
+            self.layout[name] = slice(start, start + value.shape[1])
+            start += value.shape[1]
+
+    def sampler(self, h: float, chunk: int) -> "WaveSampler":
+        return WaveSampler(self, h, chunk)
+
+    @property
+    def omega_max_encounter(self) -> float:
+        """Highest |omega_e| among components carrying 99.9 % of the variance (for step guidance)."""
+        if self.c.size == 0:
+            return 0.0
+        order = np.argsort(np.abs(self.omega_e))
+        var = np.cumsum(self.c.amplitude[order] ** 2)
+        j = np.searchsorted(var, 0.999 * var[-1])
+        return float(np.abs(self.omega_e)[order][min(j, order.size - 1)])
+
+    # -- nonlinear kinematics: per-body positions and headings at each evaluation --------------
+    def prepare_nonlinear(self, ds, speed_index: int = 0):
+        """Per-body tables at the component frequencies, shifted to each body's reference point."""
+        from ..dataset import DIRECTION, INFLUENCED, OMEGA, SPEED
+        from ..transforms import shift_phase_reference
+
+        c = self.c
+        self.per_body = []
+        for b in range(self.nb):
+            rows = slice(6 * b, 6 * b + 6)
+            entry = {}
+            if self.force is not None:
+                sub = ds[["excitation_force", "phase_reference_point", "water_depth", "g"]].isel(
+                    {INFLUENCED: rows, SPEED: [speed_index]})
+                sub = shift_phase_reference(sub, [self.refs[b, 0], self.refs[b, 1], self.phase_ref[2]])
+                F = sub["excitation_force"].isel({SPEED: 0}).transpose(OMEGA, DIRECTION, INFLUENCED).values
+                table = DirectionalTable(ds[OMEGA].values, ds[DIRECTION].values, F, low=self.force.low[rows],
+                                         high="taper", name="excitation_force")
+                entry["force"] = (table, table.at_headings(c.omega))
+            if self.drift_table is not None:
+                entry["drift"] = (self.drift_table, self.drift_table.at_headings(c.omega)[:, :, rows])
+            if self.motion is not None:
+                entry["motion"] = (self.motion, self.motion.at_headings(c.omega)[:, :, rows])
+            self.per_body.append(entry)
+        self._cache = {}
+
+    def evaluate(self, t: float, eta_ned: np.ndarray, update_heading: bool = True) -> dict:
+        """Loads (body axes) and wave-frequency motions at time t for the actual per-body poses."""
+        c = self.c
+        r = float(ramp(t, self.T_ramp))
+        out = {"tau_wave1": np.zeros(self.n), "tau_drift": np.zeros(self.n), "eta_wf": np.zeros(self.n),
+               "nu_wf": np.zeros(self.n)}
+        for b, entry in enumerate(self.per_body):
+            pose = eta_ned[6 * b:6 * b + 6]
+            phase = c.omega * t + c.spatial_phase(pose[0], pose[1])
+            e = c.amplitude * np.exp(1j * phase)
+            beta = np.mod(c.direction - pose[5], TWO_PI)
+            rows = slice(6 * b, 6 * b + 6)
+            key = (b, "beta")
+            if update_heading or key not in self._cache:
+                self._cache[key] = beta
+            beta_used = self._cache[key]
+            for name, (table, per_heading) in entry.items():
+                cache_key = (b, name)
+                if update_heading or cache_key not in self._cache:
+                    self._cache[cache_key] = table.interpolate_heading(per_heading, beta_used)
+                values = self._cache[cache_key]
+                if name == "force":
+                    out["tau_wave1"][rows] = r * np.real(e @ values)
+                elif name == "motion":
+                    out["eta_wf"][rows] = r * np.real(e @ values)
+                    out["nu_wf"][rows] = r * np.real((1j * c.omega * e) @ values)
+                elif self.drift == "mean":
+                    out["tau_drift"][rows] = r**2 * (c.amplitude**2) @ values
+                else:
+                    Z = e.sum()
+                    ZD = e @ values
+                    out["tau_drift"][rows] = r**2 * np.real(np.conj(Z) * ZD)
+        return out
+
+
+class WaveSampler:
+    """Chunked samples of the linear-kinematics wave quantities at t = k h (ramp applied)."""
+
+    def __init__(self, loads: WaveLoads, h: float, chunk: int):
+        self.loads, self.h, self.chunk = loads, h, chunk
+        self.newman = loads.drift == "newman" and loads.drift_table is not None
+        cols = [v for k, v in loads.columns.items() if not k.startswith("newman")]
+        origin = (loads.c.amplitude * np.exp(1j * loads.c.phase))[:, None]
+        self.same_frequencies = bool(np.array_equal(loads.omega_e, loads.c.omega))
+        if self.same_frequencies:
+            cols.append(origin)  # one sum serves the earth origin too (U = 0)
+        coeffs = np.concatenate(cols, axis=1) if cols else np.zeros((loads.c.size, 0), complex)
+        self.vessel = HarmonicSum(loads.omega_e, coeffs, h, chunk)
+        self.origin = None if self.same_frequencies else HarmonicSum(loads.c.omega, origin, h, chunk)
+        if self.newman:
+            ncols = [v for k, v in loads.columns.items() if k.startswith("newman")]
+            self.newman_sum = HarmonicSum(loads.omega_e, np.concatenate(ncols, axis=1), h, chunk)
+        self.layout, start = {}, 0
+        for name, value in loads.columns.items():
+            if not name.startswith("newman"):
+                self.layout[name] = slice(start, start + value.shape[1])
+                start += value.shape[1]
+        self.layout["origin"] = slice(start, start + 1)
+
+    def block(self, q: int) -> dict:
+        loads = self.loads
+        t = (q * self.chunk + np.arange(self.chunk)) * self.h
+        r = ramp(t, loads.T_ramp)[:, None]
+        z = self.vessel.block(q)
+        origin = z[:, self.layout["origin"]] if self.same_frequencies else self.origin.block(q)
+        out = {"time": t, "wave_elevation": np.concatenate([origin, z[:, self.layout["wave_elevation_vessel"]]],
+                                                           axis=1)}
+        n = loads.n
+        out["tau_wave1"] = r * z[:, self.layout["tau_wave1"]] if "tau_wave1" in self.layout \
+            else np.zeros((self.chunk, n))
+        if self.newman:
+            zc = self.newman_sum.block_complex(q)
+            drift = np.zeros((self.chunk, n))
+            for b in range(loads.nb):
+                Z = zc[:, 7 * b:7 * b + 1]
+                ZD = zc[:, 7 * b + 1:7 * b + 7]
+                drift[:, 6 * b:6 * b + 6] = np.real(np.conj(Z) * ZD)
+            out["tau_drift"] = r**2 * drift
+        else:
+            out["tau_drift"] = r**2 * loads.mean_drift[None, :]
+        if "eta_wf" in self.layout:
+            out["eta_wf"] = r * z[:, self.layout["eta_wf"]]
+            out["nu_wf"] = r * z[:, self.layout["nu_wf"]]
+        return out
