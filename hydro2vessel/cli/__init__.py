@@ -17,6 +17,7 @@ COMMANDS = {
     "convert": "hydro2vessel.cli.convert:convert",
     "info": "hydro2vessel.cli.info:info",
     "template": "hydro2vessel.cli.template:template",
+    "simulate": "hydro2vessel.cli.simulate:simulate",
 }
 
 

@@ -69,3 +69,67 @@ def step_guidance(h: float, *, eigenvalues, omega_max_encounter: float | None, m
     binding = min(rules, key=lambda k: rules[k]["limit"]) if rules else None
     return {"method": method, "time_step": h, "rules": rules, "binding": binding,
             "ok": all(h <= r["limit"] * (1 + 1e-9) for r in rules.values())}
+
+
+class LinearRecursion:
+    """x_{k+1} = Phi x_k + w_k over a block of steps, with matrix products instead of a Python
+    loop per step.
+
+    Steps are grouped in super-steps of ``p``: the super-step recursion
+    x_{(j+1)p} = Phi^p x_{jp} + sum_i Phi^(p-1-i) w_{jp+i} runs in Python (one product per p
+    steps); when every step is wanted (``fill``), the states inside all super-steps are then filled
+    p-1 times with one matrix product each, vectorised over the super-steps. Independent
+    subsystems of Phi (exact zero coupling, e.g. the symmetric and antisymmetric DOF sets of a
+    port/starboard-symmetric hull) are advanced separately, which halves the work.
+    """
+
+    def __init__(self, Phi: np.ndarray, p: int = 32, fill: bool = True):
+        from scipy.sparse.csgraph import connected_components
+
+        self.p, self.fill = int(p), bool(fill)
+        n = Phi.shape[0]
+        pattern = (Phi != 0) | (Phi.T != 0)
+        count, labels = connected_components(pattern, directed=False)
+        self.blocks = []
+        for c in range(count):
+            idx = np.flatnonzero(labels == c)
+            sub = Phi[np.ix_(idx, idx)]
+            powers = [np.eye(idx.size)]
+            for _ in range(self.p):
+                powers.append(powers[-1] @ sub)
+            self.blocks.append((idx, np.ascontiguousarray(sub.T), np.ascontiguousarray(powers[self.p].T),
+                                np.ascontiguousarray(np.concatenate([powers[self.p - 1 - i].T
+                                                                     for i in range(self.p)]))))
+        self.n = n
+
+    def run(self, x0: np.ndarray, W: np.ndarray):
+        """States of a block driven by W (L, n), L a multiple of p, and the state after it.
+
+        Returns x_0 ... x_{L-1} (L, n) with ``fill``, else x_0, x_p, x_2p, ... (L/p, n)."""
+        L, n = W.shape
+        p = self.p
+        if L % p:
+            raise ValueError(f"block length {L} is not a multiple of {p}")
+        q = L // p
+        X = np.empty((q, p, n) if self.fill else (q, n))
+        x_end = np.empty(n)
+        for idx, PhiT, PhipT, inputT in self.blocks:
+            m = idx.size
+            Wc = W[:, idx]
+            S = Wc.reshape(q, p * m) @ inputT
+            starts = np.empty((q, m))
+            x = x0[idx]
+            for j in range(q):
+                starts[j] = x
+                x = x @ PhipT + S[j]
+            x_end[idx] = x
+            if not self.fill:
+                X[:, idx] = starts
+                continue
+            Wb = Wc.reshape(q, p, m)
+            Xc = np.empty((q, p, m))
+            Xc[:, 0] = starts
+            for k in range(1, p):
+                Xc[:, k] = Xc[:, k - 1] @ PhiT + Wb[:, k - 1]
+            X[:, :, idx] = Xc
+        return (X.reshape(L, n) if self.fill else X), x_end

@@ -50,11 +50,9 @@ def _dataset_hash(ds: xr.Dataset) -> str:
 
 def make_output(setup: Setup, record: Record) -> xr.Dataset:
     model, n = setup.model, setup.n
-    nr = model.n_memory
     steps = record.steps
     t = steps * setup.h
-    X = record.states
-    eta_state, nu, xr_ = X[:, :n], X[:, n:2 * n], X[:, 2 * n:2 * n + nr]
+    eta_state, nu = record.motion[:, :n], record.motion[:, n:]
     nonlinear = setup.kinematics == "nonlinear"
     eta = eta_state if nonlinear else linear_to_ned(setup, eta_state, t)
     if nonlinear:
@@ -63,29 +61,47 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
     else:
         nu_c = np.broadcast_to(_current_body(setup, None), nu.shape)
         disp = eta_state
-    nu_r = nu - nu_c
-    zeros = np.zeros((t.size, n))
+    nu_r = nu - nu_c if np.any(nu_c) else nu
+    shape = (t.size, n)
+
+    def linear(matrix, x):
+        """-x matrix^T, or untouched zeros when the matrix is zero (cheap for long records)."""
+        return -(x @ matrix.T) if np.any(matrix) else np.zeros(shape)
+
+    def plus(*parts):
+        parts = [p for p in parts if p is not None]
+        if not parts:
+            return np.zeros(shape)
+        out = np.array(np.broadcast_to(parts[0], shape))
+        for p in parts[1:]:
+            out += p
+        return out
+
+    fb = record.feedback
     loads = {
-        "tau_wave1": record.exogenous.get("tau_wave1", zeros),
-        "tau_drift": record.exogenous.get("tau_drift", zeros),
-        "tau_memory": -xr_ @ model.memory_C.T,
-        "tau_viscous": -nu_r @ model.damping.T,
-        "tau_restoring": -disp @ model.restoring.T,
-        "tau_moor": -disp @ model.mooring_stiffness.T + record.feedback.get("tau_moor", zeros),
-        "tau_ext": np.broadcast_to(setup.constant_load, zeros.shape) + record.feedback.get("tau_ext", zeros)
-        + record.feedback.get("tau_ext_callback", zeros),
+        "tau_wave1": record.exogenous.get("tau_wave1", np.zeros(shape)),
+        "tau_drift": record.exogenous.get("tau_drift", np.zeros(shape)),
+        "tau_memory": -record.memory_force,
+        "tau_viscous": linear(model.damping, nu_r),
+        "tau_restoring": linear(model.restoring, disp),
+        "tau_moor": plus(linear(model.mooring_stiffness, disp) if np.any(model.mooring_stiffness) else None,
+                         fb.get("tau_moor")),
+        "tau_ext": plus(setup.constant_load if np.any(setup.constant_load) else None, fb.get("tau_ext"),
+                        fb.get("tau_ext_callback")),
     }
     for name in ("tau_control", "tau_current", "tau_wind", "tau_nonlinear_damping"):
-        if name in record.feedback:
-            loads[name] = record.feedback[name]
+        if name in fb:
+            loads[name] = fb[name]
     sim = setup.scenario["simulation"]
     if nonlinear and (sim["coriolis"] or sim["added_mass_coriolis"]):
         loads["tau_coriolis"] = -np.stack([coriolis_load(setup, a, b) for a, b in zip(nu, nu_r)])
-    total = sum(loads.values())
-    nu_dot = np.linalg.solve(model.total_mass, total.T).T
-    loads["tau_added_mass_infinite_frequency"] = -nu_dot @ model.added_mass.T
+    active = [v for k, v in loads.items() if k in record.exogenous or k in fb or k in
+              ("tau_memory", "tau_viscous", "tau_restoring", "tau_moor", "tau_ext", "tau_coriolis")]
+    total = plus(*active)
+    nu_dot = total @ np.linalg.inv(model.total_mass).T
+    loads["tau_added_mass_infinite_frequency"] = -(nu_dot @ model.added_mass.T)
     if np.any(model.extra_mass):
-        loads["tau_extra_mass"] = -nu_dot @ model.extra_mass.T
+        loads["tau_extra_mass"] = -(nu_dot @ model.extra_mass.T)
     dof = [str(d) for d in model.dofs]
     coords = {"time": ("time", t, {"long_name": "time", "units": "s"}), "dof": ("dof", np.asarray(dof, dtype=object))}
     data = {}
@@ -114,8 +130,9 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
     data["wave_elevation"] = (("time", "elevation_point"), elev,
                               {"long_name": "wave elevation, positive up", "units": "m"})
     coords["elevation_point"] = ("elevation_point", np.array(["earth_origin", "phase_reference_point"], dtype=object))
-    if sim["save_memory_states"]:
-        data["x_memory"] = (("time", "memory_state"), xr_, {"long_name": "fluid-memory states", "units": "1"})
+    if record.memory_states is not None:
+        data["x_memory"] = (("time", "memory_state"), record.memory_states,
+                            {"long_name": "fluid-memory states", "units": "1"})
     if record.reference:
         ref = np.stack([r["reference"] for r in record.reference])  # (n_out, 3, 3)
         coords["dp_axis"] = ("dp_axis", np.array(["north", "east", "heading"], dtype=object))
@@ -123,18 +140,12 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
         data["reference"] = (("time", "dp_axis", "derivative"), ref,
                              {"long_name": "DP reference eta_d and its first two time derivatives",
                               "units": "m, m s-1, m s-2 (north, east); rad, rad s-1, rad s-2 (heading)"})
+    for name, var in setup.components.to_dataset().data_vars.items():
+        data[name] = (var.dims, var.values, var.attrs)
     out = xr.Dataset(data, coords=coords)
-    out = out.merge(setup.components.to_dataset().drop_attrs() if hasattr(xr.Dataset, "drop_attrs")
-                    else _no_attrs(setup.components.to_dataset()))
     attrs = _attributes(setup)
     set_attrs(out, **attrs)
     return out
-
-
-def _no_attrs(ds):
-    ds = ds.copy()
-    ds.attrs = {}
-    return ds
 
 
 def _wf_to_ned(setup, eta_ned, wf):

@@ -24,7 +24,7 @@ from ..errors import Hydro2VesselError
 from ..progress import Progress
 from . import scenario as scn
 from .controller import ConstantForce, DPController, as_controller, rk4_held, wrap
-from .integrate import exact_discretisation, rk4_step, step_guidance
+from .integrate import LinearRecursion, exact_discretisation, step_guidance
 from .loads import (CoefficientTable, CurrentLoad, MooringLines, NonlinearDamping, WaveLoads, WindLoad,
                     HarmonicSum, blendermann_coefficients, default_wind_coefficients, read_coefficient_csv,
                     GUST_SPECTRA)
@@ -499,11 +499,15 @@ def _current_body(setup, eta_ned):
 # ---------------------------------------------------------------------------------------------
 @dataclass
 class Record:
+    """What a run keeps at the output steps."""
+
     steps: np.ndarray                 # output step indices
-    states: np.ndarray                # (n_out, n_x + n_c)
+    motion: np.ndarray                # (n_out, 2n): eta (linear state or NED pose), nu
+    memory_force: np.ndarray          # (n_out, n): mu = C_r x_r
     exogenous: dict                   # name -> (n_out, ...)
     feedback: dict                    # name -> (n_out, n)
     reference: list = field(default_factory=list)
+    memory_states: np.ndarray | None = None  # (n_out, n_r) when asked for
 
 
 def _feedback_loads(setup, k, eta_ned, nu, nu_r, names_out=None):
@@ -539,14 +543,19 @@ def run_exact(setup: Setup, bar=None) -> Record:
     # contiguous copies: a strided matrix makes every matrix-vector product slower
     Phi = np.ascontiguousarray(Phi)
     PhiT = np.ascontiguousarray(Phi.T)
-    A0T, A1T = np.ascontiguousarray((Gam0 - Gam1).T), np.ascontiguousarray(Gam1.T)
-    Gzoh = np.ascontiguousarray(Gam0[:, :n])
     chunk = setup.scenario["simulation"]["chunk"]
+    every = setup.output_every
+    # super-steps: the output stride when it is long enough (no fill needed), else 32 with fill
+    stride = every if every >= 8 and chunk % every == 0 else 32
+    recursion = LinearRecursion(Phi, p=stride, fill=stride != every)
+    A0T, A1T = np.ascontiguousarray((Gam0 - Gam1).T), np.ascontiguousarray(Gam1.T)
+    nu_c = _current_body(setup, None)
+    current_input = nu_c @ (A0T[n:] + A1T[n:])
+    Gzoh = np.ascontiguousarray(Gam0[:, :n])
     sampler = setup.waves.sampler(h, chunk)
     N = setup.n_steps
     ctrl = setup.controller
     nx = model.n_states
-    nu_c = _current_body(setup, None)
     x = setup.x0.copy()
     t0 = 0.0
     eta_ned0 = linear_to_ned(setup, x[:n], t0)
@@ -560,7 +569,11 @@ def run_exact(setup: Setup, bar=None) -> Record:
     closed = bool(setup.feedback) or ctrl is not None
     steps_out = np.arange(0, N + 1, setup.output_every)
     n_out = steps_out.size
-    states = np.empty((n_out, nx + nc))
+    keep_memory = setup.scenario["simulation"]["save_memory_states"]
+    motion = np.empty((n_out, 2 * n))
+    memory_force = np.empty((n_out, n))
+    memory_states = np.empty((n_out, model.n_memory)) if keep_memory else None
+    CrT = np.ascontiguousarray(model.memory_C.T)
     exo_out: dict = {}
     fb_out: dict = {name: np.zeros((n_out, n)) for name, _ in setup.feedback}
     if ctrl is not None:
@@ -575,13 +588,13 @@ def run_exact(setup: Setup, bar=None) -> Record:
         tau = block["tau_wave1"] + block["tau_drift"] + setup.constant_load
         tau_next = np.concatenate([tau[1:], (next_block["tau_wave1"][:1] + next_block["tau_drift"][:1]
                                              + setup.constant_load)])
-        U0 = np.concatenate([tau, np.broadcast_to(nu_c, tau.shape)], axis=1)
-        U1 = np.concatenate([tau_next, np.broadcast_to(nu_c, tau.shape)], axis=1)
-        W = U0 @ A0T + U1 @ A1T
+        # first-order hold of the known inputs; the current enters as a constant input
+        W = tau @ A0T[:n] + tau_next @ A1T[:n]
+        W += current_input
         first = q * chunk
         last = min(first + chunk, N + 1)  # steps first .. last-1 of this chunk
-        # output rows of this chunk
-        rows = steps_out[(steps_out >= first) & (steps_out < last)]
+        # output rows of this chunk (steps_out = 0, every, 2 every, ...)
+        rows = np.arange(-(-first // every) * every, last, every)
         local = rows - first
         for name in ("tau_wave1", "tau_drift", "wave_elevation", "eta_wf", "nu_wf"):
             if name in block:
@@ -589,16 +602,13 @@ def run_exact(setup: Setup, bar=None) -> Record:
                     exo_out[name] = np.empty((n_out,) + block[name].shape[1:])
                 exo_out[name][out_pos:out_pos + rows.size] = block[name][local]
         if not closed:
-            # the time loop proper: one matrix-vector product per step
-            buffer = np.empty((last - first, nx))
-            advance = min(last - first, N - first)
-            m = 0
-            for m, w in enumerate(W[:advance]):
-                buffer[m] = x
-                x = x @ PhiT + w
-            if advance < last - first:
-                buffer[advance] = x
-            states[out_pos:out_pos + rows.size, :nx] = buffer[local]
+            # the time loop proper: x_{k+1} = Phi x_k + w_k for the whole chunk in BLAS products
+            buffer, x = recursion.run(x, W)
+            kept = buffer[local] if recursion.fill else buffer[local // every]
+            motion[out_pos:out_pos + rows.size] = kept[:, :2 * n]
+            memory_force[out_pos:out_pos + rows.size] = kept[:, 2 * n:] @ CrT
+            if keep_memory:
+                memory_states[out_pos:out_pos + rows.size] = kept[:, 2 * n:]
         else:
             record_set = set(local.tolist())
             j = out_pos
@@ -620,8 +630,10 @@ def run_exact(setup: Setup, bar=None) -> Record:
                         xc_next = ctrl.step(t, xc, *meas, h) if use_step else rk4_held(ctrl, t, xc, *meas, h)
                     fb = fb + tau_c
                 if m in record_set:
-                    states[j, :nx] = x
-                    states[j, nx:] = xc
+                    motion[j] = x[:2 * n]
+                    memory_force[j] = x[2 * n:] @ CrT
+                    if keep_memory:
+                        memory_states[j] = x[2 * n:]
                     for name, value in names.items():
                         fb_out[name][j] = value
                     if ctrl is not None:
@@ -636,7 +648,7 @@ def run_exact(setup: Setup, bar=None) -> Record:
         out_pos += rows.size
         if bar is not None:
             bar.update(last - first)
-    return Record(steps_out, states, exo_out, fb_out, reference)
+    return Record(steps_out, motion, memory_force, exo_out, fb_out, reference, memory_states)
 
 
 def restoring_displacement(setup, eta_ned, eq):
@@ -797,7 +809,9 @@ def run_rk4(setup: Setup, bar=None) -> Record:
         bar.update(tick)
     if nonlinear and "wave_elevation" not in exo_out:
         exo_out["wave_elevation"] = _elevation_nonlinear(setup, steps_out * h, states[:, :n])
-    return Record(steps_out, states, exo_out, fb_out, reference)
+    keep_memory = setup.scenario["simulation"]["save_memory_states"]
+    return Record(steps_out, states[:, :2 * n], states[:, 2 * n:nx] @ Cr.T, exo_out, fb_out, reference,
+                  states[:, 2 * n:nx] if keep_memory else None)
 
 
 def _rk4_indexed(f, t, X, h, k2):

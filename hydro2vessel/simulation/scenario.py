@@ -54,7 +54,7 @@ SCHEMA: dict = {
         "initial_displacement": (None, "list"), "initial_velocity": (None, "list"),
         "ramp_time": (AUTO, _num_or(AUTO)), "seed": (1, int), "speed_tolerance": (0.5, NUM),
         "step_check": (False, bool), "verification": (False, bool), "save_memory_states": (False, bool),
-        "chunk": (1024, int),
+        "chunk": (2048, int),
     },
     "waves": {
         "spectrum": ("none", _choice("none", "regular", "jonswap", "pierson-moskowitz", "pm", "ittc",
@@ -186,8 +186,8 @@ def validate(data: dict, origin: str = "scenario") -> dict:
     for key in ("duration", "time_step"):
         if not sim[key] > 0:
             raise Hydro2VesselError(f"{origin}: [simulation] {key} must be positive")
-    if sim["chunk"] < 16:
-        raise Hydro2VesselError(f"{origin}: [simulation] chunk must be at least 16")
+    if sim["chunk"] < 32 or sim["chunk"] % 32:
+        raise Hydro2VesselError(f"{origin}: [simulation] chunk must be a positive multiple of 32")
     waves = out["waves"]
     if waves["direction_from"] is not None:
         if "direction" in data.get("waves", {}) or "direction_deg" in data.get("waves", {}):

@@ -213,3 +213,22 @@ def memory_passivity_violations(W, scale: float, tolerance: float = 1e-6) -> lis
         return [f"fluid-memory model not passive: memory work W_r = {W[k]:.4g} J < 0 at sample {k} "
                 "(the fluid returned more energy than it received)"]
     return []
+
+
+def damped_modes(t, x, n_modes: int, decimate: int = 1):
+    """Complex exponents lambda (1/s) of x(t) ~ sum_m c_m exp(lambda_m t) by the matrix-pencil
+    method (Hua & Sarkar 1990) on uniformly sampled data; conjugate pairs count as two modes.
+    Returns the eigenvalues with Im >= 0, sorted by |Im|."""
+    t = np.asarray(t, float)[::decimate]
+    x = np.asarray(x, float)[::decimate]
+    dt = t[1] - t[0]
+    N = x.size
+    L = N // 3
+    Y = np.lib.stride_tricks.sliding_window_view(x, L + 1)  # (N - L, L + 1) Hankel rows
+    U, s, Vh = np.linalg.svd(Y, full_matrices=False)
+    V = Vh[:n_modes].conj().T
+    V1, V2 = V[:-1], V[1:]
+    z = np.linalg.eigvals(np.linalg.pinv(V1) @ V2)
+    lam = np.log(z.astype(complex)) / dt
+    lam = lam[lam.imag >= 0]
+    return lam[np.argsort(np.abs(lam.imag))]
