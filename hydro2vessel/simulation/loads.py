@@ -481,9 +481,12 @@ class WaveLoads:
     """First-order wave loads, drift and wave-frequency motions of one vessel model.
 
     Built from the dataset's ``excitation_force`` (force-RAO mode), ``mean_drift_force`` and
-    ``motion_rao`` (motion-RAO mode) at one forward speed. ``psi0``, ``origin`` ([N0, E0] of the
-    reference point at t = 0) and ``speed`` U define the equilibrium frame of linear kinematics,
-    which moves at U along psi0: the phases then see the encounter frequency.
+    ``motion_rao`` (motion-RAO mode) at one forward speed. Each body's RAOs are first shifted from
+    the dataset's common phase reference to that body's own reference point (conventions §8.3,
+    simulation.md §2.2): interpolating in omega a phase that rotates with k d would lose accuracy,
+    and the phase of the wave is then taken at the body's position. ``psi0``, ``origin`` ([N0, E0]
+    of the first body's reference point at t = 0) and ``speed`` U define the equilibrium frame of
+    linear kinematics, which moves at U along psi0: the phases then see the encounter frequency.
     """
 
     def __init__(self, ds, components, *, n_bodies: int, speed_index: int = 0, load_mode: str = "force-rao",
@@ -503,26 +506,25 @@ class WaveLoads:
         self.refs = np.zeros((n_bodies, 3)) if reference_points is None else np.atleast_2d(reference_points)
         self.phase_ref = ds["phase_reference_point"].values.astype(float) if "phase_reference_point" in ds \
             else np.zeros(3)
-        self.depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
-        self.g = float(ds["g"].values) if "g" in ds else 9.80665
         omega = ds[OMEGA].values
         beta = ds[DIRECTION].values
         sel = {SPEED: speed_index}
         C = np.nan_to_num(ds["hydrostatic_stiffness"].values.astype(float)) if "hydrostatic_stiffness" in ds \
             else np.zeros((self.n, self.n))
         heave_columns = [6 * b + 2 for b in range(n_bodies)]
-        self.force = None
+        long_wave_force = -C[:, heave_columns].sum(axis=1) + 0j  # F(0): every body rises with the wave
+        self.force = self.motion = None  # per-body DirectionalTables (lists), when used
+        self.dropped = 0.0
         if load_mode == "force-rao" and components.size:
             if "excitation_force" not in ds:
                 raise Hydro2VesselError("force-RAO mode needs excitation_force in the dataset")
-            F = ds["excitation_force"].isel(sel).transpose(OMEGA, DIRECTION, INFLUENCED).values
-            self.force = DirectionalTable(omega, beta, F, low=-C[:, heave_columns].sum(axis=1) + 0j,
-                                          high="taper", name="excitation_force")
-            self.dropped = dropped_energy_fraction(components, self.force.omega_max)
+            F = self._per_body(ds, ds["excitation_force"].isel(sel), INFLUENCED)
+            self.force = [DirectionalTable(omega, beta, F[b], low=long_wave_force[6 * b:6 * b + 6], high="taper",
+                                           name="excitation_force") for b in range(n_bodies)]
+            self.dropped = dropped_energy_fraction(components, omega[-1])
             if self.dropped > 0:
                 self.notes.append(f"{100 * self.dropped:.3g} % of the wave variance lies above 1.5 omega_max "
                                   "of the force RAOs: no load from it")
-        self.motion = None
         if load_mode == "motion-rao" and components.size:
             use = motion_rao
             if use == "auto":
@@ -530,14 +532,18 @@ class WaveLoads:
             if use == "dataset":
                 if "motion_rao" not in ds:
                     raise Hydro2VesselError("motion_rao = 'dataset' but the dataset has no motion_rao")
-                xi = ds["motion_rao"].isel(sel).transpose(OMEGA, DIRECTION, RADIATING).values
+                xi = ds["motion_rao"].isel(sel)
             else:
-                xi = solve_motion_rao(ds).isel(sel).transpose(OMEGA, DIRECTION, RADIATING).values
+                xi = solve_motion_rao(ds).isel(sel)
             self.notes.append(f"motion-RAO mode: wave-frequency motions from the {use} motion RAOs")
-            k0 = 0.0
-            low = long_wave_motion(k0, beta, n_bodies)  # per heading (n_beta, n)
-            self.motion = DirectionalTable(omega, beta, xi, low=None, high="taper", name="motion_rao")
-            self.motion.low = low[np.argsort(np.mod(beta, TWO_PI))][None]  # heading-dependent omega -> 0 limit
+            xi = self._per_body(ds, xi, RADIATING)
+            # heading-dependent long-wave limit (omega -> 0), in the tables' sorted heading order
+            low = long_wave_motion(0.0, np.sort(np.mod(beta, TWO_PI)), 1)[None]
+            self.motion = []
+            for b in range(n_bodies):
+                table = DirectionalTable(omega, beta, xi[b], high="taper", name="motion_rao")
+                table.low = low
+                self.motion.append(table)
         self.drift_table = None
         if drift != "none" and components.size:
             if "mean_drift_force" not in ds:
@@ -559,6 +565,22 @@ class WaveLoads:
                               "with their diagonal drift coefficients (an additional approximation)")
         self._prepare_linear()
 
+    def _per_body(self, ds, var, dof_dim):
+        """Per body: the body's rows of a complex RAO, shifted to its own reference point (omega, beta, 6)."""
+        from ..dataset import DIRECTION, OMEGA
+        from ..transforms import wavenumber
+
+        k = wavenumber(ds[OMEGA].values, float(ds["water_depth"].values) if "water_depth" in ds else np.inf,
+                       float(ds["g"].values) if "g" in ds else 9.80665)
+        beta = ds[DIRECTION].values
+        values = var.transpose(OMEGA, DIRECTION, dof_dim).values
+        out = []
+        for b in range(self.nb):
+            d = self.refs[b, :2] - self.phase_ref[:2]
+            factor = np.exp(1j * k[:, None] * (d[0] * np.cos(beta) + d[1] * np.sin(beta))[None, :])
+            out.append(values[:, :, 6 * b:6 * b + 6] * factor[:, :, None])
+        return out
+
     # -- linear kinematics: fixed relative directions, phases on the moving equilibrium frame --
     def _point_ned(self, body_xy):
         c, s = np.cos(self.psi0), np.sin(self.psi0)
@@ -570,35 +592,32 @@ class WaveLoads:
         self.beta = np.mod(c.direction - self.psi0, TWO_PI)
         self.omega_e = c.omega - c.wavenumber * self.U * np.cos(self.beta)
         w_R = np.abs(self.omega_e) if self.rao_frequency == "encounter" else c.omega
-        conj = (self.omega_e < 0) & (self.rao_frequency == "encounter")
-        p = self._point_ned(self.phase_ref[:2])
-        self.phase_at_reference = c.spatial_phase(*p)
-        a_e = c.amplitude * np.exp(1j * self.phase_at_reference)
-        self.columns = {}
+        conj = ((self.omega_e < 0) & (self.rao_frequency == "encounter"))[:, None]
+        self.phase_at_reference = c.spatial_phase(*self._point_ned(self.phase_ref[:2]))
+        self.columns = {"wave_elevation_vessel": (c.amplitude * np.exp(1j * self.phase_at_reference))[:, None]}
+        body_wave = [c.amplitude * np.exp(1j * c.spatial_phase(*self._point_ned(self.refs[b, :2])))
+                     for b in range(self.nb)]  # a_j exp(i phase_j) at each body's reference point
+
+        def stacked(tables, factor=1.0):
+            parts = []
+            for b, table in enumerate(tables):
+                values = table(w_R, self.beta)
+                parts.append((factor * body_wave[b])[:, None] * np.where(conj, np.conj(values), values))
+            return np.concatenate(parts, axis=1)
+
         if self.force is not None:
-            F = self.force(w_R, self.beta)
-            F = np.where(conj[:, None], np.conj(F), F)
-            self.columns["tau_wave1"] = a_e[:, None] * F
-        self.columns["wave_elevation_vessel"] = a_e[:, None]
+            self.columns["tau_wave1"] = stacked(self.force)
         if self.motion is not None:
-            xi = self.motion(w_R, self.beta)
-            xi = np.where(conj[:, None], np.conj(xi), xi)
-            self.columns["eta_wf"] = a_e[:, None] * xi
-            self.columns["nu_wf"] = (1j * self.omega_e * a_e)[:, None] * xi
+            self.columns["eta_wf"] = stacked(self.motion)
+            self.columns["nu_wf"] = stacked(self.motion, 1j * self.omega_e)
         self.mean_drift = np.zeros(self.n)
         if self.drift_table is not None:
             self.D = self.drift_table(c.omega, self.beta)  # (n_comp, n)
             self.mean_drift = (c.amplitude[:, None] ** 2 * self.D).sum(axis=0)
             if self.drift == "newman":
                 for b in range(self.nb):
-                    pb = self._point_ned(self.refs[b, :2])
-                    ab = c.amplitude * np.exp(1j * c.spatial_phase(*pb))
-                    self.columns[f"newman_Z{b}"] = ab[:, None]
-                    self.columns[f"newman_ZD{b}"] = ab[:, None] * self.D[:, 6 * b:6 * b + 6]
-        self.layout, start = {}, 0
-        for name, value in self.columns.items():
-            self.layout[name] = slice(start, start + value.shape[1])
-            start += value.shape[1]
+                    self.columns[f"newman_Z{b}"] = body_wave[b][:, None]
+                    self.columns[f"newman_ZD{b}"] = body_wave[b][:, None] * self.D[:, 6 * b:6 * b + 6]
 
     def sampler(self, h: float, chunk: int) -> "WaveSampler":
         return WaveSampler(self, h, chunk)
@@ -614,28 +633,19 @@ class WaveLoads:
         return float(np.abs(self.omega_e)[order][min(j, order.size - 1)])
 
     # -- nonlinear kinematics: per-body positions and headings at each evaluation --------------
-    def prepare_nonlinear(self, ds, speed_index: int = 0):
-        """Per-body tables at the component frequencies, shifted to each body's reference point."""
-        from ..dataset import DIRECTION, INFLUENCED, OMEGA, SPEED
-        from ..transforms import shift_phase_reference
-
-        c = self.c
+    def prepare_nonlinear(self):
+        """Per-body tables evaluated at the component frequencies for every data heading."""
+        w = self.c.omega
         self.per_body = []
         for b in range(self.nb):
             rows = slice(6 * b, 6 * b + 6)
             entry = {}
             if self.force is not None:
-                sub = ds[["excitation_force", "phase_reference_point", "water_depth", "g"]].isel(
-                    {INFLUENCED: rows, SPEED: [speed_index]})
-                sub = shift_phase_reference(sub, [self.refs[b, 0], self.refs[b, 1], self.phase_ref[2]])
-                F = sub["excitation_force"].isel({SPEED: 0}).transpose(OMEGA, DIRECTION, INFLUENCED).values
-                table = DirectionalTable(ds[OMEGA].values, ds[DIRECTION].values, F, low=self.force.low[rows],
-                                         high="taper", name="excitation_force")
-                entry["force"] = (table, table.at_headings(c.omega))
+                entry["force"] = (self.force[b], self.force[b].at_headings(w))
             if self.drift_table is not None:
-                entry["drift"] = (self.drift_table, self.drift_table.at_headings(c.omega)[:, :, rows])
+                entry["drift"] = (self.drift_table, self.drift_table.at_headings(w)[:, :, rows])
             if self.motion is not None:
-                entry["motion"] = (self.motion, self.motion.at_headings(c.omega)[:, :, rows])
+                entry["motion"] = (self.motion[b], self.motion[b].at_headings(w))
             self.per_body.append(entry)
         self._cache = {}
 
@@ -647,19 +657,15 @@ class WaveLoads:
                "nu_wf": np.zeros(self.n)}
         for b, entry in enumerate(self.per_body):
             pose = eta_ned[6 * b:6 * b + 6]
-            phase = c.omega * t + c.spatial_phase(pose[0], pose[1])
-            e = c.amplitude * np.exp(1j * phase)
-            beta = np.mod(c.direction - pose[5], TWO_PI)
+            e = c.amplitude * np.exp(1j * (c.omega * t + c.spatial_phase(pose[0], pose[1])))
             rows = slice(6 * b, 6 * b + 6)
-            key = (b, "beta")
-            if update_heading or key not in self._cache:
-                self._cache[key] = beta
-            beta_used = self._cache[key]
+            if update_heading or (b, "beta") not in self._cache:
+                self._cache[(b, "beta")] = np.mod(c.direction - pose[5], TWO_PI)
+            beta = self._cache[(b, "beta")]
             for name, (table, per_heading) in entry.items():
-                cache_key = (b, name)
-                if update_heading or cache_key not in self._cache:
-                    self._cache[cache_key] = table.interpolate_heading(per_heading, beta_used)
-                values = self._cache[cache_key]
+                if update_heading or (b, name) not in self._cache:
+                    self._cache[(b, name)] = table.interpolate_heading(per_heading, beta)
+                values = self._cache[(b, name)]
                 if name == "force":
                     out["tau_wave1"][rows] = r * np.real(e @ values)
                 elif name == "motion":
@@ -668,9 +674,7 @@ class WaveLoads:
                 elif self.drift == "mean":
                     out["tau_drift"][rows] = r**2 * (c.amplitude**2) @ values
                 else:
-                    Z = e.sum()
-                    ZD = e @ values
-                    out["tau_drift"][rows] = r**2 * np.real(np.conj(Z) * ZD)
+                    out["tau_drift"][rows] = r**2 * np.real(np.conj(e.sum()) * (e @ values))
         return out
 
 

@@ -285,7 +285,7 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
                    motion_rao=waves_sc["motion_rao"], psi0=psi0, origin=origin, speed=U,
                    reference_points=model.reference_points, T_ramp=T_ramp, notes=notes)
     if kinematics == "nonlinear":
-        wl.prepare_nonlinear(ds, speed_index)
+        wl.prepare_nonlinear()
     if waves_sc["rao_frequency"] == "wave" and U > 0 and components.size:
         notes.append("zero-speed-style interpolation at the wave frequency with U > 0: valid for small Froude "
                      "numbers (option rao_frequency = 'encounter' for comparison)")
