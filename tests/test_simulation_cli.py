@@ -71,7 +71,7 @@ def test_angles_overrides_and_round_trip():
 
 
 def test_output_dataset_units_attributes_and_netcdf(tmp_path):
-    sc = {"waves": {"spectrum": "jonswap", "Hs": 2.0, "Tp": 9.0, "n_frequencies": 50},
+    sc = {"waves": {"spectrum": "jonswap", "Hs": 2.0, "Tp": 9.0, "n_frequencies": 150},
           "simulation": {"duration": 60.0, "time_step": 0.1, "output_interval": 0.5, "save_memory_states": True}}
     run = simulate(sc, vessel=fitted_tanker())
     assert run.sizes["time"] == 121 and run["time"].values[-1] == pytest.approx(60.0)

@@ -122,3 +122,23 @@ def test_non_passive_kernel_makes_energy_grow_and_is_flagged():
     A0 = fd.low_frequency_added_mass()[0, 0]
     assert abs(A0 - A33_INF - 3.124e7 / 0.2088) < 1e-6 * A0
     assert abs(nu[-1, 0] / ((M33 + A33_INF) / (M33 + A0)) - 1) < 1e-4
+
+
+def test_state_space_memory_equals_the_direct_convolution():
+    """simulation.md §9.6: for a prescribed velocity (a chirp over the wave band) the memory force
+    of the state-space model equals the direct convolution of its impulse response C e^{A t} B to
+    0.1 % of the peak (heave, and the pitch-heave coupling)."""
+    from hydro2vessel import fitting
+    from hydro2vessel.simulation.verification import convolution, impulse_response
+    A_r, B_r, C_r = fitting.radiation_state_space(fitted_tanker())
+    h = 0.04
+    t = np.arange(0.0, 200.0, h)
+    chirp = np.sin(0.2 * t + 0.5 * (1.2 / 200.0) * t**2)  # 0.2 -> 1.4 rad/s
+    nu = np.zeros((t.size, 6))
+    nu[:, 2] = chirp
+    mu_ss, _ = memory_work(A_r, B_r[:, [2]], C_r, t, chirp)
+    K = impulse_response(A_r, B_r, C_r, np.arange(0.0, 110.0, h))  # slowest pole -0.09/s
+    mu_conv = convolution(K, nu, h)
+    for i in (2, 4):
+        peak = np.abs(mu_ss[:, i]).max()
+        assert np.abs(mu_ss[:, i] - mu_conv[:, i]).max() < 1e-3 * peak

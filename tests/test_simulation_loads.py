@@ -73,8 +73,9 @@ def test_mean_drift_in_a_regular_wave_is_a_squared_times_D():
 
 
 def test_newman_drift_averages_to_the_mean_drift():
-    sea = {"spectrum": "jonswap", "Hs": 4.0, "Tp": 9.0, "direction": 2.6, "n_frequencies": 100}
-    base = {"simulation": {"duration": 3000.0, "time_step": 0.1, "output_interval": 0.1, "ramp_time": 1e-9}}
+    sea = {"spectrum": "jonswap", "Hs": 4.0, "Tp": 9.0, "direction": 2.6, "n_frequencies": 250}
+    base = {"simulation": {"duration": 3000.0, "time_step": 0.1, "output_interval": 0.1, "ramp_time": 1e-9},
+            "mooring": {"stiffness": [1e6, 1e6, 0, 0, 0, 1e10]}, "vessel": MOORED}
     mean = simulate({"waves": {**sea, "drift": "mean"}, **base}, vessel=fitted_tanker())
     newman = simulate({"waves": {**sea, "drift": "newman"}, **base}, vessel=fitted_tanker())
     target = mean["tau_drift"].values[-1]
@@ -244,7 +245,8 @@ def test_nonlinear_kinematics_turns_the_track():
     u, r = 2.0, 0.01
     sc = {"simulation": {"duration": 300.0, "time_step": 0.05, "kinematics": "nonlinear",
                          "initial_velocity": [u, 0, 0, 0, 0, r]}}
-    run = simulate(sc, vessel=ds)
+    with pytest.warns(UserWarning, match="mean surge speed"):  # 2 m/s on zero-speed data, as it should
+        run = simulate(sc, vessel=ds)
     psi = run["eta"].values[:, 5]
     assert psi[-1] > 0.3  # it turned (the yaw rate decays through the memory, not fully)
     N, E = run["eta"].values[:, 0], run["eta"].values[:, 1]
@@ -261,3 +263,31 @@ def test_user_load_callback_equals_the_constant_external_force():
     b = simulate(sim, vessel=ds, external_load=lambda t, eta, nu: tau)
     np.testing.assert_allclose(b["eta"].values, a["eta"].values, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(b["tau_ext"].values, a["tau_ext"].values)
+
+
+def test_speed_departing_from_the_data_speed_is_warned():
+    with pytest.warns(UserWarning, match="mean surge speed"):
+        run = simulate({"simulation": {"duration": 100.0, "time_step": 0.05, "kinematics": "nonlinear",
+                                       "initial_velocity": [3.0, 0, 0, 0, 0, 0]}}, vessel=fitted_tanker())
+    assert any("mean surge speed" in note for note in eval(run.attrs["notes"]))
+
+
+def test_step_check_reports_the_half_step_difference():
+    run = regular(0.6, np.pi / 2, 100.0, simulation={"step_check": True, "time_step": 0.1, "output_interval": 0.1})
+    assert 0 < run.attrs["step_check_max_eta_difference"] < 1e-2  # exact model: only the FOH sampling
+    assert "h/2" in run.attrs["step_check"]
+
+
+def test_reference_filter_tracks_a_step_without_overshoot():
+    """simulation.md §9.6: the third-order reference model with zeta_ref = 1 reaches a 10 m step
+    without overshoot."""
+    from hydro2vessel.simulation.controller import DPController
+    ctrl = DPController(n=6, mass=[1e7, 1e7, 1e9], damping=[0, 0, 0], setpoint=[10.0, 0.0, 0.0])
+    x = ctrl.initial_state(0.0, np.zeros(6), np.zeros(6))
+    north = []
+    for k in range(6000):
+        x = ctrl.step(k * 0.1, x, np.zeros(6), np.zeros(6), 0.1)
+        north.append(x[0])
+    north = np.array(north)
+    assert north[-1] == pytest.approx(10.0, abs=1e-3)
+    assert north.max() <= 10.0 + 1e-9 and np.all(np.diff(north) >= -1e-12)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 import pytest
@@ -120,3 +119,12 @@ def test_wave_elevation_and_direction_conventions():
     t = np.array([0.0, 1.0, 7.0])
     np.testing.assert_allclose(c.elevation(t, 100.0, 50.0), 2.0 * np.cos(0.5 * t - k * 50.0 + 0.3))
     assert waves.propagation_from_coming_from(np.radians(270.0)) == pytest.approx(np.pi / 2)  # from west -> east
+
+
+def test_under_resolved_roll_resonance_is_warned():
+    from hydro2vessel.simulation import simulate
+    from simhelpers import fitted_tanker
+    sc = {"waves": {"spectrum": "jonswap", "Hs": 3.0, "Tp": 10.0, "n_frequencies": 20, "direction": 1.6},
+          "simulation": {"duration": 10.0, "time_step": 0.1}}
+    with pytest.warns(UserWarning, match="under-resolved"):
+        simulate(sc, vessel=fitted_tanker())

@@ -18,7 +18,6 @@ external load.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from ..errors import Hydro2VesselError
 
@@ -118,11 +117,10 @@ def _butterworth(order: int, cutoff: float):
 
 
 def _zoh(A, B, h):
-    n, m = A.shape[0], B.shape[1]
-    Z = np.zeros((n + m, n + m))
-    Z[:n, :n], Z[:n, n:] = A * h, B * h
-    E = scipy.linalg.expm(Z)
-    return E[:n, :n], E[:n, n:]
+    """Zero-order-hold discretisation (Phi, Gamma) of x' = A x + B u."""
+    from .integrate import exact_discretisation
+    Phi, Gamma0, _ = exact_discretisation(A, B, h)
+    return Phi, Gamma0
 
 
 class DPController:

@@ -35,11 +35,20 @@ def exact_discretisation(F: np.ndarray, G: np.ndarray, h: float):
     return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
 
 
-def rk4_step(f, t: float, x: np.ndarray, h: float) -> np.ndarray:
-    k1 = f(t, x)
-    k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
-    k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
-    k4 = f(t + h, x + h * k3)
+def rk4_step(f, t: float, x: np.ndarray, h: float, sample: int | None = None) -> np.ndarray:
+    """One classical RK4 step of x' = f(t, x). With ``sample`` (the step's index on a half-step
+    grid of precomputed inputs), f is called as f(t, x, index) with indices sample, sample + 1,
+    sample + 1, sample + 2 for the four stages."""
+    if sample is None:
+        k1 = f(t, x)
+        k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
+        k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
+        k4 = f(t + h, x + h * k3)
+    else:
+        k1 = f(t, x, sample)
+        k2 = f(t + 0.5 * h, x + 0.5 * h * k1, sample + 1)
+        k3 = f(t + 0.5 * h, x + 0.5 * h * k2, sample + 1)
+        k4 = f(t + h, x + h * k3, sample + 2)
     return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 

@@ -13,7 +13,9 @@ import xarray as xr
 from .._version import __version__
 from ..dataset import set_attrs
 from ..io import atomic_path, save
-from .runner import Setup, Record, coriolis_load, linear_to_ned, restoring_displacement, _current_body
+from .kinematics import coriolis_load, current_body, linear_to_ned, restoring_displacement
+from .runner import Record
+from .setup import Setup
 
 LOAD_UNITS = "N (translations), N m (rotations); body axes at the reference point"
 POSE_UNITS = "m (N, E, D), rad (roll, pitch, yaw)"
@@ -56,10 +58,10 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
     nonlinear = setup.kinematics == "nonlinear"
     eta = eta_state if nonlinear else linear_to_ned(setup, eta_state, t)
     if nonlinear:
-        nu_c = np.stack([_current_body(setup, row) for row in eta])
+        nu_c = np.stack([current_body(setup, row) for row in eta])
         disp = restoring_displacement(setup, eta, setup.equilibrium)
     else:
-        nu_c = np.broadcast_to(_current_body(setup, None), nu.shape)
+        nu_c = np.broadcast_to(current_body(setup, None), nu.shape)
         disp = eta_state
     nu_r = nu - nu_c if np.any(nu_c) else nu
     shape = (t.size, n)

@@ -171,8 +171,8 @@ def run_energy_balance(run, model) -> EnergyReport:
 def free_response(model, duration: float, h: float, eta0=None, nu0=None):
     """Free motion of a :class:`~hydro2vessel.simulation.model.CumminsModel` (exact
     discretisation, no loads, memory at rest): (t, eta, nu, mu)."""
-    F, _ = model.system_matrices()
-    Phi = np.ascontiguousarray(scipy.linalg.expm(F * h).T)
+    F, G = model.system_matrices()
+    Phi = np.ascontiguousarray(exact_discretisation(F, G, h)[0].T)
     n, N = model.n, int(round(duration / h))
     x = np.zeros(model.n_states)
     if eta0 is not None:
@@ -232,3 +232,29 @@ def damped_modes(t, x, n_modes: int, decimate: int = 1):
     lam = np.log(z.astype(complex)) / dt
     lam = lam[lam.imag >= 0]
     return lam[np.argsort(np.abs(lam.imag))]
+
+
+def impulse_response(A_r, B_r, C_r, t):
+    """K(t) = C_r exp(A_r t) B_r of a memory model on the uniform grid ``t``: (n_t, n, n)."""
+    A_r, B_r, C_r = (np.atleast_2d(np.asarray(a, float)) for a in (A_r, B_r, C_r))
+    step = scipy.linalg.expm(A_r * (t[1] - t[0]))
+    E = np.eye(A_r.shape[0])
+    out = np.empty((len(t), C_r.shape[0], B_r.shape[1]))
+    for k in range(len(t)):
+        out[k] = C_r @ E @ B_r
+        E = step @ E
+    return out
+
+
+def convolution(K, nu, h: float):
+    """mu(t_k) = sum_m K(t_m) nu(t_k - t_m) w_m h with trapezoid weights (simulation.md §7.4):
+    the direct-convolution cross-check of the memory force; K (n_m, n, n), nu (n_t, n)."""
+    nu = np.asarray(nu, float).reshape(len(nu), -1)
+    weights = np.full(K.shape[0], h)
+    weights[0] = weights[-1] = h / 2
+    mu = np.zeros((nu.shape[0], K.shape[1]))
+    for m in range(K.shape[0]):
+        if m >= nu.shape[0]:
+            break
+        mu[m:] += (nu[:nu.shape[0] - m] @ K[m].T) * weights[m]
+    return mu

@@ -1,0 +1,419 @@
+"""From a scenario to everything a run needs (:class:`Setup`): the vessel model, the sea, the
+environmental and mooring loads, the controller, the initial state and the step guidance."""
+
+from __future__ import annotations
+
+import hashlib
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from ..errors import Hydro2VesselError
+from . import scenario as scn
+from .controller import ConstantForce, DPController, as_controller
+from .integrate import step_guidance
+from .kinematics import body_origin, linear_pose
+from .loads import (GUST_SPECTRA, CoefficientTable, CurrentLoad, HarmonicSum, MooringLines, NonlinearDamping,
+                    WaveLoads, WindLoad, blendermann_coefficients, default_wind_coefficients,
+                    read_coefficient_csv)
+from .model import CumminsModel, check_stable
+from .spectra import make_spectrum
+from .waves import WaveComponents, discretise, regular, streams
+
+TWO_PI = 2.0 * np.pi
+
+
+@dataclass
+class Setup:
+    """Everything a run needs, resolved from the scenario."""
+
+    scenario: dict
+    scenario_text: str
+    ds: xr.Dataset
+    model: CumminsModel
+    components: WaveComponents
+    spectrum: object
+    waves: WaveLoads
+    h: float
+    n_steps: int
+    output_every: int
+    integrator: str
+    kinematics: str
+    psi0: float
+    origin: np.ndarray
+    speed: float
+    current_ned: np.ndarray            # [V_N, V_E] m/s
+    feedback: list                     # [(name, f(t, eta_ned, nu_abs, nu_r) -> n-vector)]
+    controller: object
+    constant_load: np.ndarray
+    T_ramp: float
+    memory_input: str
+    x0: np.ndarray
+    notes: list = field(default_factory=list)
+    guidance: dict = field(default_factory=dict)
+    gust: object = None
+    memory_hash: str = ""
+    equilibrium: np.ndarray | None = None  # NED poses of the equilibrium (nonlinear kinematics)
+
+    @property
+    def n(self):
+        return self.model.n
+
+    @property
+    def n_bodies(self):
+        return self.model.n // 6
+
+
+# ---------------------------------------------------------------------------------------------
+# scenario -> setup
+# ---------------------------------------------------------------------------------------------
+def read_scenario(scenario, overrides):
+    if scenario is None:
+        raw, text, origin = {}, "", "scenario"
+    elif isinstance(scenario, dict):
+        raw, text, origin = scenario, None, "scenario"
+    else:
+        raw, text = scn.load(scenario)
+        origin = str(scenario)
+    if overrides:
+        raw = scn.apply_overrides(raw, overrides)
+        text = None
+    if text is None:
+        text = scn.dumps(raw)
+    return scn.validate(raw, origin), text, raw
+
+
+def load_vessel(sc, vessel):
+    if vessel is not None:
+        return vessel
+    path = sc["vessel"]["file"]
+    if not path:
+        raise Hydro2VesselError("no vessel: give [vessel] file in the scenario (a dataset with a fitted "
+                                "memory model, 'hydro2vessel fit')")
+    from ..io import load
+    return load(path)
+
+
+def _sea_state(sc):
+    w = sc["waves"]
+    kind = w["spectrum"]
+    g = 9.80665
+    if kind == "none":
+        empty = np.zeros(0)
+        return WaveComponents(empty, empty, empty, empty, empty, np.inf, {"frequency_method": "none"}), None, 0.0, None
+    if kind == "regular":
+        if (w["omega"] is None) == (w["period"] is None):
+            raise Hydro2VesselError("[waves] regular waves need exactly one of omega (rad/s) or period (s)")
+        omega = w["omega"] if w["omega"] is not None else TWO_PI / w["period"]
+        comps = regular(w["amplitude"], omega, w["direction"], w["phase"], g=g)
+        return comps, None, 5 * TWO_PI / omega, omega
+    spectrum = make_spectrum(kind, Hs=w["Hs"], Tp=w["Tp"], gamma=w["gamma"], T1=w["T1"], Tz=w["Tz"],
+                             wind_speed=w["wind_speed"], normalise=w["normalise"], g=g)
+    omega_range = None if w["omega_range"] == "auto" else tuple(float(v) for v in w["omega_range"])
+    comps = discretise(spectrum, n_frequencies=w["n_frequencies"], mean_direction=w["direction"],
+                       spreading=w["spreading"], spreading_parameter=w["spreading_parameter"],
+                       n_directions=w["n_directions"], direction_method=w["direction_method"],
+                       frequency_method=w["frequency_method"], omega_range=omega_range,
+                       seed=sc["simulation"]["seed"], random_amplitudes=w["random_amplitudes"], g=g)
+    return comps, spectrum, 5 * TWO_PI / spectrum.peak_frequency, spectrum.peak_frequency
+
+
+def _particulars(sc):
+    from ..particulars import load_particulars
+    path = sc["vessel"]["particulars"]
+    return load_particulars(path) if path else {}
+
+
+def _merged(section: str, sc, parts):
+    """Scenario section over the particulars section of the same name (scenario wins if set)."""
+    base = dict(parts.get(section, {}))
+    defaults = {k: d for k, (d, _) in scn.SCHEMA[section].items()}
+    for key, value in sc[section].items():
+        if key not in base or value != defaults.get(key):
+            base[key] = value
+    return base
+
+
+def _scalar(ds, name, default=None):
+    if name in ds and np.isfinite(ds[name].values).all():
+        return float(ds[name].values)
+    if name in ds.attrs:
+        return float(ds.attrs[name])
+    return default
+
+
+def _coefficient_table(spec: str, what: str, wind: dict | None = None) -> CoefficientTable:
+    if spec == "default":
+        return default_wind_coefficients()
+    if spec == "blendermann":
+        if wind is None:
+            raise Hydro2VesselError(f"{what}: 'blendermann' coefficients are for wind only")
+        AF, AL = wind["frontal_area"], wind["lateral_area"]
+        Loa = wind["length_overall"]
+        Hm = AL / Loa
+        sH = wind["lateral_centroid_height"] if wind.get("lateral_centroid_height") is not None else Hm
+        angle = np.radians(np.arange(0.0, 180.1, 5.0))
+        coeffs = blendermann_coefficients(angle, wind["vessel_type"], AF / AL, wind["lateral_centroid_x"] / Loa,
+                                          sH / Hm)
+        return CoefficientTable(angle, coeffs, f"Blendermann (1994), {wind['vessel_type']}")
+    return read_coefficient_csv(spec)
+
+
+def _wind(sc, parts, ds, setup_notes, h, n_steps, chunk):
+    wind = _merged("wind", sc, parts)
+    if not wind.get("speed"):
+        return None, None
+    Lpp = _scalar(ds, "Lpp")
+    if wind.get("length_overall") is None:
+        wind["length_overall"] = Lpp
+    missing = [k for k in ("frontal_area", "lateral_area", "length_overall") if wind.get(k) is None]
+    if missing:
+        raise Hydro2VesselError(f"wind loads need {', '.join(missing)} (m2, m) in [wind] of the scenario or "
+                                "the particulars file")
+    if wind.get("lateral_height") is None:
+        wind["lateral_height"] = wind["lateral_area"] / wind["length_overall"]
+    table = _coefficient_table(wind.get("coefficients", "default"), "wind", wind)
+    setup_notes.append(f"wind coefficients: {table.source}")
+    V = float(wind["speed"])
+    gust = None
+    speed_series = lambda k: V  # noqa: E731
+    if wind.get("gust", "none") != "none":
+        spectrum = GUST_SPECTRA[wind["gust"]]
+        lo, hi = (float(v) for v in wind["gust_omega_range"])
+        n = int(wind["gust_components"])
+        rng = streams(sc["simulation"]["seed"])["gust"]
+        dw = (hi - lo) / n
+        w = lo + dw * (np.arange(n) + rng.random(n))
+        kwargs = {"height": wind["height"]} if wind["gust"] == "npd" else {}
+        a = np.sqrt(2 * spectrum(w, V, **kwargs) * dw)
+        eps = TWO_PI * rng.random(n)
+        gust = HarmonicSum(w, a * np.exp(1j * eps), h, chunk)
+        cache = {}
+
+        def speed_series(k):  # noqa: F811
+            q = k // chunk
+            if q not in cache:
+                cache.clear()
+                cache[q] = np.real(gust.block(q)[:, 0])
+            return V + cache[q][k - q * chunk]
+        setup_notes.append(f"wind gusts: {wind['gust']} spectrum, {n} components in [{lo}, {hi}] rad/s")
+    load = WindLoad(table, speed=speed_series, direction=wind["direction"], frontal_area=wind["frontal_area"],
+                    lateral_area=wind["lateral_area"], length=wind["length_overall"],
+                    lateral_height=wind["lateral_height"], rho_air=wind.get("rho_air", 1.225))
+    return load, gust
+
+
+def _first_body(load, n):
+    """Wrap a 6-DOF load f(k, eta6, nu6) as an n-vector on the first body."""
+    def f(k, eta, nu, nu_r):
+        out = np.zeros(n)
+        out[:6] = load(k, eta[:6], nu[:6])
+        return out
+    return f
+
+
+def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
+    sim, waves_sc = sc["simulation"], sc["waves"]
+    notes: list = []
+    h = float(sim["time_step"])
+    n_steps = int(round(sim["duration"] / h))
+    if abs(n_steps * h - sim["duration"]) > 1e-9 * sim["duration"]:
+        notes.append(f"duration rounded to a whole number of steps: {n_steps * h:.6g} s")
+    out_dt = h if sim["output_interval"] == "auto" else float(sim["output_interval"])
+    output_every = max(1, int(round(out_dt / h)))
+    if abs(output_every * h - out_dt) > 1e-9 * out_dt:
+        raise Hydro2VesselError(f"output_interval {out_dt} s is not a multiple of the time step {h} s")
+    speed_index = sc["vessel"]["forward_speed_index"]
+    components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc)
+    components.check_duration(n_steps * h, waves_sc["allow_repetition"])
+    psi0 = float(sim["heading"])
+    w_lin = sc["vessel"]["linearisation_frequency"]
+    w_lin = (omega_peak if omega_peak else None) if w_lin == "auto" else float(w_lin)
+    parts = _particulars(sc)
+    mooring = _merged("mooring", sc, parts)
+    n_dofs = ds.sizes["influenced_dof"]
+    K_moor = None
+    if mooring.get("stiffness") is not None:
+        K = np.asarray(mooring["stiffness"], float)
+        K_moor = np.diag(K) if K.ndim == 1 else K
+        if K_moor.shape != (n_dofs, n_dofs):
+            raise Hydro2VesselError(f"[mooring] stiffness must be {n_dofs} diagonal values or a {n_dofs}x{n_dofs} "
+                                    "matrix (N/m, N m/rad)")
+    model = CumminsModel.from_dataset(ds, speed_index, viscous_defaults=sc["vessel"]["viscous_defaults"],
+                                      roll_damping_ratio=sc["vessel"]["roll_damping_ratio"],
+                                      symmetrise_restoring=sc["vessel"]["symmetrise_restoring"],
+                                      symmetrise_added_mass=sc["vessel"]["symmetrise_added_mass"],
+                                      linearisation_frequency=w_lin,
+                                      heading=np.mod(waves_sc["direction"] - psi0, TWO_PI),
+                                      include_additional=sc["vessel"]["include_additional"],
+                                      mooring_stiffness=K_moor)
+    notes += model.notes
+    check_stable(model)
+    check_resolution(model, components, notes)
+    U = model.forward_speed
+    kinematics = sim["kinematics"]
+    if (sim["coriolis"] or sim["added_mass_coriolis"]) and kinematics == "linear":
+        raise Hydro2VesselError("[simulation] coriolis terms belong to the nonlinear model: set "
+                                "kinematics = 'nonlinear' (they must be off in the linear model)")
+    integrator = sim["integrator"]
+    if integrator == "auto":
+        integrator = "exact" if kinematics == "linear" else "rk4"
+    if integrator == "exact" and kinematics == "nonlinear":
+        raise Hydro2VesselError("the exact discretisation needs the linear model; use integrator = 'rk4' "
+                                "for nonlinear kinematics")
+    T_ramp = T_ramp_auto if sim["ramp_time"] == "auto" else float(sim["ramp_time"])
+    origin = np.asarray(sim["position"], float)
+    if origin.shape != (2,):
+        raise Hydro2VesselError("[simulation] position must be [N, E] (m)")
+    wl = WaveLoads(ds, components, n_bodies=model.n // 6, speed_index=speed_index, load_mode=sim["load_mode"],
+                   drift=waves_sc["drift"], rao_frequency=waves_sc["rao_frequency"],
+                   motion_rao=waves_sc["motion_rao"], psi0=psi0, origin=origin, speed=U,
+                   reference_points=model.reference_points, T_ramp=T_ramp, notes=notes)
+    if kinematics == "nonlinear":
+        wl.prepare_nonlinear()
+    if waves_sc["rao_frequency"] == "wave" and U > 0 and components.size:
+        notes.append("zero-speed-style interpolation at the wave frequency with U > 0: valid for small Froude "
+                     "numbers (option rao_frequency = 'encounter' for comparison)")
+    # current
+    current = _merged("current", sc, parts)
+    Vc = float(current.get("speed") or 0.0)
+    current_ned = Vc * np.array([np.cos(current["direction"]), np.sin(current["direction"])])
+    feedback = []
+    n = model.n
+    if current.get("coefficients", "none") not in ("none", None) and Vc > 0:
+        if sc["nonlinear_damping"]["enabled"]:
+            raise Hydro2VesselError("current-load coefficients replace the nonlinear damping d_nl: use one, not both")
+        B, T, Lpp = _scalar(ds, "beam"), _scalar(ds, "draught"), _scalar(ds, "Lpp")
+        AF = current.get("frontal_area") or (B * T if B and T else None)
+        AL = current.get("lateral_area") or (Lpp * T if Lpp and T else None)
+        L = current.get("length") or Lpp
+        if None in (AF, AL, L):
+            raise Hydro2VesselError("current coefficients need frontal_area, lateral_area and length (or the "
+                                    "dataset's beam, draught and Lpp)")
+        table = _coefficient_table(current["coefficients"], "current")
+        feedback.append(("tau_current", _first_body(CurrentLoad(table, speed=Vc, direction=current["direction"],
+                                                                frontal_area=AF, lateral_area=AL, length=L,
+                                                                rho=_scalar(ds, "rho", 1025.0)), n)))
+    wind, gust = _wind(sc, parts, ds, notes, h, n_steps, sim["chunk"])
+    if wind is not None:
+        feedback.append(("tau_wind", _first_body(wind, n)))
+    lines = mooring.get("line") or []
+    if lines:
+        feedback.append(("tau_moor", _first_body(MooringLines(lines), n)))
+    nl = sc["nonlinear_damping"]
+    if nl["enabled"]:
+        B, T, Lpp = _scalar(ds, "beam"), _scalar(ds, "draught"), _scalar(ds, "Lpp")
+        if None in (B, T, Lpp):
+            raise Hydro2VesselError("nonlinear damping needs the dataset's Lpp, beam and draught")
+        d = NonlinearDamping(rho=_scalar(ds, "rho", 1025.0), length=Lpp, draught=T, beam=B,
+                             x_o=float(model.reference_points[0, 0]), surge_area=nl["surge_area"],
+                             surge_coefficient=nl["surge_coefficient"],
+                             crossflow_coefficient=None if nl["crossflow_coefficient"] == "hoerner"
+                             else nl["crossflow_coefficient"], n_strips=nl["strips"])
+
+        def d_nl(k, eta, nu, nu_r, d=d):
+            out = np.zeros(n)
+            out[:6] = d(nu_r[:6])
+            return out
+        feedback.append(("tau_nonlinear_damping", d_nl))
+        notes.append(f"nonlinear damping: cross-flow C_d,2D = {d.Cd:.3f}, {nl['strips']} strips")
+    constant = np.zeros(n)
+    ext = sc["external_force"]
+    if ext["tau"] is not None:
+        tau = np.asarray(ext["tau"], float)
+        if tau.size != n:
+            raise Hydro2VesselError(f"[external_force] tau needs {n} values (N, N m)")
+        if ext["frame"] == "body":
+            constant = tau  # a known input: first-order hold, exact
+        else:
+            feedback.append(("tau_ext", _first_body(ConstantForce(tau[:6], "ned"), n)))
+    if external_load is not None:
+        def user(k, eta, nu, nu_r, f=external_load):
+            return np.asarray(f(k * h, eta, nu), float).reshape(n)
+        feedback.append(("tau_ext_callback", user))
+    ctrl = as_controller(controller, n) if controller is not None else _dp_controller(sc, model, components, notes)
+    # initial state
+    disp = np.zeros(n) if sim["initial_displacement"] is None else np.asarray(sim["initial_displacement"], float)
+    vel = np.zeros(n) if sim["initial_velocity"] is None else np.asarray(sim["initial_velocity"], float)
+    if disp.size != n or vel.size != n:
+        raise Hydro2VesselError(f"initial_displacement and initial_velocity need {n} values")
+    equilibrium = np.zeros(n)
+    for b in range(n // 6):
+        equilibrium[6 * b:6 * b + 6] = linear_pose(np.zeros(6), psi0, body_origin(model, b, psi0, origin))
+    if kinematics == "nonlinear":
+        eta0 = np.zeros(n)
+        for b in range(n // 6):
+            eta0[6 * b:6 * b + 6] = linear_pose(disp[6 * b:6 * b + 6], psi0, body_origin(model, b, psi0, origin))
+        vel = vel.copy()
+        vel[0::6] += U
+    else:
+        eta0 = disp
+    x0 = np.concatenate([eta0, vel, np.zeros(model.n_memory)])
+    A_r, B_r, C_r = model.memory_A, model.memory_B, model.memory_C
+    digest = hashlib.sha256(np.ascontiguousarray(A_r).tobytes() + np.ascontiguousarray(B_r).tobytes()
+                            + np.ascontiguousarray(C_r).tobytes()).hexdigest()
+    setup = Setup(sc, text, ds, model, components, spectrum, wl, h, n_steps, output_every, integrator, kinematics,
+                  psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
+                  gust=gust, memory_hash=digest, equilibrium=equilibrium)
+    setup.guidance = step_guidance(h, eigenvalues=model.eigenvalues(), omega_max_encounter=wl.omega_max_encounter,
+                                   method=integrator, verification=sim["verification"])
+    if not setup.guidance["ok"]:
+        rule = setup.guidance["rules"][setup.guidance["binding"]]
+        warnings.warn(f"time step {h} s exceeds the step guidance ({rule['rule']}: h <= {rule['limit']:.4g} s)",
+                      stacklevel=3)
+    return setup
+
+
+def check_resolution(model: CumminsModel, components: WaveComponents, notes: list) -> None:
+    """Warn when a lightly damped resonance of the linear model falls between too sparse wave
+    frequencies: the variance needs d_omega <= zeta omega_n there (simulation.md §3.3)."""
+    if components.size < 2 or components.attrs.get("frequency_method") in ("regular", "none"):
+        return
+    w = np.unique(components.omega)
+    lam = model.eigenvalues()
+    lam = lam[lam.imag > 1e-6]
+    for wn, zeta in zip(np.abs(lam), -lam.real / np.abs(lam)):
+        if zeta >= 0.2 or not w[0] < wn < w[-1]:
+            continue
+        if components.attrs.get("frequency_method") == "equal-energy":
+            i = int(np.clip(np.searchsorted(w, wn), 1, w.size - 1))
+            spacing = w[i] - w[i - 1]  # local bin width
+        else:
+            lo, hi = components.attrs["omega_range"]
+            spacing = (hi - lo) / components.attrs["n_frequencies"]
+        if spacing > zeta * wn:
+            message = (f"a resonance of the model at {wn:.3f} rad/s (damping ratio {zeta:.3f}) is under-resolved: "
+                       f"component spacing {spacing:.4f} rad/s > zeta omega_n = {zeta * wn:.4f} rad/s; use more "
+                       "frequencies")
+            notes.append(message)
+            warnings.warn(message, stacklevel=4)
+
+
+def _dp_controller(sc, model, components, notes):
+    c = sc["controller"]
+    if c["type"] == "none":
+        return None
+    body = int(c["body"])
+    dofs = [6 * body, 6 * body + 1, 6 * body + 5]
+    A0 = model.low_frequency_added_mass()
+    mass = np.array([model.mass[i, i] + A0[i, i] for i in dofs])
+    damping = np.array([model.damping[i, i] for i in dofs])
+    bandwidth = c["bandwidth"] if c["bandwidth"] is not None else TWO_PI / c["closed_loop_period"]
+    wf = c["wave_filter"]
+    if wf == "auto":
+        wf = 4.0 * bandwidth
+        if components.size:
+            wf = min(wf, 0.5 * float(np.min(components.omega)))
+    elif wf == "none":
+        wf = None
+    saturation = None if c["saturation"] == "none" else c["saturation"]
+    ctrl = DPController(n=model.n, mass=mass, damping=damping, setpoint=c["setpoint"],
+                        setpoints=[(item[0], item[1:]) for item in c["setpoints"]], dofs=dofs, bandwidth=bandwidth,
+                        zeta=c["zeta"], reference_periods=c["reference_periods"],
+                        reference_damping=c["reference_damping"], saturation=saturation, wave_filter=wf,
+                        filter_order=c["filter_order"], integral=c["integral"], feedforward=c["feedforward"])
+    notes.append(f"DP controller: gains by pole placement on M_RB + A(0), bandwidth {bandwidth:.4g} rad/s, "
+                 f"wave filter cut-off {wf if wf else 'none'} rad/s")
+    return ctrl
