@@ -71,7 +71,7 @@ def test_angles_overrides_and_round_trip():
 
 
 def test_output_dataset_units_attributes_and_netcdf(tmp_path):
-    sc = {"waves": {"spectrum": "jonswap", "Hs": 2.0, "Tp": 9.0, "n_frequencies": 150},
+    sc = {"waves": {"spectrum": "jonswap", "Hs": 2.0, "Tp": 9.0, "n_frequencies": 200},
           "simulation": {"duration": 60.0, "time_step": 0.1, "output_interval": 0.5, "save_memory_states": True}}
     run = simulate(sc, vessel=fitted_tanker())
     assert run.sizes["time"] == 121 and run["time"].values[-1] == pytest.approx(60.0)
@@ -128,3 +128,17 @@ def test_no_memory_model_is_a_clear_error():
     plain = h2v.read(os.path.join(ROOT, "sample_data", "mss-tanker-wamit", "tanker.out"))
     with pytest.raises(Hydro2VesselError, match="fitted radiation model"):
         simulate({"simulation": {"duration": 10.0}}, vessel=plain)
+
+
+def test_wind_and_mooring_from_the_particulars_file(tmp_path):
+    path = tmp_path / "particulars.toml"
+    path.write_text('[vessel]\nLpp = 246.0\n[wind]\nfrontal_area = 1000.0\nlateral_area = 4000.0\n'
+                    '[mooring]\nstiffness = [1e6, 1e6, 0, 0, 0, 1e10]\n')
+    sc = {"vessel": {"particulars": str(path), "viscous_defaults": True},
+          "wind": {"speed": 15.0, "direction_deg": 270.0}, "simulation": {"duration": 20.0, "time_step": 0.5}}
+    run = simulate(sc, vessel=fitted_tanker())
+    assert run["tau_wind"].values[0, 1] == pytest.approx(0.5 * 1.225 * 15.0**2 * 4000.0 * -0.9, rel=1e-3)
+    assert np.abs(run["tau_moor"].values).max() > 0
+    path.write_text("[wind]\nfrontal_are = 1000.0\n")
+    with pytest.raises(Hydro2VesselError, match=r"particulars.toml: \[wind\] has no key"):
+        simulate(sc, vessel=fitted_tanker())

@@ -291,3 +291,13 @@ def test_reference_filter_tracks_a_step_without_overshoot():
     north = np.array(north)
     assert north[-1] == pytest.approx(10.0, abs=1e-3)
     assert north.max() <= 10.0 + 1e-9 and np.all(np.diff(north) >= -1e-12)
+
+
+def test_rk4_and_exact_integrators_agree_on_the_linear_model():
+    """The same linear model by RK4 (h |lambda|max ~ 0.07) and by exact discretisation."""
+    exact = regular(0.6, 2.2, 150.0, waves={"drift": "newman"})
+    rk4 = regular(0.6, 2.2, 150.0, waves={"drift": "newman"}, simulation={"integrator": "rk4"})
+    assert rk4.attrs["integrator"] == "rk4"
+    for name in ("eta", "nu", "tau_memory", "tau_drift"):
+        scale = np.abs(exact[name].values).max()
+        assert np.abs(rk4[name].values - exact[name].values).max() < 2e-4 * scale, name

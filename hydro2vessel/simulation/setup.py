@@ -121,9 +121,24 @@ def _sea_state(sc):
 
 
 def _particulars(sc):
+    """The [wind], [current] and [mooring] sections of the particulars file, checked with the
+    scenario's keys (a typo is an error naming the file)."""
     from ..particulars import load_particulars
     path = sc["vessel"]["particulars"]
-    return load_particulars(path) if path else {}
+    if not path:
+        return {}
+    data = load_particulars(path)
+    out = {}
+    for section in ("wind", "current", "mooring"):
+        given = data.get(section) or {}
+        if not given:
+            continue
+        resolved = scn.validate({section: given}, data.get("_origin", str(path)))[section]
+        names = {k[:-4] if k.endswith("_deg") else k for k in given}
+        if "direction_from" in names:
+            names.add("direction")
+        out[section] = {k: resolved[k] for k in names if k in resolved}
+    return out
 
 
 def _merged(section: str, sc, parts):
