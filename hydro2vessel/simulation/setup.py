@@ -53,7 +53,6 @@ class Setup:
     x0: np.ndarray
     notes: list = field(default_factory=list)
     guidance: dict = field(default_factory=dict)
-    gust: object = None
     memory_hash: str = ""
     equilibrium: np.ndarray | None = None  # NED poses of the equilibrium (nonlinear kinematics)
 
@@ -229,9 +228,9 @@ def _first_body(load, n):
     return f
 
 
-def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
-    sim, waves_sc = sc["simulation"], sc["waves"]
-    notes: list = []
+def _timing(sim):
+    """(h, n_steps, output_every, notes) from the [simulation] section."""
+    notes = []
     h = float(sim["time_step"])
     n_steps = int(round(sim["duration"] / h))
     if abs(n_steps * h - sim["duration"]) > 1e-9 * sim["duration"]:
@@ -240,34 +239,21 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     output_every = max(1, int(round(out_dt / h)))
     if abs(output_every * h - out_dt) > 1e-9 * out_dt:
         raise Hydro2VesselError(f"output_interval {out_dt} s is not a multiple of the time step {h} s")
-    speed_index = sc["vessel"]["forward_speed_index"]
-    components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc)
-    components.check_duration(n_steps * h, waves_sc["allow_repetition"])
-    psi0 = float(sim["heading"])
-    w_lin = sc["vessel"]["linearisation_frequency"]
-    w_lin = (omega_peak if omega_peak else None) if w_lin == "auto" else float(w_lin)
-    parts = _particulars(sc)
-    mooring = _merged("mooring", sc, parts)
-    n_dofs = ds.sizes["influenced_dof"]
-    K_moor = None
-    if mooring.get("stiffness") is not None:
-        K = np.asarray(mooring["stiffness"], float)
-        K_moor = np.diag(K) if K.ndim == 1 else K
-        if K_moor.shape != (n_dofs, n_dofs):
-            raise Hydro2VesselError(f"[mooring] stiffness must be {n_dofs} diagonal values or a {n_dofs}x{n_dofs} "
-                                    "matrix (N/m, N m/rad)")
-    model = CumminsModel.from_dataset(ds, speed_index, viscous_defaults=sc["vessel"]["viscous_defaults"],
-                                      roll_damping_ratio=sc["vessel"]["roll_damping_ratio"],
-                                      symmetrise_restoring=sc["vessel"]["symmetrise_restoring"],
-                                      symmetrise_added_mass=sc["vessel"]["symmetrise_added_mass"],
-                                      linearisation_frequency=w_lin,
-                                      heading=np.mod(waves_sc["direction"] - psi0, TWO_PI),
-                                      include_additional=sc["vessel"]["include_additional"],
-                                      mooring_stiffness=K_moor)
-    notes += model.notes
-    check_stable(model)
-    check_resolution(model, components, notes)
-    U = model.forward_speed
+    return h, n_steps, output_every, notes
+
+
+def _mooring_stiffness(mooring, n):
+    if mooring.get("stiffness") is None:
+        return None
+    K = np.asarray(mooring["stiffness"], float)
+    K = np.diag(K) if K.ndim == 1 else K
+    if K.shape != (n, n):
+        raise Hydro2VesselError(f"[mooring] stiffness must be {n} diagonal values or a {n}x{n} matrix "
+                                "(N/m, N m/rad)")
+    return K
+
+
+def _integrator(sim):
     kinematics = sim["kinematics"]
     if (sim["coriolis"] or sim["added_mass_coriolis"]) and kinematics == "linear":
         raise Hydro2VesselError("[simulation] coriolis terms belong to the nonlinear model: set "
@@ -278,29 +264,22 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     if integrator == "exact" and kinematics == "nonlinear":
         raise Hydro2VesselError("the exact discretisation needs the linear model; use integrator = 'rk4' "
                                 "for nonlinear kinematics")
-    T_ramp = T_ramp_auto if sim["ramp_time"] == "auto" else float(sim["ramp_time"])
-    origin = np.asarray(sim["position"], float)
-    if origin.shape != (2,):
-        raise Hydro2VesselError("[simulation] position must be [N, E] (m)")
-    wl = WaveLoads(ds, components, n_bodies=model.n // 6, speed_index=speed_index, load_mode=sim["load_mode"],
-                   drift=waves_sc["drift"], rao_frequency=waves_sc["rao_frequency"],
-                   motion_rao=waves_sc["motion_rao"], psi0=psi0, origin=origin, speed=U,
-                   reference_points=model.reference_points, T_ramp=T_ramp, notes=notes)
-    if kinematics == "nonlinear":
-        wl.prepare_nonlinear()
-    if waves_sc["rao_frequency"] == "wave" and U > 0 and components.size:
-        notes.append("zero-speed-style interpolation at the wave frequency with U > 0: valid for small Froude "
-                     "numbers (option rao_frequency = 'encounter' for comparison)")
-    # current
+    return integrator
+
+
+def _state_loads(sc, parts, ds, model, h, n_steps, notes, external_load):
+    """The state-dependent loads [(name, f(k, eta, nu, nu_r))], the constant body load and the
+    current velocity in NED."""
+    n = model.n
+    feedback = []
     current = _merged("current", sc, parts)
     Vc = float(current.get("speed") or 0.0)
     current_ned = Vc * np.array([np.cos(current["direction"]), np.sin(current["direction"])])
-    feedback = []
-    n = model.n
+    B, T, Lpp = _scalar(ds, "beam"), _scalar(ds, "draught"), _scalar(ds, "Lpp")
+    rho = _scalar(ds, "rho", 1025.0)
     if current.get("coefficients", "none") not in ("none", None) and Vc > 0:
         if sc["nonlinear_damping"]["enabled"]:
             raise Hydro2VesselError("current-load coefficients replace the nonlinear damping d_nl: use one, not both")
-        B, T, Lpp = _scalar(ds, "beam"), _scalar(ds, "draught"), _scalar(ds, "Lpp")
         AF = current.get("frontal_area") or (B * T if B and T else None)
         AL = current.get("lateral_area") or (Lpp * T if Lpp and T else None)
         L = current.get("length") or Lpp
@@ -308,23 +287,21 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
             raise Hydro2VesselError("current coefficients need frontal_area, lateral_area and length (or the "
                                     "dataset's beam, draught and Lpp)")
         table = _coefficient_table(current["coefficients"], "current")
-        feedback.append(("tau_current", _first_body(CurrentLoad(table, speed=Vc, direction=current["direction"],
-                                                                frontal_area=AF, lateral_area=AL, length=L,
-                                                                rho=_scalar(ds, "rho", 1025.0)), n)))
-    wind, gust = _wind(sc, parts, ds, notes, h, n_steps, sim["chunk"])
+        load = CurrentLoad(table, speed=Vc, direction=current["direction"], frontal_area=AF, lateral_area=AL,
+                           length=L, rho=rho)
+        feedback.append(("tau_current", _first_body(load, n)))
+    wind, _ = _wind(sc, parts, ds, notes, h, n_steps, sc["simulation"]["chunk"])
     if wind is not None:
         feedback.append(("tau_wind", _first_body(wind, n)))
-    lines = mooring.get("line") or []
+    lines = _merged("mooring", sc, parts).get("line") or []
     if lines:
         feedback.append(("tau_moor", _first_body(MooringLines(lines), n)))
     nl = sc["nonlinear_damping"]
     if nl["enabled"]:
-        B, T, Lpp = _scalar(ds, "beam"), _scalar(ds, "draught"), _scalar(ds, "Lpp")
         if None in (B, T, Lpp):
             raise Hydro2VesselError("nonlinear damping needs the dataset's Lpp, beam and draught")
-        d = NonlinearDamping(rho=_scalar(ds, "rho", 1025.0), length=Lpp, draught=T, beam=B,
-                             x_o=float(model.reference_points[0, 0]), surge_area=nl["surge_area"],
-                             surge_coefficient=nl["surge_coefficient"],
+        d = NonlinearDamping(rho=rho, length=Lpp, draught=T, beam=B, x_o=float(model.reference_points[0, 0]),
+                             surge_area=nl["surge_area"], surge_coefficient=nl["surge_coefficient"],
                              crossflow_coefficient=None if nl["crossflow_coefficient"] == "hoerner"
                              else nl["crossflow_coefficient"], n_strips=nl["strips"])
 
@@ -348,30 +325,75 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
         def user(k, eta, nu, nu_r, f=external_load):
             return np.asarray(f(k * h, eta, nu), float).reshape(n)
         feedback.append(("tau_ext_callback", user))
-    ctrl = as_controller(controller, n) if controller is not None else _dp_controller(sc, model, components, notes)
-    # initial state
+    return feedback, constant, current_ned
+
+
+def _initial_state(sim, model, kinematics, psi0, origin, U):
+    """(x0, equilibrium NED poses): x0 = [eta (linear displacement or NED pose), nu, x_r = 0]."""
+    n = model.n
     disp = np.zeros(n) if sim["initial_displacement"] is None else np.asarray(sim["initial_displacement"], float)
     vel = np.zeros(n) if sim["initial_velocity"] is None else np.asarray(sim["initial_velocity"], float)
     if disp.size != n or vel.size != n:
         raise Hydro2VesselError(f"initial_displacement and initial_velocity need {n} values")
-    equilibrium = np.zeros(n)
+    equilibrium, eta0 = np.zeros(n), disp
+    poses = np.zeros(n)
     for b in range(n // 6):
-        equilibrium[6 * b:6 * b + 6] = linear_pose(np.zeros(6), psi0, body_origin(model, b, psi0, origin))
+        o = body_origin(model, b, psi0, origin)
+        equilibrium[6 * b:6 * b + 6] = linear_pose(np.zeros(6), psi0, o)
+        poses[6 * b:6 * b + 6] = linear_pose(disp[6 * b:6 * b + 6], psi0, o)
     if kinematics == "nonlinear":
-        eta0 = np.zeros(n)
-        for b in range(n // 6):
-            eta0[6 * b:6 * b + 6] = linear_pose(disp[6 * b:6 * b + 6], psi0, body_origin(model, b, psi0, origin))
+        eta0 = poses
         vel = vel.copy()
-        vel[0::6] += U
-    else:
-        eta0 = disp
-    x0 = np.concatenate([eta0, vel, np.zeros(model.n_memory)])
-    A_r, B_r, C_r = model.memory_A, model.memory_B, model.memory_C
-    digest = hashlib.sha256(np.ascontiguousarray(A_r).tobytes() + np.ascontiguousarray(B_r).tobytes()
-                            + np.ascontiguousarray(C_r).tobytes()).hexdigest()
+        vel[0::6] += U  # nonlinear kinematics: nu is the total velocity
+    return np.concatenate([eta0, vel, np.zeros(model.n_memory)]), equilibrium
+
+
+def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
+    """Resolve a validated scenario against a vessel dataset."""
+    sim, waves_sc = sc["simulation"], sc["waves"]
+    h, n_steps, output_every, notes = _timing(sim)
+    speed_index = sc["vessel"]["forward_speed_index"]
+    components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc)
+    components.check_duration(n_steps * h, waves_sc["allow_repetition"])
+    psi0 = float(sim["heading"])
+    w_lin = sc["vessel"]["linearisation_frequency"]
+    w_lin = (omega_peak if omega_peak else None) if w_lin == "auto" else float(w_lin)
+    parts = _particulars(sc)
+    vessel = sc["vessel"]
+    model = CumminsModel.from_dataset(
+        ds, speed_index, viscous_defaults=vessel["viscous_defaults"], roll_damping_ratio=vessel["roll_damping_ratio"],
+        symmetrise_restoring=vessel["symmetrise_restoring"], symmetrise_added_mass=vessel["symmetrise_added_mass"],
+        linearisation_frequency=w_lin, heading=np.mod(waves_sc["direction"] - psi0, TWO_PI),
+        include_additional=vessel["include_additional"],
+        mooring_stiffness=_mooring_stiffness(_merged("mooring", sc, parts), ds.sizes["influenced_dof"]))
+    notes += model.notes
+    check_stable(model)
+    check_resolution(model, components, notes)
+    U = model.forward_speed
+    kinematics = sim["kinematics"]
+    integrator = _integrator(sim)
+    T_ramp = T_ramp_auto if sim["ramp_time"] == "auto" else float(sim["ramp_time"])
+    origin = np.asarray(sim["position"], float)
+    if origin.shape != (2,):
+        raise Hydro2VesselError("[simulation] position must be [N, E] (m)")
+    wl = WaveLoads(ds, components, n_bodies=model.n // 6, speed_index=speed_index, load_mode=sim["load_mode"],
+                   drift=waves_sc["drift"], rao_frequency=waves_sc["rao_frequency"],
+                   motion_rao=waves_sc["motion_rao"], psi0=psi0, origin=origin, speed=U,
+                   reference_points=model.reference_points, T_ramp=T_ramp, notes=notes)
+    if kinematics == "nonlinear":
+        wl.prepare_nonlinear()
+    if waves_sc["rao_frequency"] == "wave" and U > 0 and components.size:
+        notes.append("zero-speed-style interpolation at the wave frequency with U > 0: valid for small Froude "
+                     "numbers (option rao_frequency = 'encounter' for comparison)")
+    feedback, constant, current_ned = _state_loads(sc, parts, ds, model, h, n_steps, notes, external_load)
+    ctrl = as_controller(controller, model.n) if controller is not None else \
+        _dp_controller(sc, model, components, notes)
+    x0, equilibrium = _initial_state(sim, model, kinematics, psi0, origin, U)
+    digest = hashlib.sha256(b"".join(np.ascontiguousarray(m).tobytes()
+                                     for m in (model.memory_A, model.memory_B, model.memory_C))).hexdigest()
     setup = Setup(sc, text, ds, model, components, spectrum, wl, h, n_steps, output_every, integrator, kinematics,
                   psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
-                  gust=gust, memory_hash=digest, equilibrium=equilibrium)
+                  memory_hash=digest, equilibrium=equilibrium)
     setup.guidance = step_guidance(h, eigenvalues=model.eigenvalues(), omega_max_encounter=wl.omega_max_encounter,
                                    method=integrator, verification=sim["verification"])
     if not setup.guidance["ok"]:
