@@ -87,3 +87,35 @@ def test_dp_in_motion_rao_mode():
     assert position < 1.0 and heading < 1.0
     assert "eta_wf" in run and run["eta_wf"].values[:, 2].std() > 0.1  # heave superposed from the RAO
     assert np.allclose(run["eta"].values, run["eta_lf"].values + run["eta_wf"].values)
+
+
+def test_saturation_and_anti_windup():
+    from hydro2vessel.simulation.controller import DPController
+    limits = np.array([1e5, 1e5, 1e6])
+    ctrl = DPController(n=6, mass=[7e6, 9e6, 3e9], damping=[1e5, 1e5, 1e7], saturation=limits)
+    eta = np.array([-50.0, 40.0, 0, 0, 0, 0.3])  # far from the set-point: the PID asks for too much
+    x = ctrl.initial_state(0.0, np.zeros(6), np.zeros(6))
+    for k in range(2000):
+        tau, x = ctrl.update(k * 0.1, x, eta, np.zeros(6), 0.1)
+    np.testing.assert_allclose(np.abs(tau[[0, 1, 5]]), limits)
+    assert np.all(x[9:12] == 0.0)  # the integrators did not wind up while saturated
+    free = DPController(n=6, mass=[7e6, 9e6, 3e9], damping=[1e5, 1e5, 1e7])
+    y = free.initial_state(0.0, np.zeros(6), np.zeros(6))
+    for k in range(2000):
+        _, y = free.update(k * 0.1, y, eta, np.zeros(6), 0.1)
+    assert np.all(np.abs(y[9:12]) > 1.0)  # without saturation they integrate
+
+
+def test_wave_filter_attenuates_the_wave_frequency_measurement():
+    from hydro2vessel.simulation.controller import DPController
+    cutoff, omega, h = 0.2, 0.6, 0.05
+    ctrl = DPController(n=6, mass=[7e6, 9e6, 3e9], damping=[0, 0, 0], wave_filter=cutoff)
+    x = ctrl.initial_state(0.0, np.zeros(6), np.zeros(6))
+    seen = []
+    for k in range(20000):
+        eta = np.array([np.sin(omega * k * h), 0, 0, 0, 0, 0])
+        x = ctrl.step(k * h, x, eta, np.zeros(6), h)
+        seen.append(x[12])  # filtered north position
+    seen = np.array(seen[10000:])
+    gain = 0.5 * np.ptp(seen)
+    assert gain == pytest.approx(1 / np.sqrt(1 + (omega / cutoff) ** 4), rel=0.02)  # 2nd-order Butterworth
