@@ -20,6 +20,7 @@ import numpy as np
 import xarray as xr
 
 from ..progress import Progress
+from ._blas import single_threaded_blas
 from . import scenario as scn
 from .controller import rk4_held
 from .integrate import LinearRecursion, exact_discretisation, rk4_step
@@ -356,8 +357,9 @@ def execute(setup: Setup, progress: bool | None = None) -> Record:
     elif progress is True:
         bar.active = True
     try:
-        if setup.integrator == "exact":
-            return run_exact(setup, bar)
-        return run_rk4(setup, bar)
+        with single_threaded_blas():
+            if setup.integrator == "exact":
+                return run_exact(setup, bar)
+            return run_rk4(setup, bar)
     finally:
         bar.close()
