@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hydro2vessel.errors import Hydro2VesselError
-from hydro2vessel.simulation import loads, simulate
+from hydro2vessel.simulation import environment, simulate
 from hydro2vessel.simulation.loads import DirectionalTable
 from hydro2vessel.simulation.verification import harmonic_fit
 from simhelpers import fitted_tanker
@@ -140,9 +140,9 @@ def test_quasi_static_mooring_line_acts_like_its_characteristic():
 
 
 def test_wind_default_coefficients_and_signs():
-    table = loads.default_wind_coefficients()
+    table = environment.default_wind_coefficients()
     angles = np.radians(np.arange(0, 181, 10.0))
-    expected = loads.blendermann_coefficients(angles, "offshore supply vessel", 0.30, 0.0, 1.0)
+    expected = environment.blendermann_coefficients(angles, "offshore supply vessel", 0.30, 0.0, 1.0)
     for key in ("CX", "CY", "CK", "CN"):
         np.testing.assert_allclose(table(angles)[key], expected[key], atol=1e-6)
     # head wind pushes aft; wind from starboard pushes to port and heels to port; symmetry
@@ -150,7 +150,7 @@ def test_wind_default_coefficients_and_signs():
     assert table(np.pi / 2)["CY"] < 0 and table(np.pi / 2)["CK"] < 0
     assert table(-np.pi / 3)["CY"] == pytest.approx(-table(np.pi / 3)["CY"])
     # relative angle: a ship heading north in wind blowing towards the west (from the east: starboard)
-    V, gamma = loads.relative_flow(10.0, 1.5 * np.pi, 0.0, 0.0, 0.0)
+    V, gamma = environment.relative_flow(10.0, 1.5 * np.pi, 0.0, 0.0, 0.0)
     assert V == pytest.approx(10.0) and gamma == pytest.approx(np.pi / 2)
 
 
@@ -172,12 +172,12 @@ def test_npd_spectrum_variance_matches_dnv():
     # DNV-RP-C205: the NPD spectrum's variance; turbulence intensity ~ 0.06-0.12 at 10-20 m/s, 10 m
     w = np.linspace(1e-4, 20, 400001)
     for U in (10.0, 20.0):
-        sigma = np.sqrt(np.trapezoid(loads.npd_gust_spectrum(w, U), w))
+        sigma = np.sqrt(np.trapezoid(environment.npd_gust_spectrum(w, U), w))
         assert 0.05 < sigma / U < 0.15
 
 
 def test_nonlinear_damping_opposes_the_cross_flow():
-    d = loads.NonlinearDamping(rho=1025.0, length=246.0, draught=10.0, beam=46.0)
+    d = environment.NonlinearDamping(rho=1025.0, length=246.0, draught=10.0, beam=46.0)
     assert d.Cd == pytest.approx(0.63, abs=0.01)  # Hoerner at B/(2T) = 2.3
     tau = d(np.array([0.0, 1.0, 0, 0, 0, 0.0]))
     assert tau[1] == pytest.approx(-0.5 * 1025 * 10.0 * d.Cd * 246.0, rel=1e-9) and abs(tau[5]) < 1e-6 * abs(tau[1])

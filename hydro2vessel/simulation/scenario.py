@@ -67,7 +67,7 @@ SCHEMA: dict = {
         "n_directions": (1, int), "direction_method": ("equal", _choice("equal", "random")),
         "n_frequencies": (200, int),
         "frequency_method": ("random-in-bin", _choice("random-in-bin", "equal-energy", "uniform")),
-        "omega_range": (AUTO, _list_or(AUTO)), "random_amplitudes": (False, bool),
+        "omega_range": (AUTO, _list_or(AUTO)), "random_amplitudes": (False, bool), "energy_centroid": (False, bool),
         "allow_repetition": (False, bool), "drift": ("mean", _choice("none", "mean", "newman")),
         "rao_frequency": ("wave", _choice("wave", "encounter")),
         "motion_rao": (AUTO, _choice(AUTO, "dataset", "solved")), "update_heading_every": (1, int),

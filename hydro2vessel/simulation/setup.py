@@ -15,9 +15,9 @@ from . import scenario as scn
 from .controller import ConstantForce, DPController, as_controller
 from .integrate import step_guidance
 from .kinematics import body_origin, linear_pose
-from .loads import (GUST_SPECTRA, CoefficientTable, CurrentLoad, HarmonicSum, MooringLines, NonlinearDamping,
-                    WaveLoads, WindLoad, blendermann_coefficients, default_wind_coefficients,
-                    read_coefficient_csv)
+from .environment import (GUST_SPECTRA, CoefficientTable, CurrentLoad, MooringLines, NonlinearDamping, WindLoad,
+                          blendermann_coefficients, default_wind_coefficients, read_coefficient_csv)
+from .loads import HarmonicSum, WaveLoads
 from .model import CumminsModel, check_stable
 from .spectra import make_spectrum
 from .waves import WaveComponents, discretise, regular, streams
@@ -115,7 +115,8 @@ def _sea_state(sc):
                        spreading=w["spreading"], spreading_parameter=w["spreading_parameter"],
                        n_directions=w["n_directions"], direction_method=w["direction_method"],
                        frequency_method=w["frequency_method"], omega_range=omega_range,
-                       seed=sc["simulation"]["seed"], random_amplitudes=w["random_amplitudes"], g=g)
+                       seed=sc["simulation"]["seed"], random_amplitudes=w["random_amplitudes"],
+                       energy_centroid=w["energy_centroid"], g=g)
     return comps, spectrum, 5 * TWO_PI / spectrum.peak_frequency, spectrum.peak_frequency
 
 

@@ -183,9 +183,10 @@ def discretise(spectrum: Spectrum, *, n_frequencies: int = 200, mean_direction: 
         cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(w))])
         edges = np.interp(np.linspace(0, cum[-1], n_frequencies + 1), cum, w)
         if energy_centroid:
-            omega = np.array([np.trapezoid(w[(w >= a) & (w <= b)] * S[(w >= a) & (w <= b)], w[(w >= a) & (w <= b)])
-                              / max(np.trapezoid(S[(w >= a) & (w <= b)], w[(w >= a) & (w <= b)]), 1e-300)
-                              for a, b in zip(edges[:-1], edges[1:])])
+            # first moment of S per bin over its energy (m0 / N by construction)
+            cum1 = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] * S[1:] + w[:-1] * S[:-1]) * np.diff(w))])
+            first = np.diff(np.interp(edges, w, cum1))
+            omega = first / (cum[-1] / n_frequencies)
         else:
             omega = edges[:-1] + np.diff(edges) * rng["frequency"].random(n_frequencies)
         energy = np.full(n_frequencies, cum[-1] / n_frequencies)  # 2 int S over the bin = a^2
