@@ -301,3 +301,24 @@ def test_rk4_and_exact_integrators_agree_on_the_linear_model():
     for name in ("eta", "nu", "tau_memory", "tau_drift"):
         scale = np.abs(exact[name].values).max()
         assert np.abs(rk4[name].values - exact[name].values).max() < 2e-4 * scale, name
+
+
+def test_heading_and_position_change_only_the_wave_phase():
+    """Turning the vessel and the waves together (psi0 + 90 deg, chi + 90 deg) leaves the body
+    response unchanged; moving the vessel by d shifts the response phase by -k d along the waves."""
+    first = {"drift": "none"}  # a free hull would drift off under the mean drift force
+    base = regular(0.6, np.pi * 0.75, 200.0, waves=first)
+    turned = regular(0.6, np.pi * 0.75 + np.pi / 2, 200.0, waves=first, simulation={"heading_deg": 90.0})
+    for i in (2, 3, 4):
+        np.testing.assert_allclose(turned["eta"].values[:, i], base["eta"].values[:, i], rtol=1e-9,
+                                   atol=1e-9 * np.abs(base["eta"].values[:, i]).max())
+    d = 37.0
+    moved = regular(0.6, 0.0, 200.0, waves=first, simulation={"position": [d, 0.0]})
+    still = regular(0.6, 0.0, 200.0, waves=first)
+    t = still["time"].values
+    keep = t > 150
+    k = 0.36 / 9.80665
+    for i in (2, 4):
+        a = harmonic_fit(t[keep], still["eta"].values[keep, i], 0.6)
+        b = harmonic_fit(t[keep], moved["eta"].values[keep, i], 0.6)
+        assert b == pytest.approx(a * np.exp(-1j * k * d), rel=1e-3)
