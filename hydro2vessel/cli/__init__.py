@@ -21,6 +21,7 @@ COMMANDS = {
     "plot": "hydro2vessel.cli.plot:plot",
     "report": "hydro2vessel.cli.report:report",
     "template": "hydro2vessel.cli.template:template",
+    "simulate": "hydro2vessel.cli.simulate:simulate",
 }
 
 

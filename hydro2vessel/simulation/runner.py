@@ -1,0 +1,365 @@
+"""Run a simulation (simulation.md §7): :func:`simulate` is the entry point.
+
+Scenario (file, mapping or None) + vessel dataset with a fitted memory model -> :class:`Setup`
+(:mod:`.setup`) -> a run -> the output dataset (:mod:`.output`). Two integrators:
+
+* ``exact`` (default for linear kinematics): x_{k+1} = Phi x_k + Gamma0 u_k + Gamma1 (u_{k+1} - u_k)
+  with the wave, drift, current and constant loads as first-order-hold inputs; state-dependent
+  loads (controller, wind, current coefficients, mooring lines, nonlinear damping, user loads)
+  are sampled at t_k and held over the step (a digital controller's zero-order hold);
+* ``rk4`` (nonlinear kinematics, Coriolis terms): classical RK4 on the full state with every load
+  evaluated at each stage.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from ..progress import Progress
+from ._blas import single_threaded_blas
+from . import scenario as scn
+from .controller import rk4_held
+from .integrate import LinearRecursion, exact_discretisation, rk4_step
+from .kinematics import (coriolis_load, current_body, euler_rate_matrix, linear_to_ned, measurement,
+                         pose_function, restoring_displacement, rotation)
+from .setup import Setup, build_setup, read_scenario, load_vessel
+
+
+@dataclass
+class Record:
+    """What a run keeps at the output steps."""
+
+    steps: np.ndarray                 # output step indices
+    motion: np.ndarray                # (n_out, 2n): eta (linear state or NED pose), nu
+    memory_force: np.ndarray          # (n_out, n): mu = C_r x_r
+    exogenous: dict                   # name -> (n_out, ...)
+    feedback: dict                    # name -> (n_out, n)
+    reference: list = field(default_factory=list)
+    memory_states: np.ndarray | None = None  # (n_out, n_r) when asked for
+
+
+def _feedback_loads(setup, k, eta_ned, nu, nu_r, names_out=None):
+    total = np.zeros(setup.n)
+    for name, f in setup.feedback:
+        value = f(k, eta_ned, nu, nu_r)
+        total += value
+        if names_out is not None:
+            names_out[name] = value
+    return total
+
+
+def run_exact(setup: Setup, bar=None) -> Record:
+    model, n, h = setup.model, setup.n, setup.h
+    F, G = model.system_matrices(setup.memory_input)
+    Phi, Gam0, Gam1 = exact_discretisation(F, G, h)
+    # contiguous copies: a strided matrix makes every matrix-vector product slower
+    Phi = np.ascontiguousarray(Phi)
+    PhiT = np.ascontiguousarray(Phi.T)
+    chunk = setup.scenario["simulation"]["chunk"]
+    every = setup.output_every
+    # super-steps: the output stride when it is long enough (no fill needed), else 32 with fill
+    stride = every if every >= 8 and chunk % every == 0 else 32
+    recursion = LinearRecursion(Phi, p=stride, fill=stride != every)
+    A0T, A1T = np.ascontiguousarray((Gam0 - Gam1).T), np.ascontiguousarray(Gam1.T)
+    nu_c = current_body(setup, None)
+    current_input = nu_c @ (A0T[n:] + A1T[n:])
+    Gzoh = np.ascontiguousarray(Gam0[:, :n])
+    sampler = setup.waves.sampler(h, chunk)
+    N = setup.n_steps
+    ctrl = setup.controller
+    nx = model.n_states
+    x = setup.x0.copy()
+    t0 = 0.0
+    eta_ned0 = linear_to_ned(setup, x[:n], t0)
+    nc = ctrl.n_states if ctrl is not None else 0
+    xc = ctrl.initial_state(t0, eta_ned0, x[n:2 * n]) if ctrl is not None else np.zeros(0)
+    use_step = ctrl is not None and hasattr(ctrl, "step")
+    has_update = ctrl is not None and hasattr(ctrl, "update")
+    forward = np.zeros(n)
+    forward[0::6] = setup.speed
+    pose = pose_function(setup)
+    closed = bool(setup.feedback) or ctrl is not None
+    steps_out = np.arange(0, N + 1, setup.output_every)
+    n_out = steps_out.size
+    keep_memory = setup.scenario["simulation"]["save_memory_states"]
+    motion = np.empty((n_out, 2 * n))
+    memory_force = np.empty((n_out, n))
+    memory_states = np.empty((n_out, model.n_memory)) if keep_memory else None
+    CrT = np.ascontiguousarray(model.memory_C.T)
+    exo_out: dict = {}
+    fb_out: dict = {name: np.zeros((n_out, n)) for name, _ in setup.feedback}
+    if ctrl is not None:
+        fb_out["tau_control"] = np.zeros((n_out, n))
+    reference = []
+    wf = setup.waves.motion is not None
+    next_block = sampler.block(0)
+    out_pos = 0
+    n_chunks = -(-(N + 1) // chunk)
+    for q in range(n_chunks):
+        block, next_block = next_block, sampler.block(q + 1)
+        tau = block["tau_wave1"] + block["tau_drift"] + setup.constant_load
+        tau_next = np.concatenate([tau[1:], (next_block["tau_wave1"][:1] + next_block["tau_drift"][:1]
+                                             + setup.constant_load)])
+        # first-order hold of the known inputs; the current enters as a constant input
+        W = tau @ A0T[:n] + tau_next @ A1T[:n]
+        W += current_input
+        first = q * chunk
+        last = min(first + chunk, N + 1)  # steps first .. last-1 of this chunk
+        # output rows of this chunk (steps_out = 0, every, 2 every, ...)
+        rows = np.arange(-(-first // every) * every, last, every)
+        local = rows - first
+        for name in ("tau_wave1", "tau_drift", "wave_elevation", "eta_wf", "nu_wf"):
+            if name in block:
+                if name not in exo_out:
+                    exo_out[name] = np.empty((n_out,) + block[name].shape[1:])
+                exo_out[name][out_pos:out_pos + rows.size] = block[name][local]
+        if not closed:
+            # the time loop proper: x_{k+1} = Phi x_k + w_k for the whole chunk in BLAS products
+            buffer, x = recursion.run(x, W)
+            kept = buffer[local] if recursion.fill else buffer[local // every]
+            motion[out_pos:out_pos + rows.size] = kept[:, :2 * n]
+            memory_force[out_pos:out_pos + rows.size] = kept[:, 2 * n:] @ CrT
+            if keep_memory:
+                memory_states[out_pos:out_pos + rows.size] = kept[:, 2 * n:]
+        else:
+            record_set = set(local.tolist())
+            j = out_pos
+            for m in range(last - first):
+                k = first + m
+                t = k * h
+                eta_ned = pose(x, t)
+                nu = x[n:2 * n]
+                nu_abs = nu + forward if setup.speed else nu
+                names = {} if m in record_set else None
+                fb = _feedback_loads(setup, k, eta_ned, nu_abs, nu - nu_c, names) if setup.feedback else 0.0
+                if ctrl is not None:
+                    meas = measurement(setup, eta_ned, nu_abs, block["eta_wf"][m] if wf else None,
+                                        block["nu_wf"][m] if wf else None)
+                    if has_update:
+                        tau_c, xc_next = ctrl.update(t, xc, *meas, h)
+                    else:
+                        tau_c = ctrl.output(t, xc, *meas)
+                        xc_next = ctrl.step(t, xc, *meas, h) if use_step else rk4_held(ctrl, t, xc, *meas, h)
+                    fb = fb + tau_c
+                if m in record_set:
+                    motion[j] = x[:2 * n]
+                    memory_force[j] = x[2 * n:] @ CrT
+                    if keep_memory:
+                        memory_states[j] = x[2 * n:]
+                    for name, value in names.items():
+                        fb_out[name][j] = value
+                    if ctrl is not None:
+                        fb_out["tau_control"][j] = tau_c
+                        if hasattr(ctrl, "record"):
+                            reference.append(ctrl.record(t, xc))
+                    j += 1
+                if k < N:
+                    if ctrl is not None:
+                        xc = xc_next
+                    x = x @ PhiT + W[m] + Gzoh @ fb
+        out_pos += rows.size
+        if bar is not None:
+            bar.update(last - first)
+    return Record(steps_out, motion, memory_force, exo_out, fb_out, reference, memory_states)
+
+
+def run_rk4(setup: Setup, bar=None) -> Record:
+    """Fixed-step RK4 on [eta, nu, x_r, x_c] with all loads at each stage."""
+    model, n, h = setup.model, setup.n, setup.h
+    nr = model.n_memory
+    Minv = np.linalg.inv(model.total_mass)
+    Ar, Br, Cr = model.memory_A, model.memory_B, model.memory_C
+    B_lin, K = model.damping, model.stiffness
+    ctrl = setup.controller
+    nonlinear = setup.kinematics == "nonlinear"
+    N = setup.n_steps
+    chunk = setup.scenario["simulation"]["chunk"]
+    every = setup.scenario["waves"]["update_heading_every"]
+    sampler = None if nonlinear else setup.waves.sampler(h / 2, chunk)
+    cache = {}
+
+    def exogenous(k2):  # k2: index on the half-step grid
+        q = k2 // chunk
+        if q not in cache:
+            if len(cache) > 2:
+                cache.pop(min(cache))
+            cache[q] = sampler.block(q)
+        blk = cache[q]
+        m = k2 - q * chunk
+        return {name: blk[name][m] for name in ("tau_wave1", "tau_drift", "eta_wf", "nu_wf", "wave_elevation")
+                if name in blk}
+
+    x0 = setup.x0.copy()
+    eq = setup.equilibrium
+    eta_ned0 = x0[:n] if nonlinear else linear_to_ned(setup, x0[:n], 0.0)
+    xc0 = ctrl.initial_state(0.0, eta_ned0, x0[n:2 * n]) if ctrl is not None else np.zeros(0)
+    X = np.concatenate([x0, xc0])
+    nx = model.n_states
+    state = {"step": 0}
+
+    def loads_at(t, X, k2=None, names=None):
+        eta, nu, xr, xc = X[:n], X[n:2 * n], X[2 * n:2 * n + nr], X[2 * n + nr:]
+        eta_ned = eta if nonlinear else linear_to_ned(setup, eta, t)
+        nu_c = current_body(setup, eta_ned)
+        nu_r = nu - nu_c
+        if nonlinear:
+            upd = state["step"] % every == 0
+            wave = setup.waves.evaluate(t, eta_ned, update_heading=upd)
+            nu_abs = nu
+        else:
+            wave = exogenous(k2)
+            nu_abs = nu.copy()
+            nu_abs[0::6] += setup.speed
+        tau = wave.get("tau_wave1", 0) + wave.get("tau_drift", 0) + setup.constant_load
+        fb = _feedback_loads(setup, int(round(t / h)), eta_ned, nu_abs, nu_r, names)
+        tau_c, dxc = None, np.zeros(0)
+        if ctrl is not None:
+            meas = measurement(setup, eta_ned, nu_abs, wave.get("eta_wf") if setup.waves.motion is not None else None,
+                                wave.get("nu_wf") if setup.waves.motion is not None else None)
+            tau_c = ctrl.output(t, xc, *meas)
+            dxc = ctrl.derivative(t, xc, *meas)
+        restoring = K @ (restoring_displacement(setup, eta_ned, eq) if nonlinear else eta)
+        corio = coriolis_load(setup, nu, nu_r) if nonlinear else 0.0
+        delta = nu_r if setup.memory_input == "nu_r" else nu
+        if nonlinear and setup.speed:
+            delta = delta.copy()
+            delta[0::6] -= setup.speed  # memory acts on the perturbation of the selected speed
+        total = tau + fb + (tau_c if tau_c is not None else 0.0) - Cr @ xr - B_lin @ nu_r - restoring - corio
+        return eta_ned, nu_r, wave, fb, tau_c, dxc, total, delta
+
+    def f(t, X, k2):
+        eta, nu, xr = X[:n], X[n:2 * n], X[2 * n:2 * n + nr]
+        eta_ned, nu_r, wave, fb, tau_c, dxc, total, delta = loads_at(t, X, k2)
+        if nonlinear:
+            eta_dot = np.empty(n)
+            for b in range(setup.n_bodies):
+                i = 6 * b
+                phi, theta, psi = eta[i + 3:i + 6]
+                eta_dot[i:i + 3] = rotation(phi, theta, psi) @ nu[i:i + 3]
+                eta_dot[i + 3:i + 6] = euler_rate_matrix(phi, theta) @ nu[i + 3:i + 6]
+        else:
+            eta_dot = nu
+        return np.concatenate([eta_dot, Minv @ total, Ar @ xr + Br @ delta, dxc])
+
+    steps_out = np.arange(0, N + 1, setup.output_every)
+    n_out = steps_out.size
+    states = np.empty((n_out, X.size))
+    exo_out: dict = {}
+    fb_out: dict = {name: np.zeros((n_out, n)) for name, _ in setup.feedback}
+    if ctrl is not None:
+        fb_out["tau_control"] = np.zeros((n_out, n))
+    reference = []
+    j = 0
+    tick = 0
+    for k in range(N + 1):
+        t = k * h
+        state["step"] = k
+        if k == steps_out[min(j, n_out - 1)] and j < n_out:
+            names = {}
+            eta_ned, nu_r, wave, fb, tau_c, dxc, total, delta = loads_at(t, X, 2 * k, names)
+            states[j] = X
+            for name in ("tau_wave1", "tau_drift", "eta_wf", "nu_wf", "wave_elevation"):
+                if name in wave:
+                    if name not in exo_out:
+                        exo_out[name] = np.zeros((n_out,) + np.shape(wave[name]))
+                    exo_out[name][j] = wave[name]
+            for name, value in names.items():
+                fb_out[name][j] = value
+            if ctrl is not None:
+                fb_out["tau_control"][j] = tau_c
+                if hasattr(ctrl, "record"):
+                    reference.append(ctrl.record(t, X[nx:]))
+            j += 1
+        if k < N:
+            X = rk4_step(f, t, X, h, 2 * k)
+        tick += 1
+        if bar is not None and tick == 256:
+            bar.update(tick)
+            tick = 0
+    if bar is not None and tick:
+        bar.update(tick)
+    if nonlinear and "wave_elevation" not in exo_out:
+        exo_out["wave_elevation"] = _elevation_nonlinear(setup, steps_out * h, states[:, :n])
+    keep_memory = setup.scenario["simulation"]["save_memory_states"]
+    return Record(steps_out, states[:, :2 * n], states[:, 2 * n:nx] @ Cr.T, exo_out, fb_out, reference,
+                  states[:, 2 * n:nx] if keep_memory else None)
+
+
+def _elevation_nonlinear(setup, t, eta_ned):
+    c = setup.components
+    origin = c.elevation(t)
+    p = setup.waves.phase_ref[:2] - setup.model.reference_points[0, :2]
+    vessel = np.empty_like(origin)
+    for i, ti in enumerate(t):
+        psi = eta_ned[i, 5]
+        N = eta_ned[i, 0] + np.cos(psi) * p[0] - np.sin(psi) * p[1]
+        E = eta_ned[i, 1] + np.sin(psi) * p[0] + np.cos(psi) * p[1]
+        vessel[i] = c.elevation(ti, N, E)
+    return np.stack([origin, vessel], axis=1)
+
+
+# ---------------------------------------------------------------------------------------------
+# entry point
+# ---------------------------------------------------------------------------------------------
+def simulate(scenario=None, vessel: xr.Dataset | None = None, *, overrides=(), controller=None,
+             external_load=None, progress: bool | None = None) -> xr.Dataset:
+    """Run a time-domain simulation.
+
+    ``scenario``: a TOML path, a mapping (sections as in ``templates/scenario.toml``) or None
+    (defaults); ``vessel``: a canonical dataset with a fitted memory model (otherwise
+    ``[vessel] file``); ``overrides``: ``"section.key=value"`` strings; ``controller``: any
+    callable tau(t, eta, nu) or controller object (replaces ``[controller]``);
+    ``external_load``: a callable tau_ext(t, eta, nu) (n-vector, body axes). Returns the output
+    dataset of simulation.md §8.
+    """
+    from .output import make_output
+
+    sc, text, raw = read_scenario(scenario, overrides)
+    ds = load_vessel(sc, vessel)
+    setup = build_setup(sc, text, ds, controller=controller, external_load=external_load)
+    record = execute(setup, progress)
+    _check_speed(setup, record)
+    out = make_output(setup, record)
+    if sc["simulation"]["step_check"]:
+        half = dict(raw)
+        half = scn.apply_overrides(half, [("simulation.time_step", setup.h / 2),
+                                          ("simulation.output_interval", setup.h * setup.output_every),
+                                          ("simulation.step_check", False)])
+        sc2 = scn.validate(half)
+        setup2 = build_setup(sc2, text, ds, controller=controller, external_load=external_load)
+        out2 = make_output(setup2, execute(setup2, progress))
+        diff = float(np.max(np.abs(out2["eta"].values - out["eta"].values)))
+        out.attrs["step_check_max_eta_difference"] = diff
+        out.attrs["step_check"] = f"rerun with h/2 = {setup.h / 2} s: max |eta difference| {diff:.3g}"
+    return out
+
+
+def _check_speed(setup: Setup, record: Record) -> None:
+    """Warn when the mean speed of the run departs from the dataset speed it uses (§2.3)."""
+    u = record.motion[:, setup.n]  # surge velocity of the first body
+    mean = float(u.mean()) + (setup.speed if setup.kinematics == "linear" else 0.0)
+    tolerance = setup.scenario["simulation"]["speed_tolerance"]
+    if abs(mean - setup.speed) > tolerance:
+        message = (f"the mean surge speed of the run, {mean:.3g} m/s, departs from the forward speed of the "
+                   f"hydrodynamic data, {setup.speed:.3g} m/s, by more than {tolerance} m/s")
+        setup.notes.append(message)
+        warnings.warn(message, stacklevel=3)
+
+
+def execute(setup: Setup, progress: bool | None = None) -> Record:
+    bar = Progress(setup.n_steps + 1, "simulate")
+    if progress is False:
+        bar.active = False
+    elif progress is True:
+        bar.active = True
+    try:
+        with single_threaded_blas():
+            if setup.integrator == "exact":
+                return run_exact(setup, bar)
+            return run_rk4(setup, bar)
+    finally:
+        bar.close()
