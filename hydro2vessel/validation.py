@@ -136,17 +136,47 @@ def _check_physics(ds, out, symmetry_tol, damping_tol):
                                    + "; ".join(bad)))
 
 
+KK_WARNING = 0.10   # rms Kramers-Kronig residual above 10 % of max |A - A_inf| on a diagonal entry
+
+
+def _check_kramers_kronig(ds, out, tol=KK_WARNING):
+    """A(omega) and B(omega) against each other through the Kramers-Kronig relation (one number
+    per diagonal coupling, the worst reported; cheap: closed-form integrals)."""
+    if "added_mass" not in ds or "radiation_damping" not in ds or ds.sizes.get(OMEGA, 0) < 8:
+        return
+    from .fitting.kramers_kronig import kramers_kronig
+
+    try:
+        kk = kramers_kronig(ds)
+    except (ValueError, KeyError, IndexError):
+        return
+    dofs = _dofs(ds)
+    diagonal = [f"{d}-{d}" for d in dofs]
+    err = kk["kk_relative_error"].sel(coupling=diagonal)
+    values = err.values
+    if not np.isfinite(values).any():
+        return
+    s, j = np.unravel_index(np.nanargmax(values), values.shape)
+    worst = float(values[s, j])
+    speed = float(err["forward_speed"].values[s])
+    where = f"{diagonal[j]}" + (f" at U = {speed:g} m/s" if err.sizes["forward_speed"] > 1 else "")
+    text = (f"Kramers-Kronig consistency of A and B: rms residual / max|A - A_inf| = {worst:.1%} "
+            f"(worst diagonal entry, {where}; 0 = consistent)")
+    out.append(Finding("warning" if worst > tol else "info", "kramers_kronig", text))
+
+
 def validate(ds: xr.Dataset, *, symmetry_tol: float = 1e-2, damping_tol: float = 1e-3) -> list[Finding]:
     """Problems of a vessel dataset, each with an explanation.
 
     Shapes and units against the registry, coordinates (omega positive and ascending, headings in
     [0, 2 pi)), non-finite values, asymmetric A/B at zero speed beyond ``symmetry_tol`` (relative),
-    negative B_ii beyond ``damping_tol`` of its peak, negative heave/roll/pitch restoring, and the
-    inertia matrix against mass and CG.
+    negative B_ii beyond ``damping_tol`` of its peak, negative heave/roll/pitch restoring, the
+    inertia matrix against mass and CG, and the Kramers-Kronig consistency of A and B.
     """
     out: list[Finding] = []
     _check_attrs(ds, out)
     _check_coordinates(ds, out)
     _check_variables(ds, out)
     _check_physics(ds, out, symmetry_tol, damping_tol)
+    _check_kramers_kronig(ds, out)
     return out

@@ -15,6 +15,7 @@ from .._version import __version__
 # command name -> "module:attribute"
 COMMANDS = {
     "convert": "hydro2vessel.cli.convert:convert",
+    "fit": "hydro2vessel.cli.fit:fit",
     "info": "hydro2vessel.cli.info:info",
     "template": "hydro2vessel.cli.template:template",
 }

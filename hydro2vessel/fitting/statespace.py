@@ -24,6 +24,43 @@ STATE = "memory_state"
 STATE_IN = "memory_state_in"
 
 
+def companion(q, numerator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Controllable canonical form (MATLAB ``tf2ss``) of N(s)/Q(s), Q monic (``fluid-memory.md`` §4.9).
+
+    q: Q in ascending powers (length n + 1, q[n] = 1); numerator: N in ascending powers, degree
+    < n. A has first row [-q_{n-1} ... -q_0] and the identity below; B = e_1; C = [N_{n-1} ... N_0].
+    """
+    q = np.asarray(q, float)
+    n = len(q) - 1
+    A = np.zeros((n, n))
+    A[0, :] = -q[:n][::-1]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros(n)
+    B[0] = 1.0
+    N = np.zeros(n)
+    N[:len(numerator)] = numerator
+    return A, B, N[::-1].copy()
+
+
+def realise_normalised(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Simulation form of K = kappa s~ P~(s~)/Q~(s~): the companion form of the normalised model,
+    scaled (A_r = omega_n A~, B_r = B~, C_r = kappa omega_n C~) and balanced by powers of two.
+
+    C's last entry stays exactly 0 (the zero at s = 0), and balancing by powers of two is exact,
+    so K(0) = -C A^-1 B = 0 holds to round-off.
+    """
+    from scipy.linalg import matrix_balance
+
+    numerator = np.concatenate([[0.0], np.asarray(model.p, float)])   # s~ P~(s~)
+    A, B, C = companion(model.q, numerator)
+    A, B, C = model.omega_n * A, B, model.kappa * model.omega_n * C
+    if A.shape[0] > 1:
+        _, (scale, _) = matrix_balance(A, permute=False, separate=True)
+        A = A * scale[None, :] / scale[:, None]
+        B, C = B / scale, C * scale
+    return A, B, C
+
+
 def assemble_mimo(blocks: dict, ndof: int):
     """Stack SISO realisations ``blocks[(i, k)] = (A, B, C)`` of K_ik into one MIMO model.
 

@@ -1,0 +1,195 @@
+"""Passivity of fluid-memory models: the exact algebraic test, the dense-grid violation, the
+constrained numerator repair, and the MIMO check (``fluid-memory.md`` §4.7).
+
+With x = omega^2, P = P_e(s^2) + s P_o(s^2), Q = Q_e(s^2) + s Q_o(s^2):
+
+    Re K(i omega) = x D(x) / |Q(i omega)|^2,   D(x) = P_e(-x) Q_o(-x) - P_o(-x) Q_e(-x),
+
+so K = sP/Q is passive iff D(x) >= 0 for every x > 0. D is linear in the numerator coefficients,
+which makes the repair with Q fixed a convex quadratic programme; it is solved exactly by
+Lawson & Hanson's LSI -> LDP -> NNLS reduction (deterministic, no tolerances to tune).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+from scipy.optimize import nnls
+
+TOLERANCE = 1e-6          # passive when v <= TOLERANCE
+GRID_POINTS = 4000        # dense check grid
+CONSTRAINT_POINTS = 300   # initial QP constraint grid
+REPAIR_ROUNDS = 5
+
+
+# ---------------------------------------------------------------------------------------------
+# the polynomial D(x)
+# ---------------------------------------------------------------------------------------------
+def _even_odd(c: np.ndarray):
+    """Coefficients of C_e(y), C_o(y) with C(s) = C_e(s^2) + s C_o(s^2) (ascending)."""
+    c = np.asarray(c, float)
+    return c[0::2], c[1::2]
+
+
+def _at_minus(c: np.ndarray) -> np.ndarray:
+    """C(-x) from C(y) (ascending coefficients)."""
+    return c * (-1.0) ** np.arange(len(c))
+
+
+def numerator_basis(q) -> list[np.ndarray]:
+    """D_m(x), the contribution of a unit coefficient p_m to D(x), for m = 0 .. n - 2."""
+    n = len(q) - 1
+    qe, qo = _even_odd(q)
+    qe_m, qo_m = _at_minus(qe), _at_minus(qo)
+    basis = []
+    for m in range(n - 1):
+        j = m // 2
+        mono = np.zeros(j + 1)
+        mono[j] = (-1.0) ** j
+        basis.append(npoly.polymul(mono, qo_m) if m % 2 == 0 else -npoly.polymul(mono, qe_m))
+    return basis
+
+
+def _basis_matrix(q) -> np.ndarray:
+    basis = numerator_basis(q)
+    size = max(len(b) for b in basis)
+    out = np.zeros((size, len(basis)))
+    for m, b in enumerate(basis):
+        out[:len(b), m] = b
+    return out
+
+
+def passivity_polynomial(p, q) -> np.ndarray:
+    """D(x) (ascending coefficients) for K = s P/Q, in the variables P and Q are given in."""
+    return _basis_matrix(q) @ np.asarray(p, float)
+
+
+def positive_real_roots(D: np.ndarray) -> np.ndarray:
+    D = np.trim_zeros(np.asarray(D, float), "b")
+    if len(D) < 2:
+        return np.zeros(0)
+    r = npoly.polyroots(D)
+    keep = (np.abs(r.imag) <= 1e-9 * np.abs(r)) & (r.real > 0)
+    return np.sort(r.real[keep])
+
+
+def exact_test(p, q) -> bool:
+    """D(x) >= 0 for all x > 0: D(0) >= 0, leading coefficient >= 0, and no sign change at a
+    positive real root (checked between consecutive roots, so multiplicities need no care)."""
+    D = np.trim_zeros(passivity_polynomial(p, q), "b")
+    if len(D) == 0:
+        return True
+    scale = np.abs(D).max()
+    if D[0] < -1e-12 * scale or D[-1] < 0:
+        return False
+    roots = positive_real_roots(D)
+    if roots.size == 0:
+        return True
+    probes = np.concatenate([[roots[0] / 2], np.sqrt(roots[:-1] * roots[1:]), [roots[-1] * 2]])
+    return bool(np.all(npoly.polyval(probes, D) >= -1e-12 * scale * np.maximum(1, probes) ** (len(D) - 1)))
+
+
+def _root_probes(model) -> np.ndarray:
+    """Frequencies (rad/s) between the positive roots of D, where Re K may dip below zero."""
+    roots = positive_real_roots(passivity_polynomial(model.p, model.q))
+    if roots.size == 0:
+        return np.zeros(0)
+    x = np.concatenate([[roots[0] / 2], np.sqrt(roots[:-1] * roots[1:]), [roots[-1] * 2], roots])
+    return model.omega_n * np.sqrt(x)
+
+
+def violation(model, grid, b_scale: float) -> float:
+    """v = max(0, -min Re K(i omega)) / max B over the grid and the root probes (§4.7)."""
+    omega = np.concatenate([np.asarray(grid, float), _root_probes(model)])
+    worst = float(np.min(model.real_part(omega))) if omega.size else 0.0
+    return max(0.0, -worst) / b_scale
+
+
+def margin(model, grid, b_scale: float) -> float:
+    """min Re K over the grid / max B (signed: negative = violation)."""
+    omega = np.concatenate([np.asarray(grid, float), _root_probes(model)])
+    return float(np.min(model.real_part(omega))) / b_scale
+
+
+# ---------------------------------------------------------------------------------------------
+# constrained least squares
+# ---------------------------------------------------------------------------------------------
+def constrained_least_squares(M: np.ndarray, g: np.ndarray, E: np.ndarray) -> np.ndarray:
+    """min ||M x - g|| subject to E x >= 0 (Lawson & Hanson: LSI -> LDP -> NNLS).
+
+    M must have full column rank. Columns are scaled to unit norm, constraint rows too.
+    """
+    col = np.linalg.norm(M, axis=0)
+    col[col == 0] = 1.0
+    Ms, Es = M / col, E / col
+    Qm, R = np.linalg.qr(Ms)
+    c = Qm.T @ g
+    Rinv = np.linalg.solve(R, np.eye(R.shape[0]))
+    G = Es @ Rinv                     # constraints on z = R x:  G z >= 0
+    h = -G @ c                        # y = z - c:               G y >= h
+    rows = np.linalg.norm(G, axis=1)
+    rows[rows == 0] = 1.0
+    G, h = G / rows[:, None], h / rows
+    A = np.vstack([G.T, h[None, :]])
+    b = np.zeros(A.shape[0])
+    b[-1] = 1.0
+    u, _ = nnls(A, b, maxiter=50 * A.shape[1])
+    r = A @ u - b
+    if abs(r[-1]) < 1e-14:
+        raise ValueError("the passivity constraints are infeasible")
+    y = -r[:-1] / r[-1]
+    return Rinv @ (y + c) / col
+
+
+def repair_numerator(model, norm, grid, b_scale: float):
+    """Refit P~ with Q~ fixed under Re K(i omega_g) >= 0 on a constraint grid, D(0) >= 0,
+    lead(D) >= 0 and p~_{n-2} >= 0 (K(0+) > 0); violating frequencies are added to the grid, at
+    most :data:`REPAIR_ROUNDS` rounds. Returns the repaired model, or None if it stays
+    non-passive."""
+    from .rational import RationalModel
+
+    n = model.order
+    grid = np.asarray(grid, float)
+    omega_g = np.geomspace(grid.min(), grid.max(), CONSTRAINT_POINTS)
+    Qv = npoly.polyval(norm.st, model.q)
+    sw = np.sqrt(norm.u)[:, None]
+    V = norm.st[:, None] ** np.arange(n - 1) / Qv[:, None] * sw
+    M = np.vstack([V.real, V.imag])
+    g = np.concatenate([(norm.G * sw[:, 0]).real, (norm.G * sw[:, 0]).imag])
+    basis = _basis_matrix(model.q)
+    structural = [basis[0], basis[-1], np.eye(n - 1)[-1]]   # D(0), lead(D), p_{n-2}
+
+    def rows(omega):
+        st = 1j * omega / model.omega_n
+        return (st[:, None] ** np.arange(1, n) / npoly.polyval(st, model.q)[:, None]).real
+
+    for _ in range(REPAIR_ROUNDS):
+        E = np.vstack([rows(omega_g)] + [np.atleast_2d(s) for s in structural])
+        try:
+            p = constrained_least_squares(M, g, E)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        candidate = RationalModel(p, model.q, model.kappa, model.omega_n)
+        if violation(candidate, grid, b_scale) <= TOLERANCE:
+            return candidate
+        omega_all = np.concatenate([grid, _root_probes(candidate)])
+        re = candidate.real_part(omega_all)
+        bad = omega_all[re < 0]
+        if bad.size == 0:
+            return candidate
+        omega_g = np.union1d(omega_g, bad[np.argsort(re[re < 0])[:50]])
+    return None
+
+
+# ---------------------------------------------------------------------------------------------
+# MIMO
+# ---------------------------------------------------------------------------------------------
+def matrix_min_eigenvalue(K: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """lambda_min of the Hermitian part (K + K^H)/2 per frequency, K of shape (n_omega, d, d).
+
+    ``scale`` (d,) makes the test unit-consistent: the matrix is S H S with S = diag(scale).
+    """
+    H = 0.5 * (K + np.conj(np.swapaxes(K, -1, -2)))
+    if scale is not None:
+        H = H * scale[None, :, None] * scale[None, None, :]
+    return np.linalg.eigvalsh(H)[:, 0]

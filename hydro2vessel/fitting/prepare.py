@@ -1,0 +1,169 @@
+"""Data preparation for the identification (``fluid-memory.md`` §1.3, §3.1–3.2).
+
+Pulls A(omega), B(omega), A(inf) and B(inf) of one forward speed out of a canonical dataset as
+plain arrays over (omega, influenced_dof, radiating_dof), names the couplings, and decides which
+ones to fit: reciprocity at zero speed (upper triangle, symmetrised data), "no data" entries
+(NaN, e.g. strip-theory surge couplings), and the unit-consistent significance threshold.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, dof_info
+from ..errors import Hydro2VesselError
+
+EPS_DIAGONAL = 1e-4     # OpenFAST SS_Fitting defaults (§3.2)
+EPS_OFF_DIAGONAL = 5e-4
+
+
+@dataclass
+class SpeedData:
+    """One forward speed's radiation coefficients as arrays (SI units)."""
+
+    speed: float
+    omega: np.ndarray       # (n_omega,) rad/s
+    A: np.ndarray           # (n_omega, d, d)
+    B: np.ndarray           # (n_omega, d, d)
+    ainf: np.ndarray        # (d, d), NaN where the source has none
+    binf: np.ndarray        # (d, d), zero at rest
+    binf_source: str
+    notes: list
+
+
+def coupling_labels(ds: xr.Dataset):
+    """All ordered pairs (i, k) and their labels 'Heave-Pitch' (influenced-radiating)."""
+    dofs = [str(d) for d in ds[INFLUENCED].values]
+    pairs = [(i, k) for i in range(len(dofs)) for k in range(len(dofs))]
+    return [f"{dofs[i]}-{dofs[k]}" for i, k in pairs], pairs
+
+
+def _matrix(var: xr.DataArray, speed_index: int, notes: list) -> np.ndarray:
+    var = var.isel({SPEED: speed_index}) if SPEED in var.dims else var
+    if DIRECTION in var.dims:
+        beta = var[DIRECTION].values
+        j = int(np.argmin(np.abs(np.angle(np.exp(1j * (beta - np.pi / 2))))))
+        var = var.isel({DIRECTION: j})
+        notes.append(f"{var.name}: heading-dependent; the beta = {np.degrees(beta[j]):.4g} deg block "
+                     "is fitted (there omega_e = omega)")
+    order = [d for d in (OMEGA, INFLUENCED, RADIATING) if d in var.dims]
+    return np.asarray(var.transpose(*order).values, float)
+
+
+def speed_data(ds: xr.Dataset, speed_index: int) -> SpeedData:
+    for name in ("added_mass", "radiation_damping"):
+        if name not in ds:
+            raise Hydro2VesselError(f"the dataset has no {name}: nothing to fit")
+    notes: list = []
+    d = ds.sizes[INFLUENCED]
+    A = _matrix(ds["added_mass"], speed_index, notes)
+    B = _matrix(ds["radiation_damping"], speed_index, notes)
+    if "added_mass_infinite_frequency" in ds:
+        ainf = _matrix(ds["added_mass_infinite_frequency"], speed_index, notes)
+    else:
+        ainf = np.full((d, d), np.nan)
+    speed = float(ds[SPEED].values[speed_index])
+    binf = np.zeros((d, d))
+    binf_source = "zero (at rest)"
+    if speed != 0:
+        given = (_matrix(ds["radiation_damping_infinite_frequency"], speed_index, notes)
+                 if "radiation_damping_infinite_frequency" in ds else np.full((d, d), np.nan))
+        if np.isfinite(given).all():
+            binf, binf_source = given, "dataset"
+        else:
+            # B(omega) tends to B(inf) at forward speed; without it, take the highest-frequency value
+            binf = np.where(np.isfinite(given), given, B[-1])
+            binf_source = "estimated: B at the highest frequency"
+            notes.append(f"U = {speed:g} m/s: radiation_damping_infinite_frequency missing; "
+                         "B(inf) taken as B at the highest data frequency")
+    return SpeedData(speed, np.asarray(ds[OMEGA].values, float), A, B, ainf, binf, binf_source, notes)
+
+
+def length_scale(ds: xr.Dataset) -> tuple[float, str]:
+    """L for unit-consistent comparisons: Lpp, else the cube root of the displaced volume."""
+    for name, fn in (("Lpp", float), ("displacement_volume", lambda v: float(v) ** (1 / 3))):
+        if name in ds and np.size(ds[name].values) and np.isfinite(ds[name].values).all():
+            value = fn(np.max(ds[name].values))
+            if value > 0:
+                return value, name
+    for name in ("Lpp",):
+        if np.isfinite(float(ds.attrs.get(name, np.nan))):
+            return float(ds.attrs[name]), name
+    return 1.0, "none (L = 1 m: no Lpp or displaced volume in the dataset)"
+
+
+def dof_scale(ds: xr.Dataset, L: float) -> np.ndarray:
+    """1 for translations, 1/L for rotations: X_ik s_i s_k puts every entry in the same units."""
+    return np.array([1.0 / L if (d.rigid is not None and d.rigid >= 3) else 1.0
+                     for d in dof_info(ds[INFLUENCED].values)])
+
+
+def symmetrise(data: SpeedData) -> dict:
+    """At rest: A, B (and A(inf) where both halves exist) replaced by (X + X^T)/2 (P12).
+
+    Returns the relative asymmetry max|X_ik - X_ki| / max|X_ik| per unordered pair (i, k)."""
+    asym = {}
+    d = data.A.shape[1]
+    for name in ("A", "B"):
+        X = getattr(data, name)
+        XT = np.swapaxes(X, 1, 2)
+        for i in range(d):
+            for k in range(i + 1, d):
+                a, b = X[:, i, k], XT[:, i, k]
+                scale = np.nanmax(np.abs(np.concatenate([a, b]))) if np.isfinite(a).any() or np.isfinite(b).any() else 0
+                if scale and np.isfinite(scale):
+                    asym.setdefault((i, k), {})[name] = float(np.nanmax(np.abs(a - b)) / scale) \
+                        if np.isfinite(a - b).any() else None
+        with np.errstate(invalid="ignore"):
+            sym = np.where(np.isfinite(X) & np.isfinite(XT), 0.5 * (X + XT), np.where(np.isfinite(X), X, XT))
+        setattr(data, name, sym)
+    ai = data.ainf
+    data.ainf = np.where(np.isfinite(ai) & np.isfinite(ai.T), 0.5 * (ai + ai.T), np.where(np.isfinite(ai), ai, ai.T))
+    return asym
+
+
+def estimated_entries(ds: xr.Dataset) -> dict:
+    """Couplings whose A/B were estimated by an import step (e.g. the strip-theory surge
+    estimate of ``formats/veres.md`` §8 item 8), from the ``completion_steps`` records:
+    {(i, k): description}."""
+    try:
+        steps = json.loads(ds.attrs.get("completion_steps", "[]"))
+    except (TypeError, ValueError):
+        steps = []
+    dofs = [str(d) for d in ds[INFLUENCED].values]
+    out = {}
+    for step in steps if isinstance(steps, list) else []:
+        text = json.dumps(step).lower()
+        if "surge" in text and ("a11" in text or "b11" in text or "estimate" in text):
+            for i, d in enumerate(dofs):
+                if d.endswith("Surge"):
+                    out[(i, i)] = str(step.get("step", step.get("name", "surge estimate"))) \
+                        if isinstance(step, dict) else "surge estimate"
+    return out
+
+
+def significance(data: SpeedData, scale: np.ndarray, pairs, eps_d=EPS_DIAGONAL, eps_o=EPS_OFF_DIAGONAL) -> dict:
+    """For each pair: the scaled max |B_ik| and max omega |A_ik - A_ref| relative to the largest
+    diagonal, and whether that is negligible (§3.2). A_ref = A(inf) if known, else the mean."""
+    d = data.A.shape[1]
+    S = scale[:, None] * scale[None, :]
+    Bs = np.abs(data.B - data.binf) * S[None]
+    Aref = np.where(np.isfinite(data.ainf), data.ainf, np.nanmean(data.A, axis=0))
+    Ks = np.abs(data.omega[:, None, None] * (data.A - Aref[None])) * S[None]
+    with np.errstate(invalid="ignore"):
+        bmax = np.nanmax(Bs, axis=0) if Bs.size else np.zeros((d, d))
+        kmax = np.nanmax(Ks, axis=0) if Ks.size else np.zeros((d, d))
+    diag_b = np.nanmax(np.diag(bmax)) if np.isfinite(np.diag(bmax)).any() else 0.0
+    diag_k = np.nanmax(np.diag(kmax)) if np.isfinite(np.diag(kmax)).any() else 0.0
+    out = {}
+    for i, k in pairs:
+        eps = eps_d if i == k else eps_o
+        rb = bmax[i, k] / diag_b if diag_b > 0 else 0.0
+        rk = kmax[i, k] / diag_k if diag_k > 0 else 0.0
+        out[(i, k)] = {"B_relative": float(rb), "A_relative": float(rk),
+                       "negligible": bool(rb <= eps and rk <= eps)}
+    return out

@@ -1,0 +1,98 @@
+"""The quality report of an identification (``fluid-memory.md`` §6): JSON-safe records and a
+printable table.
+
+One record per coupling (pair, status, method, A(inf) used and its source, band, removed points,
+order and rule, R^2 of A and B, stability, poles and zeros, passivity, K(0), K(0+), A(0) - A(inf),
+time, warnings), one MIMO record per forward speed, and the settings.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import xarray as xr
+
+REPORT_ATTR = "radiation_model_report"
+
+
+def jsonable(value):
+    """Numbers, arrays and complex values in a form ``json`` writes (complex -> [re, im])."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [jsonable(v) for v in value.tolist()]
+    if isinstance(value, (complex, np.complexfloating)):
+        return [jsonable(float(value.real)), jsonable(float(value.imag))]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    return value
+
+
+def dumps(report: dict, indent: int | None = None) -> str:
+    return json.dumps(jsonable(report), indent=indent)
+
+
+def load_report(ds: xr.Dataset) -> dict:
+    """The report stored with a fitted dataset."""
+    text = ds.attrs.get(REPORT_ATTR)
+    if not text:
+        raise KeyError("the dataset has no fluid-memory report: run 'hydro2vessel fit' first")
+    return json.loads(text)
+
+
+def _fmt(value, spec=".4f"):
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return format(value, spec)
+
+
+def table(report: dict, all_couplings: bool = False) -> str:
+    """The printable table: coupling, order, R2_A, R2_B, stable, passive (and status), per speed."""
+    lines = []
+    multi = len(report.get("speeds", [])) > 1
+    for speed in report.get("speeds", []):
+        if multi:
+            lines.append(f"forward speed {speed['forward_speed']:g} m/s")
+        header = f"{'coupling':<24} {'order':>5} {'R2_A':>8} {'R2_B':>8} {'stable':>6} {'passive':>7}  status"
+        lines.append(header)
+        lines.append("-" * len(header))
+        for rec in speed["couplings"]:
+            status = rec["status"]
+            if not all_couplings and (status.startswith("copied") or status == "not requested"):
+                continue
+            if not all_couplings and status.startswith("skipped") and not rec.get("diagonal"):
+                continue
+            fitted = status == "fitted"
+            passive = rec.get("passive") if rec.get("diagonal") else None
+            note = status if fitted and rec.get("converged", True) else (
+                status + " (not converged)" if fitted else status)
+            if fitted and rec.get("ainf_source", "").startswith("estimated"):
+                note += f"; A_inf estimated {rec['ainf']:.4g}"
+            lines.append(f"{rec['pair_label']:<24} {(str(rec['order']) if fitted else '-'):>5} "
+                         f"{_fmt(rec.get('r2_A')) if fitted else '-':>8} {_fmt(rec.get('r2_B')) if fitted else '-':>8} "
+                         f"{_fmt(rec.get('stable')) if fitted else '-':>6} "
+                         f"{(_fmt(passive) if fitted and passive is not None else '-'):>7}  {note}")
+        mimo = speed.get("mimo", {})
+        if mimo:
+            lines.append(f"MIMO: {mimo.get('states', 0)} states; min eigenvalue of the Hermitian part of K(i w), "
+                         f"unit-scaled: {_fmt(mimo.get('min_eigenvalue_scaled'), '.3g')} "
+                         f"(data: {_fmt(mimo.get('data_min_eigenvalue_scaled'), '.3g')})")
+        band = speed.get("band")
+        if band:
+            lines.append(f"band: {band[0]:.4g} .. {band[1]:.4g} rad/s"
+                         + (f"; {speed['band_note']}" if speed.get("band_note") else ""))
+        removed = speed.get("removed", [])
+        if removed:
+            lines.append(f"removed points: {len(removed)} (see the JSON report)")
+    return "\n".join(lines)
