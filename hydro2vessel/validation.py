@@ -136,7 +136,7 @@ def _check_physics(ds, out, symmetry_tol, damping_tol):
                                    + "; ".join(bad)))
 
 
-KK_WARNING = 0.10   # rms Kramers-Kronig residual above 10 % of max |A - A_inf| on a diagonal entry
+KK_WARNING = 0.20   # rms Kramers-Kronig residual above 20 % of rms(A - A_inf) on a diagonal entry
 
 
 def _check_kramers_kronig(ds, out, tol=KK_WARNING):
@@ -160,7 +160,7 @@ def _check_kramers_kronig(ds, out, tol=KK_WARNING):
     worst = float(values[s, j])
     speed = float(err["forward_speed"].values[s])
     where = f"{diagonal[j]}" + (f" at U = {speed:g} m/s" if err.sizes["forward_speed"] > 1 else "")
-    text = (f"Kramers-Kronig consistency of A and B: rms residual / max|A - A_inf| = {worst:.1%} "
+    text = (f"Kramers-Kronig consistency of A and B: rms(A - A_inf - KK[B]) / rms(A - A_inf) = {worst:.1%} "
             f"(worst diagonal entry, {where}; 0 = consistent)")
     out.append(Finding("warning" if worst > tol else "info", "kramers_kronig", text))
 

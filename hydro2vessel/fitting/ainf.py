@@ -18,6 +18,7 @@ from . import fdi
 from .rational import RationalModel
 
 COARSE_POINTS = 17
+IDENTIFIED = 0.02   # A(inf) counts as identified when the profile's uncertainty is within 2 %
 
 
 def published_estimate(data: fdi.KernelData, n: int, iterations: int = fdi.SK_ITERATIONS):
@@ -98,19 +99,28 @@ def profile_fitter(data: fdi.KernelData, *, diagonal: bool, grid, seeds=(), iter
     """An order-n fitter for :func:`fdi.select_order` that estimates A(inf) first."""
     def fitter(n):
         info = profile(data, n, seeds=seeds, iterations=iterations)
-        # J_n(a) is the SK cost before stabilisation; where SK needs an unstable pole the
-        # stabilised model can be poor at the profile's a, so the seeds are tried too and the
-        # best final model (min of R2_A, R2_B) kept
-        trials = [info["ainf"]] + [a for a in info["seeds"] if abs(a - info["ainf"]) > 1e-9 * abs(info["ainf"])]
-        best = None
-        for a in trials:
-            cand = fdi.fit_order(data.with_ainf(a), n, diagonal=diagonal, grid=grid,
-                                 cost_space=cost_space, iterations=iterations, stabilise=stabilise,
+        # J_n(a) is the SK cost before stabilisation. Where SK needs an unstable pole, the
+        # stabilised model at the profile's a can miss the thresholds; then the seeds (Kramers-
+        # Kronig, published R/Q estimate) are tried too and the best final model is kept.
+        def at(a):
+            return fdi.fit_order(data.with_ainf(a), n, diagonal=diagonal, grid=grid, cost_space=cost_space,
+                                 iterations=iterations, stabilise=stabilise,
                                  enforce_passivity=enforce_passivity, refine_below=refine_below)
-            if best is None or cand.score > best.score + 1e-12:
-                best, chosen_a = cand, a
-        best.ainf_info = dict(info, ainf=float(chosen_a), ainf_from=("profile" if chosen_a == info["ainf"]
-                                                                     else "seed"))
+        best, chosen_a = at(info["ainf"]), info["ainf"]
+        thresholds = refine_below or (0.99, 0.99)
+        if not best.meets(thresholds, "both"):
+            for a in info["seeds"]:
+                if abs(a - info["ainf"]) <= 1e-9 * max(abs(info["ainf"]), 1e-300):
+                    continue
+                cand = at(a)
+                if cand.score > best.score + 1e-12:
+                    best, chosen_a = cand, a
+        scale = max(abs(info["ainf"]), float(np.ptp(data.A)))
+        relative = info["uncertainty"] / scale if scale > 0 else 0.0
+        best.ainf_info = dict(info, ainf=float(chosen_a), profile_ainf=info["ainf"],
+                              ainf_from="profile" if chosen_a == info["ainf"] else "seed",
+                              relative_uncertainty=relative,
+                              identified=bool(chosen_a == info["ainf"] and relative <= IDENTIFIED))
         return best
     return fitter
 

@@ -370,6 +370,13 @@ class SisoFit:
     ainf_info: dict = field(default_factory=dict)
 
 
+def _badness(c: Candidate) -> float:
+    """How far a candidate that met the R^2 rule misses the extra criteria (0: tame enough)."""
+    margin = getattr(c, "pairwise_margin", 0.0)
+    wild = 0.0 if margin >= -WILD_MARGIN else -margin
+    return wild + float(c.ainf_info.get("relative_uncertainty", 0.0))
+
+
 def check_grid(omega_lo: float, omega_hi: float, data_omega=None, n: int = passivity.GRID_POINTS) -> np.ndarray:
     """The dense passivity grid: log-spaced from omega_lo/100 to 100 omega_hi, plus the data."""
     grid = np.geomspace(omega_lo / 100.0, omega_hi * 100.0, n)
@@ -424,7 +431,12 @@ def select_order(data: KernelData, *, diagonal: bool, min_order: int = 2, max_or
             continue
         ok = (cand.full_rank and cand.meets(thresholds, rule) and cand.stable
               and (not diagonal or not enforce_passivity or bool(cand.passive)))
-        cand.accepted_extra = accept(cand) if (ok and accept is not None) else True
+        cand.accepted_extra = True
+        if ok:
+            if accept is not None:
+                cand.accepted_extra = accept(cand)
+            if not cand.ainf_info.get("identified", True):
+                cand.accepted_extra = False     # A(inf) estimated, but poorly identified at this order
         if ok and not cand.accepted_extra and first_rejected is None:
             first_rejected = n
         ok = ok and cand.accepted_extra
@@ -449,9 +461,7 @@ def select_order(data: KernelData, *, diagonal: bool, min_order: int = 2, max_or
         pool = passive_pool or pool
         good = [c for c in pool if c.meets(thresholds, rule)]   # met the R2 rule, failed only `accept`
         if good:
-            margin = lambda c: getattr(c, "pairwise_margin", 0.0)  # noqa: E731
-            tame = [c for c in good if margin(c) >= -WILD_MARGIN]
-            chosen = min(tame, key=lambda c: c.order) if tame else max(good, key=margin)
+            chosen = min(good, key=lambda c: (_badness(c), c.order))
         else:
             chosen = max(pool, key=lambda c: (c.score, -c.order))
         if order is None:

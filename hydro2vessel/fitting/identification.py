@@ -235,6 +235,15 @@ def _fit_one(i, k, label, w, A, B, *, ainf_known, binf, diagonal, settings, forc
         out.realisation = (res.A, res.B, res.C)
         out.response = res.response
         out.extra["hankel"] = res
+        # FDI on the same points, for the comparison the report shows next to the Hankel figures
+        try:
+            ref, _ = _fit_fdi(kd, diagonal=diagonal, estimate=estimate, kk_seed=kk["ainf"], grid=grid,
+                              settings=settings, forced=None)
+            rec["fdi"] = {"order": ref.chosen.order, "r2_A": ref.chosen.r2_A, "r2_B": ref.chosen.r2_B,
+                          "K0": 0.0, "feedthrough": 0.0, "passivity_margin": passivity.margin(
+                              ref.chosen.model, grid, b_scale)}
+        except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+            rec["fdi"] = {"failed": str(exc)}
         passive = (max(0.0, -margin) <= passivity.TOLERANCE) if diagonal else None
     out.ainf, out.ainf_estimated = float(a), bool(estimate)
     rec.update({

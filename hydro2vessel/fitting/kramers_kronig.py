@@ -90,20 +90,21 @@ def ainf_estimate(omega, A, B) -> dict:
 
 
 def consistency(omega, A, B, ainf=None) -> float:
-    """rms over the band interior of A - A_inf - KK[B], relative to max |A - A_inf|.
+    """rms(A - A_inf - KK[B]) / rms(A - A_inf) over the band without its two first and two last
+    points (where the B(0) = 0 node and the tail assumption dominate): 0 for consistent data,
+    0.5 if B were half what A implies.
 
     A_inf is the given value (computed by the source) or, when None or NaN, the KK median —
     then the number measures how far A and B are from *some* consistent A_inf.
     """
+    A = np.asarray(A, float)
     est = ainf_series(omega, A, B)
-    inner = interior(omega)
-    if inner.sum() < 3:
-        inner = np.ones_like(inner)
-    ref = float(np.median(est[inner])) if ainf is None or not np.isfinite(ainf) else float(ainf)
-    span = float(np.abs(np.asarray(A, float) - ref).max())
-    if span == 0:
+    ref = ainf_estimate(omega, A, B)["ainf"] if ainf is None or not np.isfinite(ainf) else float(ainf)
+    sl = slice(2, -2) if A.size > 8 else slice(None)
+    scale = float(np.sqrt(np.mean((A[sl] - ref) ** 2)))
+    if scale == 0:
         return 0.0
-    return float(np.sqrt(np.mean((est[inner] - ref) ** 2)) / span)
+    return float(np.sqrt(np.mean((est[sl] - ref) ** 2)) / scale)
 
 
 def kramers_kronig(ds: xr.Dataset, speed_index: int | None = None) -> xr.Dataset:
@@ -136,8 +137,8 @@ def kramers_kronig(ds: xr.Dataset, speed_index: int | None = None) -> xr.Dataset
     coords = {"forward_speed": speed_values, "coupling": np.asarray(labels, dtype=object)}
     dims = ("forward_speed", "coupling")
     return xr.Dataset({
-        "kk_relative_error": (dims, err, {"long_name": "rms(A - A_inf - KK[B]) / max|A - A_inf| "
-                                                       "over the band interior", "units": "1"}),
+        "kk_relative_error": (dims, err, {"long_name": "rms(A - A_inf - KK[B]) / rms(A - A_inf)",
+                                          "units": "1"}),
         "kk_added_mass_infinite_frequency": (dims, est, {"long_name": "Kramers-Kronig estimate of A(inf)",
                                                           "units": "SI (see units_by_block)"}),
         "kk_relative_spread": (dims, spread, {"long_name": "std/|median| of the per-frequency A(inf) "

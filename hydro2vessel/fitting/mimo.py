@@ -80,6 +80,9 @@ def repair(entries, d: int, grid: np.ndarray, scale: np.ndarray) -> dict:
     ``scale`` (d,) makes eigenvalues unit-consistent (1/sqrt(max B_ii)). Returns
     {"params": [p per entry] or None, "rounds", "min_eigenvalue_before", "min_eigenvalue_after"}.
     """
+    lo, hi = float(np.min(grid)), float(np.max(grid))
+    probes = np.concatenate([passivity.resonance_probes(e.model.poles()) for e in entries])
+    grid = np.union1d(grid, probes[(probes >= lo) & (probes <= hi)])
     sizes = [e.model.p.size for e in entries]
     offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
     nvar = int(sum(sizes))

@@ -98,16 +98,29 @@ def _root_probes(model) -> np.ndarray:
     return model.omega_n * np.sqrt(x)
 
 
+def resonance_probes(poles) -> np.ndarray:
+    """Frequencies around lightly damped poles (|Im| + k |Re|, k = -2 .. 2 by 1/4), where a
+    fixed grid can miss a narrow dip of Re K."""
+    poles = np.asarray(poles, complex)
+    poles = poles[poles.imag > 0]
+    if poles.size == 0:
+        return np.zeros(0)
+    offsets = np.linspace(-2.0, 2.0, 17)
+    w = (poles.imag[:, None] + offsets[None, :] * np.abs(poles.real)[:, None]).ravel()
+    return w[w > 0]
+
+
 def violation(model, grid, b_scale: float) -> float:
-    """v = max(0, -min Re K(i omega)) / max B over the grid and the root probes (§4.7)."""
-    omega = np.concatenate([np.asarray(grid, float), _root_probes(model)])
+    """v = max(0, -min Re K(i omega)) / max B over the grid, the root probes and the resonance
+    probes (§4.7)."""
+    omega = np.concatenate([np.asarray(grid, float), _root_probes(model), resonance_probes(model.poles())])
     worst = float(np.min(model.real_part(omega))) if omega.size else 0.0
     return max(0.0, -worst) / b_scale
 
 
 def margin(model, grid, b_scale: float) -> float:
     """min Re K over the grid / max B (signed: negative = violation)."""
-    omega = np.concatenate([np.asarray(grid, float), _root_probes(model)])
+    omega = np.concatenate([np.asarray(grid, float), _root_probes(model), resonance_probes(model.poles())])
     return float(np.min(model.real_part(omega))) / b_scale
 
 
@@ -179,6 +192,27 @@ def repair_numerator(model, norm, grid, b_scale: float):
             return candidate
         omega_g = np.union1d(omega_g, bad[np.argsort(re[re < 0])[:50]])
     return None
+
+
+def check_transfer_function(numerator, denominator, grid) -> dict:
+    """The checks of ``fluid-memory.md`` §2 for any K = N/D given by physical coefficients in
+    descending powers (MATLAB style), e.g. an imported or a realisation-theory model:
+    stability (P1), K(0) = 0 (P2), strict properness and relative degree (P3, P4), passivity on
+    ``grid`` (P6; v relative to max Re K there) and the right-half-plane zeros."""
+    num = np.trim_zeros(np.asarray(numerator, float), "f")
+    den = np.trim_zeros(np.asarray(denominator, float), "f")
+    s = 1j * np.asarray(grid, float)
+    K = np.polyval(num, s) / np.polyval(den, s)
+    poles, zeros = np.roots(den), np.roots(num) if num.size > 1 else np.zeros(0)
+    peak = float(np.abs(K).max()) or 1.0
+    re_min = float(K.real.min())
+    K0 = abs(num[-1] / den[-1]) if den[-1] != 0 else np.inf
+    v = max(0.0, -re_min) / (float(K.real.max()) or 1.0)
+    return {"stable": bool(np.all(poles.real < 0)), "poles": poles, "zeros": zeros,
+            "rhp_zeros": zeros[zeros.real > 0], "K0": K0, "K0_relative": K0 / peak,
+            "zero_at_origin": bool(num[-1] == 0), "strictly_proper": num.size < den.size,
+            "relative_degree": int(den.size - num.size), "violation": v,
+            "passive": v <= TOLERANCE, "omega_at_min": float(np.asarray(grid)[int(np.argmin(K.real))])}
 
 
 # ---------------------------------------------------------------------------------------------

@@ -114,10 +114,12 @@ def symmetrise(data: SpeedData) -> dict:
         for i in range(d):
             for k in range(i + 1, d):
                 a, b = X[:, i, k], XT[:, i, k]
-                scale = np.nanmax(np.abs(np.concatenate([a, b]))) if np.isfinite(a).any() or np.isfinite(b).any() else 0
-                if scale and np.isfinite(scale):
-                    asym.setdefault((i, k), {})[name] = float(np.nanmax(np.abs(a - b)) / scale) \
-                        if np.isfinite(a - b).any() else None
+                both = np.concatenate([a, b])
+                scale = float(np.max(np.abs(both[np.isfinite(both)]))) if np.isfinite(both).any() else 0.0
+                diff = np.abs(a - b)
+                if scale > 0:
+                    asym.setdefault((i, k), {})[name] = (float(np.max(diff[np.isfinite(diff)])) / scale
+                                                         if np.isfinite(diff).any() else None)
         with np.errstate(invalid="ignore"):
             sym = np.where(np.isfinite(X) & np.isfinite(XT), 0.5 * (X + XT), np.where(np.isfinite(X), X, XT))
         setattr(data, name, sym)
@@ -146,19 +148,24 @@ def estimated_entries(ds: xr.Dataset) -> dict:
     return out
 
 
+def _nanmax0(x: np.ndarray, axis=0) -> np.ndarray:
+    """nanmax that gives 0 (not a warning) where everything is NaN."""
+    finite = np.isfinite(x)
+    return np.where(finite.any(axis=axis), np.max(np.where(finite, x, -np.inf), axis=axis), 0.0)
+
+
 def significance(data: SpeedData, scale: np.ndarray, pairs, eps_d=EPS_DIAGONAL, eps_o=EPS_OFF_DIAGONAL) -> dict:
     """For each pair: the scaled max |B_ik| and max omega |A_ik - A_ref| relative to the largest
     diagonal, and whether that is negligible (§3.2). A_ref = A(inf) if known, else the mean."""
-    d = data.A.shape[1]
     S = scale[:, None] * scale[None, :]
     Bs = np.abs(data.B - data.binf) * S[None]
-    Aref = np.where(np.isfinite(data.ainf), data.ainf, np.nanmean(data.A, axis=0))
+    finite = np.isfinite(data.A)
+    count = finite.sum(axis=0)
+    mean = np.where(count > 0, np.where(finite, data.A, 0.0).sum(axis=0) / np.maximum(count, 1), 0.0)
+    Aref = np.where(np.isfinite(data.ainf), data.ainf, mean)
     Ks = np.abs(data.omega[:, None, None] * (data.A - Aref[None])) * S[None]
-    with np.errstate(invalid="ignore"):
-        bmax = np.nanmax(Bs, axis=0) if Bs.size else np.zeros((d, d))
-        kmax = np.nanmax(Ks, axis=0) if Ks.size else np.zeros((d, d))
-    diag_b = np.nanmax(np.diag(bmax)) if np.isfinite(np.diag(bmax)).any() else 0.0
-    diag_k = np.nanmax(np.diag(kmax)) if np.isfinite(np.diag(kmax)).any() else 0.0
+    bmax, kmax = _nanmax0(Bs), _nanmax0(Ks)
+    diag_b, diag_k = float(np.max(np.diag(bmax))), float(np.max(np.diag(kmax)))
     out = {}
     for i, k in pairs:
         eps = eps_d if i == k else eps_o

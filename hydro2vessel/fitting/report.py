@@ -64,7 +64,10 @@ def table(report: dict, all_couplings: bool = False) -> str:
     for speed in report.get("speeds", []):
         if multi:
             lines.append(f"forward speed {speed['forward_speed']:g} m/s")
-        header = f"{'coupling':<24} {'order':>5} {'R2_A':>8} {'R2_B':>8} {'stable':>6} {'passive':>7}  status"
+        hankel = report.get("method") == "realisation-hankel"
+        extra = f" {'D_tustin':>9} {'K0 before':>9} {'K0 after':>9} {'FDI n':>5} {'FDI K0':>6}" if hankel else ""
+        header = (f"{'coupling':<24} {'order':>5} {'R2_A':>8} {'R2_B':>8} {'stable':>6} {'passive':>7}"
+                  f"{extra}  status")
         lines.append(header)
         lines.append("-" * len(header))
         for rec in speed["couplings"]:
@@ -79,10 +82,17 @@ def table(report: dict, all_couplings: bool = False) -> str:
                 status + " (not converged)" if fitted else status)
             if fitted and rec.get("ainf_source", "").startswith("estimated"):
                 note += f"; A_inf estimated {rec['ainf']:.4g}"
+            cols = ""
+            if hankel:
+                fdi_rec = rec.get("fdi", {}) if fitted else {}
+                cols = (f" {_fmt(rec.get('feedthrough_tustin_relative'), '.2e') if fitted else '-':>9}"
+                        f" {_fmt(rec.get('K0_before_repair'), '.2e') if fitted else '-':>9}"
+                        f" {_fmt(rec.get('K0'), '.2e') if fitted else '-':>9}"
+                        f" {str(fdi_rec.get('order', '-')):>5} {_fmt(fdi_rec.get('K0'), '.0f') if fitted else '-':>6}")
             lines.append(f"{rec['pair_label']:<24} {(str(rec['order']) if fitted else '-'):>5} "
                          f"{_fmt(rec.get('r2_A')) if fitted else '-':>8} {_fmt(rec.get('r2_B')) if fitted else '-':>8} "
                          f"{_fmt(rec.get('stable')) if fitted else '-':>6} "
-                         f"{(_fmt(passive) if fitted and passive is not None else '-'):>7}  {note}")
+                         f"{(_fmt(passive) if fitted and passive is not None else '-'):>7}{cols}  {note}")
         mimo = speed.get("mimo", {})
         if mimo:
             lines.append(f"MIMO: {mimo.get('states', 0)} states; min eigenvalue of the Hermitian part of K(i w), "
@@ -95,4 +105,7 @@ def table(report: dict, all_couplings: bool = False) -> str:
         removed = speed.get("removed", [])
         if removed:
             lines.append(f"removed points: {len(removed)} (see the JSON report)")
+    if any(s.get("couplings") for s in report.get("speeds", [])) and report.get("method") == "realisation-hankel":
+        lines.append("D_tustin: feed-through of the bilinear conversion of the same realisation / max|K|; "
+                     "K0: |K(0)| / max|K| before and after the constrained refit of C (FDI: 0 by construction)")
     return "\n".join(lines)
