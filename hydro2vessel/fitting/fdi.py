@@ -324,9 +324,13 @@ def fit_order(data: KernelData, n: int, *, diagonal: bool, grid: np.ndarray,
             qa = quality(data, model) if refine_below is not None else None
             if refine and (qa is None or qa["r2_A"] < refine_below[0] or qa["r2_B"] < refine_below[1]):
                 # reflection keeps |Q| but not the fit: recover it by LM from the stable model (§4.5)
-                p_lm, q_lm, _, lm_steps = levenberg_marquardt(norm, model.p, model.q)
-                if lm_steps:
+                p_lm, q_lm, J_lm, lm_steps = levenberg_marquardt(norm, model.p, model.q)
+                # LM starts from the reflected model with its poles damped to LM_MIN_DAMPING;
+                # keep it only if it beats the reflected model on the fitting cost itself
+                if lm_steps and J_lm < cost(norm, model.p, model.q):
                     model = RationalModel(p_lm, q_lm, norm.kappa, norm.omega_n)
+                else:
+                    lm_steps = 0
     b_scale = float(np.abs(data.B - data.binf).max()) or 1.0
     repair = "none"
     passive = exact = None

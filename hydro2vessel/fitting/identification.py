@@ -296,13 +296,42 @@ def _sorted(z):
 # ---------------------------------------------------------------------------------------------
 # one forward speed
 # ---------------------------------------------------------------------------------------------
-def _speed(ds, s, settings, labels, pairs, requested, estimated_data, L, scale, bar):
+@dataclass
+class Prepared:
+    """One forward speed's data, ready for the identification: the band, the couplings to fit
+    (diagonal entries and the upper triangle at rest), the statuses of the others, the cleaning."""
+
+    data: prepare.SpeedData
+    dofs: list
+    at_rest: bool
+    asym: dict
+    omega: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    ainf_known: np.ndarray
+    A0: np.ndarray
+    significance: dict
+    results: dict
+    to_fit: list
+    labels: list
+    cleaning: spikes.Cleaning
+
+    def kernel_data(self, c: int) -> fdi.KernelData:
+        """The c-th coupling to fit on its kept points (A(inf) NaN when it is to be estimated)."""
+        i, k = self.to_fit[c]
+        keep = self.cleaning.keep[c]
+        n = self.cleaning.omega.size
+        return fdi.KernelData(self.cleaning.omega[keep], self.A[:n, i, k][keep], self.B[:n, i, k][keep],
+                              self.ainf_known[i, k], self.data.binf[i, k])
+
+
+def prepare_speed(ds, s: int, settings: Settings, pairs, requested, scale) -> "Prepared":
+    """Couplings to fit, their statuses, band and wild points at speed index ``s`` (§3)."""
     data = prepare.speed_data(ds, s)
     dofs = [str(d) for d in ds[INFLUENCED].values]
     at_rest = data.speed == 0
     asym = prepare.symmetrise(data) if at_rest else {}
-    mask = _band_mask(data.omega, "auto" if settings.mss_compat and settings.omega_range == "auto"
-                      else settings.omega_range)
+    mask = _band_mask(data.omega, settings.omega_range)
     omega = data.omega[mask]
     A_all, B_all = data.A[mask], data.B[mask]
     if settings.ainf == "estimate":
@@ -313,13 +342,11 @@ def _speed(ds, s, settings, labels, pairs, requested, estimated_data, L, scale, 
         raise Hydro2VesselError(f"ainf must be 'auto' or 'estimate', not {settings.ainf!r}")
     A0 = (prepare._matrix(ds["added_mass_zero_frequency"], s, []) if "added_mass_zero_frequency" in ds
           else np.full_like(data.ainf, np.nan))
-    zero_data = data  # the unmasked arrays, for the significance test
     candidates = [(i, k) for (i, k) in pairs if i <= k or not at_rest]
-    sig = prepare.significance(zero_data, scale, candidates, *settings.significance)
+    sig = prepare.significance(data, scale, candidates, *settings.significance)
     results: dict = {}
     to_fit = []
     for (i, k) in candidates:
-        label = f"{dofs[i]}-{dofs[k]}"
         has = np.isfinite(A_all[:, i, k]) & np.isfinite(B_all[:, i, k])
         wanted = (requested in ("auto", "all") or (i, k) in requested or (at_rest and (k, i) in requested))
         if not has.any():
@@ -358,6 +385,15 @@ def _speed(ds, s, settings, labels, pairs, requested, estimated_data, L, scale, 
         reference_A=np.array([reference(i, k, "A") for i, k in to_fit]).reshape(len(to_fit), omega.size),
         reference_B=np.array([reference(i, k, "B") for i, k in to_fit]).reshape(len(to_fit), omega.size),
         exclude=settings.exclude_frequencies, detect=settings.detect_spikes and not settings.mss_compat)
+    return Prepared(data, dofs, at_rest, asym, omega, A_all, B_all, ainf_known, A0, sig, results, to_fit,
+                    fit_labels, cleaning)
+
+
+def _speed(ds, s, settings, labels, pairs, requested, estimated_data, L, scale, bar):
+    prep = prepare_speed(ds, s, settings, pairs, requested, scale)
+    data, dofs, at_rest, asym, omega = prep.data, prep.dofs, prep.at_rest, prep.asym, prep.omega
+    A_all, B_all, ainf_known, A0, sig = prep.A, prep.B, prep.ainf_known, prep.A0, prep.significance
+    results, to_fit, fit_labels, cleaning = prep.results, prep.to_fit, prep.labels, prep.cleaning
     n_band = cleaning.omega.size
     bar.total = (bar.total or 0) + len(to_fit)
     warnings = list(data.notes) + list(cleaning.warnings)
@@ -377,9 +413,8 @@ def _speed(ds, s, settings, labels, pairs, requested, estimated_data, L, scale, 
                 and results[(k, k)].response is not None and diag_max.get(i) and diag_max.get(k)):
             accept = _pairwise(results[(i, i)].response(pair_grid), results[(k, k)].response(pair_grid),
                                pair_grid, diag_max[i], diag_max[k])
-        keep = cleaning.keep[c]
-        w = cleaning.omega[keep]
-        A, B = A_all[:n_band, i, k][keep], B_all[:n_band, i, k][keep]
+        kd = prep.kernel_data(c)
+        w, A, B = kd.omega, kd.A, kd.B
         bar_label = f"U={data.speed:g} {label}" if ds.sizes[SPEED] > 1 else label
         try:
             fitted = _fit_one(i, k, label, w, A, B, ainf_known=ainf_known[i, k], binf=data.binf[i, k],
