@@ -259,6 +259,12 @@ def _fit_one(i, k, label, w, A, B, *, ainf_known, binf, diagonal, settings, forc
     if np.isfinite(ainf_known):
         rec["ainf_kramers_kronig_relative_difference"] = abs(kk["ainf"] - ainf_known) / abs(ainf_known) \
             if ainf_known else None
+        span = float(np.ptp(A))
+        if diagonal and span > 0 and abs(kk["ainf"] - ainf_known) > 0.1 * span:
+            rec["warnings"].append(f"the source's A_inf {ainf_known:.5g} is inconsistent with A and B: the "
+                                   f"Kramers-Kronig estimate {kk['ainf']:.5g} differs by "
+                                   f"{abs(kk['ainf'] - ainf_known) / span:.0%} of the range of A; a kernel "
+                                   "fit with it cannot reproduce A (consider ainf='estimate')")
     elif settings.method == "fdi" and diagonal and abs(a) > 0 and abs(kk["ainf"] - a) > 0.05 * abs(a):
         rec["warnings"].append(f"A_inf: joint FDI estimate {a:.5g} and Kramers-Kronig estimate "
                                f"{kk['ainf']:.5g} differ by {abs(kk['ainf'] - a) / abs(a):.1%}")
@@ -358,7 +364,12 @@ def prepare_speed(ds, s: int, settings: Settings, pairs, requested, scale) -> "P
         else:
             to_fit.append((i, k))
             continue
-        results[(i, k)] = CouplingFit(i, k, status, {"significance": sig[(i, k)]})
+        rec = {"significance": sig[(i, k)]}
+        if status.startswith("skipped") and sig[(i, k)]["A_not_negligible"]:
+            rec["warnings"] = [f"B is negligible ({sig[(i, k)]['B_relative']:.1e} of the largest diagonal) "
+                               f"while omega (A - A_inf) reaches {sig[(i, k)]['A_relative']:.1e}: no memory "
+                               "effect can produce that (Kramers-Kronig); skipped"]
+        results[(i, k)] = CouplingFit(i, k, status, rec)
     # automatic band and wild points, over the couplings to fit
     ref = {}
     for (i, k) in to_fit:

@@ -156,7 +156,13 @@ def _nanmax0(x: np.ndarray, axis=0) -> np.ndarray:
 
 def significance(data: SpeedData, scale: np.ndarray, pairs, eps_d=EPS_DIAGONAL, eps_o=EPS_OFF_DIAGONAL) -> dict:
     """For each pair: the scaled max |B_ik| and max omega |A_ik - A_ref| relative to the largest
-    diagonal, and whether that is negligible (§3.2). A_ref = A(inf) if known, else the mean."""
+    diagonal, and whether the coupling is negligible (§3.2). A_ref = A(inf) if known, else the mean.
+
+    The decision rests on B: K(t) = (2/pi) int B cos, so a negligible B means a negligible
+    kernel whatever A does (Kramers-Kronig); §3.2 also asks for A to be negligible, but on real
+    data (WAMIT's two-body RM3) an A_ik that varies while B_ik is numerical noise is mesh noise or
+    an inconsistent A(inf), not fluid memory, and fitting it gives meaningless models. Such
+    couplings are skipped with ``A_not_negligible`` set, for the report."""
     S = scale[:, None] * scale[None, :]
     Bs = np.abs(data.B - data.binf) * S[None]
     finite = np.isfinite(data.A)
@@ -171,6 +177,6 @@ def significance(data: SpeedData, scale: np.ndarray, pairs, eps_d=EPS_DIAGONAL, 
         eps = eps_d if i == k else eps_o
         rb = bmax[i, k] / diag_b if diag_b > 0 else 0.0
         rk = kmax[i, k] / diag_k if diag_k > 0 else 0.0
-        out[(i, k)] = {"B_relative": float(rb), "A_relative": float(rk),
-                       "negligible": bool(rb <= eps and rk <= eps)}
+        out[(i, k)] = {"B_relative": float(rb), "A_relative": float(rk), "negligible": bool(rb <= eps),
+                       "A_not_negligible": bool(rb <= eps < rk)}
     return out
