@@ -26,6 +26,7 @@ from hydro2vessel.fitting.report import load_report
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "sample_data" / "mss-tanker-wamit"
 REPEAT = 3
+MSS_BAND = (0.03, 3.0)       # a guess at the band chosen by hand for tankerABC.mat
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 
 
@@ -100,10 +101,13 @@ def main():
         print(f"  {r['pair_label']:<14} {r['order']:>4} {orders_base.get(key, '-'):>8} "
               f"{r['r2_A']:8.4f} {r['r2_B']:8.4f}")
     print("  (fit orders can exceed the baseline's where the MIMO passivity repair raised them)")
+    compat = fit(ds, mss_compat=True, omega_range=MSS_BAND)
     print("MSS tankerABC.mat (older MSS, interactively chosen band): order and max|K - K_MSS|/max|K_MSS|")
-    for label, n, n_mss, diff in mss_comparison(fitted):
-        flag = "" if n == n_mss else "   (orders differ)"
-        print(f"  {label:<14} ours {n:>2}  MSS {n_mss:>2}  difference {diff:7.2%}{flag}")
+    print(f"  {'':<14} {'default fit':>24}   {'mss_compat, band %g..%g rad/s' % MSS_BAND:>32}")
+    for (label, n, n_mss, diff), (_, n_c, _, diff_c) in zip(mss_comparison(fitted), mss_comparison(compat)):
+        print(f"  {label:<14} MSS {n_mss:>2} | ours {n:>2} {diff:7.2%}{'' if n == n_mss else ' *':2} | "
+              f"ours {n_c:>2} {diff_c:7.2%}{'' if n_c == n_mss else ' *':2}")
+    print("  (* orders differ)")
 
 
 if __name__ == "__main__":

@@ -179,3 +179,19 @@ def test_cli_fit(tanker, tmp_path):
     bad = CliRunner().invoke(main, ["fit", str(src), "-o", str(tmp_path / "x.nc"), "--omega-range", "3,1"])
     assert bad.exit_code == 2 and "lower limit" in bad.output
     assert not (tmp_path / "x.nc").exists()
+
+
+def test_mss_compat_reproduces_mss_choices(tanker):
+    """mss_compat: the 'either' rule, no removal, no stabilisation or passivity repair (MSS only
+    checks); the resulting frequency responses are compared with tankerABC.mat by
+    benchmarks/fit.py (a report, not an assertion: MSS's band was chosen by hand)."""
+    out = fit(tanker, mss_compat=True, omega_range=(0.03, 3.0))
+    rep = load_report(out)
+    speed = rep["speeds"][0]
+    assert speed["removed"] == [] and speed["band_note"] is None
+    recs = [r for r in speed["couplings"] if r["status"] == "fitted"]
+    assert {r["order_rule"] for r in recs} == {"either"}
+    assert all(r["passivity_repair"] == "none" and r["n_reflected"] == 0 for r in recs)
+    assert all(r["method"] == "fdi-sk+mss-compat" for r in recs)
+    # MSS does not enforce passivity: on this band some diagonal fits are not passive
+    assert any(r["diagonal"] and not r["passive"] for r in recs)

@@ -19,6 +19,7 @@ import numpy as np
 from scipy.special import sici
 
 from .fdi import r_squared
+from .statespace import frequency_response
 
 IRF_DECAY = 1e-3          # T_end: |K(t)| stays below this fraction of max |K| afterwards
 MAX_HANKEL = 500          # Hankel matrix size m (2m - 1 Markov parameters)
@@ -81,11 +82,7 @@ class HankelResult:
 
 def siso_response(A, B, C, omega) -> np.ndarray:
     """C (i omega I - A)^-1 B for a SISO realisation (B: (n,), C: (n,))."""
-    omega = np.atleast_1d(np.asarray(omega, float))
-    lam, V = np.linalg.eig(A)
-    left = C @ V
-    right = np.linalg.solve(V, B)
-    return (left * right) @ (1.0 / (1j * omega[None, :] - lam[:, None]))
+    return frequency_response(A, np.asarray(B)[:, None], np.asarray(C)[None, :], omega)[:, 0, 0]
 
 
 def time_grid(omega_hi: float, B_fun, t_cap: float = 2000.0) -> tuple[float, np.ndarray, np.ndarray, list]:

@@ -25,7 +25,7 @@ from ..errors import Hydro2VesselError
 from . import ainf as ainf_mod
 from . import fdi, hankel, mimo, passivity, prepare, report, spikes
 from .kramers_kronig import ainf_estimate
-from .rational import RationalModel
+from .rational import RationalModel, sort_roots
 from .statespace import assemble_mimo, realise_normalised, store_state_space
 
 METHODS = {"fdi": "fdi-sk", "hankel": "realisation-hankel", "realisation-hankel": "realisation-hankel"}
@@ -221,8 +221,8 @@ def _fit_one(i, k, label, w, A, B, *, ainf_known, binf, diagonal, settings, forc
             "method": "realisation-hankel", "order": res.order, "order_rule": "irf-r2",
             "threshold": [min(settings.r2)], "irf_r2": res.irf_r2, "r2_A": q["r2_A"], "r2_B": q["r2_B"],
             "r2_A_substituted": q["r2_A_substituted"], "rms_rel_error_K": q["rms_rel_error_K"],
-            "converged": res.converged, "stable": bool(np.all(lam.real < 0)), "poles": _sorted(lam),
-            "n_reflected": res.n_reflected, "zeros": _sorted(np.roots(num[::-1])) if np.any(num) else [],
+            "converged": res.converged, "stable": bool(np.all(lam.real < 0)), "poles": sort_roots(lam),
+            "n_reflected": res.n_reflected, "zeros": sort_roots(np.roots(num[::-1])) if np.any(num) else [],
             "passivity_violation": max(0.0, -margin), "passivity_margin": margin, "passivity_repair": "none",
             "K0": res.K0_after_repair, "K0_before_repair": res.K0_before_repair,
             "feedthrough_tustin": res.feedthrough_tustin,
@@ -292,11 +292,6 @@ def _ss2tf(A, B, C):
 
     num, den = ss2tf(A, B[:, None], C[None, :], np.zeros((1, 1)))
     return np.asarray(num[0], float)[::-1][:-1] if num.shape[1] > 1 else np.zeros(1), np.asarray(den, float)[::-1]
-
-
-def _sorted(z):
-    z = np.asarray(z, complex)
-    return z[np.lexsort((z.imag, np.abs(z)))]
 
 
 # ---------------------------------------------------------------------------------------------

@@ -64,12 +64,12 @@ class RationalModel:
 
     def poles(self) -> np.ndarray:
         """Roots of Q (rad/s), sorted by frequency."""
-        return _sorted(self.omega_n * npoly.polyroots(self.q))
+        return sort_roots(self.omega_n * npoly.polyroots(self.q))
 
     def zeros(self) -> np.ndarray:
         """Finite zeros of K, the one at s = 0 included (rad/s)."""
         inner = self.omega_n * npoly.polyroots(self.p) if len(self.p) > 1 else np.zeros(0, complex)
-        return _sorted(np.concatenate([[0.0 + 0.0j], inner]))
+        return sort_roots(np.concatenate([[0.0 + 0.0j], inner]))
 
     def K0plus(self) -> float:
         """K(t = 0+) = lim s K(s) = lead(N) / lead(D) (P4)."""
@@ -87,7 +87,8 @@ class RationalModel:
         return RationalModel(np.asarray(p, float), self.q, self.kappa, self.omega_n)
 
 
-def _sorted(z: np.ndarray) -> np.ndarray:
+def sort_roots(z) -> np.ndarray:
+    """Roots ordered by modulus, then imaginary part (a stable order for reports and storage)."""
     z = np.asarray(z, complex)
     return z[np.lexsort((z.imag, np.abs(z)))]
 
