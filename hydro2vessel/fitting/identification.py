@@ -395,7 +395,7 @@ def prepare_speed(ds, s: int, settings: Settings, pairs, requested, scale) -> "P
                     fit_labels, cleaning)
 
 
-def _speed(ds, s, settings, labels, pairs, requested, estimated_data, L, scale, bar):
+def _speed(ds, s, settings, pairs, requested, estimated_data, scale, bar):
     prep = prepare_speed(ds, s, settings, pairs, requested, scale)
     data, dofs, at_rest, asym, omega = prep.data, prep.dofs, prep.at_rest, prep.asym, prep.omega
     A_all, B_all, ainf_known, A0, sig = prep.A, prep.B, prep.ainf_known, prep.A0, prep.significance
@@ -674,7 +674,7 @@ def fit(ds: xr.Dataset, method: str = "fdi", *, max_order: int = 20, min_order: 
     all_results, models, speed_records = [], [], []
     with _bar(ds, requested) as bar:
         for s in range(n_speeds):
-            results, model, record = _speed(ds, s, settings, labels, pairs, requested, estimated_data, L, scale, bar)
+            results, model, record = _speed(ds, s, settings, pairs, requested, estimated_data, scale, bar)
             all_results.append(results)
             models.append(model)
             speed_records.append(record)
