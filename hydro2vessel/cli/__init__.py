@@ -17,6 +17,7 @@ COMMANDS = {
     "check": "hydro2vessel.cli.check:check",
     "convert": "hydro2vessel.cli.convert:convert",
     "export": "hydro2vessel.cli.export:export",
+    "fit": "hydro2vessel.cli.fit:fit",
     "info": "hydro2vessel.cli.info:info",
     "plot": "hydro2vessel.cli.plot:plot",
     "report": "hydro2vessel.cli.report:report",
