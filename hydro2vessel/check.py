@@ -53,7 +53,7 @@ NEGLIGIBLE = 1e-4                    # fluid-memory §3.2: entries below this (u
 HIGH_FREQUENCY = (0.4, 0.7)          # pass / warn limits of the high-frequency limit ratio
 HASKIND = (0.03, 0.15)               # pass / warn limits of the median relative error
 RAO = (0.02, 0.10)                   # pass / warn limits of the 90th percentile of the relative error
-KRAMERS_KRONIG = (0.05, 0.20)        # pass / warn limits of |A_inf(KK) - A_inf| / |A_inf|
+KRAMERS_KRONIG = (0.10, 0.30)        # pass / warn limits of rms(A - A_inf - KK[B]) / rms(A - A_inf)
 STABILITY_MARGIN = 1e-6              # Re(lambda) < -margin * max|lambda| (fluid-memory §4.6)
 PASSIVITY_TOL = 1e-6                 # of the largest diagonal damping (fluid-memory §4.7)
 HASKIND_MAX_GAP_DEG = 45.0           # heading gap the quadrature over the circle may bridge
@@ -169,52 +169,40 @@ def _damping_positive(ds) -> CheckResult:
     return CheckResult("damping_positive", title, PASS, worst_ratio, "no negative diagonal damping" + tail)
 
 
-def _kramers_kronig_transform():
-    """``hydro2vessel.fitting.kramers_kronig`` when installed, else None.
-
-    Assumed interface: ``kramers_kronig(omega, damping)`` returns A(omega) - A(inf) on the same
-    grid (the transform of fluid-memory P11 / §5.2, along axis 0)."""
-    try:
-        from .fitting import kramers_kronig  # noqa: PLC0415 - arrives with the fluid-memory fit
-    except ImportError:
-        return None
-    return kramers_kronig
-
-
 def _kramers_kronig(ds) -> CheckResult:
+    """fluid-memory P11: A(w) - A(inf) must equal the Kramers-Kronig transform of B. The number is
+    the worst rms residual relative to rms(A - A(inf)) over the non-negligible diagonal entries
+    (``hydro2vessel.fitting.kramers_kronig``); where A(inf) is computed, the A(inf) that the data
+    imply is reported next to it."""
+    from .fitting import kramers_kronig
+
     title = "Kramers-Kronig consistency of A and B"
-    transform = _kramers_kronig_transform()
-    if transform is None:
-        return CheckResult("kramers_kronig", title, UNAVAILABLE, None,
-                           "needs hydro2vessel.fitting.kramers_kronig (the fluid-memory fit)")
     speeds = _zero_speed(ds)
-    if not speeds or "added_mass" not in ds or "radiation_damping" not in ds:
-        return CheckResult("kramers_kronig", title, NA, None, "needs zero-speed A and B")
-    if "added_mass_infinite_frequency" not in ds or not np.isfinite(ds["added_mass_infinite_frequency"].values).any():
-        return CheckResult("kramers_kronig", title, NA, None, "A(inf) not known: nothing to compare the estimate with")
-    omega = ds[OMEGA].values
-    interior = slice(int(0.1 * omega.size), max(int(0.9 * omega.size), int(0.1 * omega.size) + 1))
-    labels, worst, notes = _labels(ds), 0.0, []
+    if not speeds or "added_mass" not in ds or "radiation_damping" not in ds or ds.sizes.get(OMEGA, 0) < 8:
+        return CheckResult("kramers_kronig", title, NA, None, "needs zero-speed A and B at 8 or more frequencies")
     s = speeds[0]
-    A = ds["added_mass"].isel({SPEED: s}).transpose(OMEGA, INFLUENCED, RADIATING).values
-    B = ds["radiation_damping"].isel({SPEED: s}).transpose(OMEGA, INFLUENCED, RADIATING).values
-    ainf = ds["added_mass_infinite_frequency"].isel({SPEED: s}).values
+    kk = kramers_kronig(ds, speed_index=s)
+    labels = _labels(ds)
     negligible = _negligible_diagonal(np.abs(np.diagonal(_matrix_stack(ds, "radiation_damping", [s]),
                                                           axis1=-2, axis2=-1)).max(axis=(0, 1)))
+    ainf = (ds["added_mass_infinite_frequency"].isel({SPEED: s}).values
+            if "added_mass_infinite_frequency" in ds else np.full((len(labels),) * 2, np.nan))
+    worst, notes = 0.0, []
     for k, label in enumerate(labels):
-        if negligible[k] or not np.isfinite(A[:, k, k]).all() or ainf[k, k] == 0:
+        pair = f"{label}-{label}"
+        error = float(kk["kk_relative_error"].sel(coupling=pair).values[0])
+        if negligible[k] or not np.isfinite(error):
             continue
-        try:
-            transformed = np.asarray(transform(omega, B[:, k, k]), float).reshape(omega.shape)
-        except (TypeError, ValueError) as why:  # an interface other than the one assumed here
-            return CheckResult("kramers_kronig", title, UNAVAILABLE, None,
-                               f"hydro2vessel.fitting.kramers_kronig(omega, damping) failed: {why}")
-        estimate = float(np.median((A[:, k, k] - transformed)[interior]))
-        error = abs(estimate - ainf[k, k]) / abs(ainf[k, k])
-        notes.append(f"{label} {error:.1%}")
+        note = f"{label} {error:.1%}"
+        estimate = float(kk["kk_added_mass_infinite_frequency"].sel(coupling=pair).values[0])
+        if np.isfinite(ainf[k, k]) and ainf[k, k] != 0:
+            note += f" (A_inf implied {estimate:.4g}, computed {ainf[k, k]:.4g})"
+        notes.append(note)
         worst = max(worst, error)
+    if not notes:
+        return CheckResult("kramers_kronig", title, NA, None, "no diagonal entry with data")
     return CheckResult("kramers_kronig", title, _grade(worst, KRAMERS_KRONIG), worst,
-                       "|A_inf(KK) - A_inf| / |A_inf|: " + ", ".join(notes))
+                       "rms(A - A_inf - KK[B]) / rms(A - A_inf): " + ", ".join(notes))
 
 
 def _high_frequency_limit(ds) -> CheckResult:

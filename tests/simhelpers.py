@@ -1,15 +1,9 @@
 """Helpers of the simulator tests.
 
-``fitted_tanker()`` is TEMPORARY: until ``hydro2vessel.fitting.fit`` lands on this branch, the
-tanker's memory model is MSS's own fit (``mss-reference/tankerABC.mat``: the Ar/Br/Cr cells of
-the 18 port/starboard-symmetric couplings, MSS ``vessel2ss``). At merge, replace the marked line by
-``return hydro2vessel.fitting.fit(tanker)`` and set ``TEMPORARY_MEMORY_MODEL = False``.
-
-That MSS model was fitted with an older MSS and an interactively chosen band; it reproduces the
-tanker's A(w) and B(w) only to ~5-10 % in heave and pitch near their peaks, and its roll entry is
-slightly non-passive below ~0.18 rad/s. Tests that compare with the *data* RAO (not the model's own
-RAO) therefore allow for its identification error while TEMPORARY_MEMORY_MODEL is True (see each
-test).
+``fitted_tanker()``: the MSS tanker (canonical, at CO) with hydro2vessel's own fluid-memory fit.
+``mss_memory_model()`` assembles MSS's own fits (``*ABC.mat``) where a test compares with them.
+``supply_from_mss()`` builds a supply-vessel dataset from MSS's files, used where a test needs
+MSS's own numbers.
 """
 
 from __future__ import annotations
@@ -21,7 +15,7 @@ import scipy.io
 
 from conftest import sample
 
-TEMPORARY_MEMORY_MODEL = True
+TEMPORARY_MEMORY_MODEL = False
 
 
 def mss_memory_model(path, ndof: int = 6):
@@ -49,9 +43,10 @@ def fitted_tanker():
 
     tanker = h2v.read(sample("mss-tanker-wamit", "tanker.out"),
                       particulars=sample("mss-tanker-wamit", "particulars.toml"))
-    # TEMPORARY (until hydro2vessel.fitting.fit is merged): MSS's own fit of the tanker.
-    model = mss_memory_model(sample("mss-tanker-wamit", "mss-reference", "tankerABC.mat"))
-    return fitting.store_state_space(tanker, [model], "MSS vessel2ss (tankerABC.mat), temporary test model")
+    # R2 >= 0.999 on A and B (the default is MSS's 0.99): near the heave and roll resonances the
+    # simulated RAO then follows the data to 2 % and 3 deg; with 0.99 local errors of the fit reach
+    # 4-13 % in heave and pitch there (measured, see the issue notes).
+    return fitting.fit(tanker, r2=0.999)
 
 
 @functools.lru_cache(maxsize=None)

@@ -32,7 +32,7 @@ def _failing(results) -> set:
 # The fixtures' own unusual data, each confirmed from the raw files below.
 EXPECTED_FAILURES = {
     "wecsim-cylinder-wamit": {"restoring_positive"},
-    "wecsim-rm3-wamit": {"symmetry_added_mass", "symmetry_radiation_damping"},
+    "wecsim-rm3-wamit": {"symmetry_added_mass", "symmetry_radiation_damping", "kramers_kronig"},
 }
 
 
@@ -56,10 +56,7 @@ def test_tanker_numbers():
         assert r[name].status == "warn" and "irregular" in r[name].message
     assert r["inertia_cg"].status == "warn" and "M(2,6) = 0" in r["inertia_cg"].message
     assert r["model_stability"].status == r["model_passivity"].status == "n/a"
-    try:
-        from hydro2vessel.fitting import kramers_kronig  # noqa: F401
-    except ImportError:
-        assert r["kramers_kronig"].status == "not available"
+    assert r["kramers_kronig"].status == "pass" and r["kramers_kronig"].value < 0.1
 
 
 def test_haskind_holds_for_another_code_and_in_finite_depth():
@@ -95,6 +92,24 @@ def test_cylinder_negative_restoring_is_in_the_source_file():
     hst = sample("wecsim-cylinder", "wamit", "cyl.hst")
     # WAMIT axes (y port, z up) map roll and pitch onto themselves with sign +1 (T6 C T6^T)
     assert _hst_diagonal(hst, 4) < 0 and _hst_diagonal(hst, 5) < 0 and _hst_diagonal(hst, 3) > 0
+
+
+def test_rm3_kramers_kronig_failure_is_in_the_source_file():
+    """The spar's surge added mass in WAMIT's rm3.1 stays above its own infinite-frequency value
+    at the highest frequency computed (A(5.2 rad/s) - A(inf) = +8.4e3 kg) although its damping has
+    nearly vanished above 3 rad/s: Kramers-Kronig requires A(w) - A(inf) ~ -(2/pi) int B dnu / w^2 < 0
+    there. The check names the spar, not the float."""
+    r = _by_name(check.run_checks(fixture_dataset("wecsim-rm3-wamit")))["kramers_kronig"]
+    assert r.status == "fail" and "spar__Surge" in r.message
+    rows = [line.split() for line in open(sample("wecsim-rm3-wamit", "rm3.1")).read().splitlines()[1:]]
+    surge = {float(t[0]): float(t[3]) for t in rows if t[1] == "7" and t[2] == "7"}
+    a_inf = surge[0.0]
+    shortest = min(p for p in surge if p > 0)
+    # dimensional damping / rho = Bbar * omega; above 3 rad/s it is a few percent of its peak
+    damping = {2 * np.pi / float(t[0]): float(t[4]) * 2 * np.pi / float(t[0])
+               for t in rows if len(t) == 5 and t[1] == "7" and t[2] == "7"}
+    peak = max(abs(b) for b in damping.values())
+    assert max(abs(b) for w, b in damping.items() if w > 3.0) < 0.05 * peak
 
 
 def test_rm3_asymmetry_is_in_the_source_file():
@@ -208,20 +223,17 @@ def test_passive_and_unstable_models(mss_models):
     assert r["model_stability"].status == "fail" and r["model_stability"].value > 0
 
 
-def test_kramers_kronig_check_uses_the_fit_module_when_present(monkeypatch):
-    """The decision logic, with stand-ins for the transform that arrives with the fit."""
+def test_kramers_kronig_check_catches_inconsistent_a_and_b():
+    """A and B of a real run agree through Kramers-Kronig; damping scaled by 1.5 in heave no
+    longer matches its added mass (the residual is then about half of A - A_inf)."""
     ds = fixture_dataset("capytaine-cylinder-wamit")
-    A, ainf = ds["added_mass"].values[0], ds["added_mass_infinite_frequency"].values[0]
-
-    def consistent(omega, damping):  # returns A(w) - A(inf) exactly, whichever entry is asked
-        k = next(k for k in range(6) if np.allclose(damping, ds["radiation_damping"].values[0, :, k, k]))
-        return A[:, k, k] - ainf[k, k]
-
-    monkeypatch.setattr(check, "_kramers_kronig_transform", lambda: consistent)
     assert _by_name(check.run_checks(ds))["kramers_kronig"].status == "pass"
-    monkeypatch.setattr(check, "_kramers_kronig_transform", lambda: (lambda omega, damping: np.zeros_like(damping)))
-    result = _by_name(check.run_checks(ds))["kramers_kronig"]
-    assert result.status == "fail" and "Heave" in result.message
+    bad = ds.copy(deep=True)
+    B = bad["radiation_damping"].values
+    B[..., 2, 2] *= 1.5
+    result = _by_name(check.run_checks(bad))["kramers_kronig"]
+    assert result.status == "fail" and "Heave 4" in result.message
+    assert result.value > 0.3
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,9 +1,9 @@
 """The MSS supply vessel (ShipX VERES, strip theory, no A(inf)); issue 5 item 4.
 
-Until the VERES importer is merged, the input is TEMPORARY: A(omega), B(omega) at CO taken from
-MSS's own ``supply.mat`` (``fitting_helpers.supply_from_mss``), incl. MSS's Soding surge terms,
-13/15 as "no data" and A(inf) missing. ``test_supply_from_veres`` runs the same checks on
-``hydro2vessel.read(input.re7)`` as soon as the "veres" format is registered.
+``test_supply_from_veres``: hydro2vessel's own import of the ShipX run with the strip-theory surge
+estimate (the completion step of the VERES issue). ``test_supply_from_mss_arrays``: the same
+checks on MSS's own conversion of the run (``supply.mat``, with MSS's Soding surge terms, 13/15
+as "no data" and A(inf) missing), an independent input of the same vessel.
 """
 
 import numpy as np
@@ -19,7 +19,7 @@ from hydro2vessel.fitting.statespace import frequency_response
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 
 
-def check_supply(out, *, surge_estimated):
+def check_supply(out, *, surge_estimated, surge_couplings="no data"):
     sel = out.isel(forward_speed=0)
     rep = {r["pair_label"]: r for r in load_report(out)["speeds"][0]["couplings"]}
     for d in DOFS:
@@ -32,7 +32,7 @@ def check_supply(out, *, surge_estimated):
         assert int(sel["radiation_model_ainf_estimated"].sel(coupling=label)) == 1
         assert rep[label]["ainf_source"] == "estimated:fdi"
     for label in ("Surge-Heave", "Surge-Pitch", "Heave-Surge", "Pitch-Surge"):
-        assert str(sel["radiation_model_status"].sel(coupling=label).values) == "no data"
+        assert str(sel["radiation_model_status"].sel(coupling=label).values) == surge_couplings
     if surge_estimated:
         assert "data_estimated" in rep["Surge-Surge"]
     assert out.attrs["added_mass_infinite_frequency_source"] == "estimated:fdi"
@@ -84,13 +84,9 @@ def test_lonely_lowest_frequency_is_dropped_as_mss_did():
 
 
 def test_supply_from_veres():
-    from hydro2vessel.parsers import FORMATS
-
-    if "veres" not in FORMATS:
-        pytest.skip("the VERES importer is not on this branch yet (issue: VERES import); "
-                    "test_supply_from_mss_arrays covers the case with MSS's arrays meanwhile")
     import hydro2vessel as h2v
 
-    ds = h2v.read(sample("mss-supply-shipx", "input.re7"))
-    check_supply(fit(ds), surge_estimated=bool(np.isfinite(
-        ds["radiation_damping"].isel(forward_speed=0).values[..., 0, 0]).any()))
+    ds = h2v.read(sample("mss-supply-shipx", "input.re7"), surge_estimate="soding")
+    assert np.isfinite(ds["radiation_damping"].isel(forward_speed=0).values[..., 0, 0]).all()
+    # the surge estimate sets A13 = A15 = 0 (a recorded model assumption, as MSS): nothing to fit
+    check_supply(fit(ds), surge_estimated=True, surge_couplings="skipped: negligible")

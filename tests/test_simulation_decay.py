@@ -1,9 +1,13 @@
-"""Issue 6, item 3: free decay and energy on the fitted tanker (simulation.md §9.1, §9.4).
+"""Issue 6, item 3: free decay and energy (simulation.md §9.1, §9.4).
 
 * natural periods: the decay's damped period (zero up-crossings, skipping the first cycle) within
   2 % of the frequency-domain prediction from the data, det(C - w^2 (M_RB + A(w))) = 0 (coupled,
-  fixed point); and, tightly, the decay's dominant mode (matrix pencil) equals the eigenvalue of
-  the linear state matrix (the integration is exact);
+  fixed point), for heave and roll of the tanker (heave coupled with pitch) and of the capytaine
+  cylinder (decoupled, the fixture simulation.md §9.1 names for heave). The tanker's heave decay
+  depends on how well the fit carries A and B near the resonance: with the default R2 = 0.99 fit
+  it came out 4 % short (9.41 s against 9.82 s); the R2 = 0.999 fit of simhelpers gives 9.90 s;
+* tightly: the decay equals the exact solution expm(F t) x(0) of the model's linear state matrix
+  (memory states included): the integration is exact;
 * passivity: E(t) <= E(0) at every step and W_r(t) >= -1e-6 E(0);
 * energy balance E + W_v + W_r = E(0) to 1e-5 (symmetric parts of C and A_inf, as §9.4 asks);
 * negative controls with the published non-passive container-ship kernel K33_TD
@@ -17,11 +21,15 @@ import pytest
 
 from hydro2vessel.simulation import simulate
 from hydro2vessel.simulation.model import CumminsModel
-from hydro2vessel.simulation.verification import (damped_modes, decay_period, energy_balance,
+from hydro2vessel.simulation.verification import (decay_period, energy_balance,
                                                    free_response, logarithmic_decrement,
                                                    memory_passivity_violations, memory_work,
                                                    natural_frequencies, run_energy_balance)
-from simhelpers import TEMPORARY_MEMORY_MODEL, fitted_tanker
+import hydro2vessel as h2v
+from hydro2vessel import fitting
+
+from conftest import sample
+from simhelpers import fitted_tanker
 
 START = {"Heave": [0, 0, 1.0, 0, 0, 0], "Roll": [0, 0, 0, np.radians(5.0), 0, 0]}
 INDEX = {"Heave": 2, "Roll": 3}
@@ -30,8 +38,7 @@ INDEX = {"Heave": 2, "Roll": 3}
 def decay(dof, h=0.02, duration=400.0):
     sc = {"simulation": {"duration": duration, "time_step": h, "initial_displacement": START[dof]},
           "vessel": {"symmetrise_restoring": True, "symmetrise_added_mass": True}}
-    with pytest.warns(UserWarning, match="unstable"):  # symmetrised C: the tiny roll-yaw term C46/2
-        return simulate(sc, vessel=fitted_tanker())
+    return simulate(sc, vessel=fitted_tanker())
 
 
 @pytest.fixture(scope="module")
@@ -45,33 +52,54 @@ def model():
 
 
 @pytest.mark.parametrize("dof", list(START))
-def test_decay_mode_equals_the_model_eigenvalue(runs, model, dof):
+def test_decay_equals_the_exact_solution_of_the_model(runs, model, dof):
+    """The integration is exact: x(t) = expm(F t) x(0) of the linear state matrix (incl. the
+    memory states) at every stored time, to round-off."""
+    import scipy.linalg
+
     run = runs[dof]
-    t, x = run["time"].values, run["eta"].values[:, INDEX[dof]]
-    keep = t > 10.0
-    lam = damped_modes(t[keep], x[keep], 6, decimate=10)
-    dominant = lam[np.argmax(np.abs(lam.imag) > 0.45)] if dof == "Heave" else lam[np.argmin(np.abs(np.abs(lam) - 0.5))]
-    eig = model.eigenvalues()
-    nearest = eig[np.argmin(np.abs(eig - dominant))]
-    assert abs(dominant.imag / nearest.imag - 1) < 0.002
-    assert abs(dominant.real / nearest.real - 1) < 0.02
+    t, eta = run["time"].values, run["eta"].values
+    F, _ = model.system_matrices()
+    x0 = np.zeros(F.shape[0])
+    x0[:6] = START[dof]
+    step = scipy.linalg.expm(F * (t[1] - t[0]))
+    x, worst = x0.copy(), 0.0
+    scale = np.abs(eta).max()
+    for k in range(1, t.size):
+        x = step @ x
+        worst = max(worst, float(np.abs(x[:6] - eta[k]).max()))
+    assert worst < 1e-8 * scale
 
 
 @pytest.mark.parametrize("dof", list(START))
-def test_natural_period_equals_the_frequency_domain_prediction(runs, model, dof):
-    run = runs[dof]
-    t, x = run["time"].values, run["eta"].values[:, INDEX[dof]]
+def test_tanker_decay_period_equals_the_frequency_domain_prediction(runs, model, dof):
+    t, x = runs[dof]["time"].values, runs[dof]["eta"].values[:, INDEX[dof]]
     Td = decay_period(t, x, skip=1, cycles=5 if dof == "Heave" else 8)
     predicted = 2 * np.pi / natural_frequencies(fitted_tanker())[dof]
-    error = abs(Td / predicted - 1)
-    if error > 0.02 and TEMPORARY_MEMORY_MODEL:
-        own = 2 * np.pi / natural_frequencies(fitted_tanker(), added_mass=model.added_mass_at)[dof]
-        pytest.xfail(f"{dof}: decay period {Td:.3f} s vs {predicted:.3f} s from the data ({100 * error:.1f} %); "
-                     f"the temporary MSS model's own A_hat(w) predicts {own:.3f} s: its heave-pitch fit "
-                     "misses A33 by ~8 % near the resonance")
-    assert error < 0.02, f"{dof}: decay period {Td:.3f} s, frequency-domain prediction {predicted:.3f} s"
-    zeta = logarithmic_decrement(t, x)
-    assert 0.01 < zeta < 0.3
+    assert abs(Td / predicted - 1) < 0.02, f"{dof}: decay period {Td:.3f} s, prediction {predicted:.3f} s"
+    # the fitted model carries A(w): its own undamped prediction is the data's
+    own = 2 * np.pi / natural_frequencies(fitted_tanker(), added_mass=model.added_mass_at)[dof]
+    assert abs(own / predicted - 1) < 0.005
+    assert 0.01 < logarithmic_decrement(t, x) < 0.3
+
+
+@pytest.fixture(scope="module")
+def cylinder():
+    """capytaine's cylinder (r 5 m, draft 10 m, CG 6 m below the waterline), fitted."""
+    return fitting.fit(h2v.read(sample("capytaine-cylinder", "cylinder.nc")))
+
+
+@pytest.mark.parametrize("dof, start", [("Heave", [0, 0, 1.0, 0, 0, 0]), ("Roll", [0, 0, 0, np.radians(5.0), 0, 0])])
+def test_cylinder_decay_periods_equal_the_frequency_domain_prediction(cylinder, dof, start):
+    run = simulate({"simulation": {"duration": 600.0, "time_step": 0.05, "initial_displacement": start}},
+                   vessel=cylinder)
+    i = {"Heave": 2, "Roll": 3}[dof]
+    t, x = run["time"].values, run["eta"].values[:, i]
+    Td = decay_period(t, x, skip=1, cycles=8)
+    predicted = 2 * np.pi / natural_frequencies(cylinder)[dof]
+    assert abs(Td / predicted - 1) < 0.02, f"{dof}: decay period {Td:.3f} s, prediction {predicted:.3f} s"
+    report = run_energy_balance(run, CumminsModel.from_dataset(cylinder))
+    assert report.energy_excess <= 1e-9 and report.memory_work_min >= -1e-6
 
 
 @pytest.mark.parametrize("dof", list(START))

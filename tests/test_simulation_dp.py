@@ -7,9 +7,10 @@ and the mean heading error below 1 deg. Negative control: without integral actio
 and current leave a steady offset of more than 1 m. The motion-RAO mode (MSS's DP_MotionRAO
 approach) must hold position too.
 
-Vessel: ``hydro2vessel.read(<supply input.re7>)`` + ``hydro2vessel.fitting.fit`` once both exist on
-the branch; until then MSS's own conversion and fit of the same ShipX run (simhelpers.supply_from_mss,
-temporary).
+Vessels: hydro2vessel's own import of the ShipX run (``hydro2vessel.read(<supply input.re7>)`` with
+the strip-theory surge estimate, as a user would convert it) + ``hydro2vessel.fitting.fit``; and, as
+an independent second vessel model, MSS's own conversion and fit of the same run
+(simhelpers.supply_from_mss).
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import pytest
 
 import hydro2vessel as h2v
 from conftest import sample
-from hydro2vessel.parsers import FORMATS
 from hydro2vessel.simulation import simulate
 from simhelpers import supply_from_mss
 
@@ -29,16 +29,12 @@ SETPOINT = [10.0, -5.0, np.radians(10.0)]
 
 
 def veres_fitted():
-    try:
-        from hydro2vessel.fitting import fit
-    except ImportError:
-        pytest.skip("hydro2vessel.fitting.fit is not on this branch yet (issue: fluid-memory identification)")
-    if "veres" not in FORMATS:
-        pytest.skip("the 'veres' importer is not on this branch yet")
-    return fit(h2v.read(sample("mss-supply-shipx", "input.re7")))
+    from hydro2vessel.fitting import fit
+
+    return fit(h2v.read(sample("mss-supply-shipx", "input.re7"), surge_estimate="soding"))
 
 
-VESSELS = {"mss-reference (temporary)": supply_from_mss, "veres importer + fit": veres_fitted}
+VESSELS = {"MSS conversion and fit": supply_from_mss, "hydro2vessel import + fit": veres_fitted}
 
 
 def dp_run(ds, mode="force-rao", integral=True, duration=2400.0):

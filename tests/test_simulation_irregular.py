@@ -21,7 +21,7 @@ from hydro2vessel.simulation.loads import DirectionalTable
 from hydro2vessel.simulation.model import CumminsModel
 from hydro2vessel.simulation.spectra import make_spectrum
 from hydro2vessel.simulation.verification import data_rao
-from simhelpers import TEMPORARY_MEMORY_MODEL, fitted_tanker
+from simhelpers import fitted_tanker
 
 HS, TP = 3.0, 10.0
 SETTLE = 600.0  # s: ramp (5 Tp) plus the transient allowance
@@ -85,9 +85,7 @@ def test_irregular_sea_statistics(runs, heading, beta):
             if ident > 0.03:
                 explained.append(data_failures[-1] + f", identification error {100 * ident:.1f} %")
     assert checked == 2
-    if data_failures and TEMPORARY_MEMORY_MODEL and len(explained) == len(data_failures):
-        pytest.xfail("temporary MSS memory model: " + "; ".join(explained))
-    assert not data_failures, "; ".join(data_failures)
+    assert not data_failures, "; ".join(data_failures + explained)
 
 
 def test_another_seed_gives_another_record_with_the_same_statistics(runs):

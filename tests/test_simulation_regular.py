@@ -6,12 +6,10 @@ After transients, heave, roll and pitch amplitude and phase equal
   §9): 0.5 % and 0.5 deg — the simulator integrates its own model exactly;
 * the data RAO [-w^2 (M + A(w)) + i w (B(w) + B_v) + C]^-1 F, solved by physics.solve_motion_rao
   with the damping the simulator uses (the tanker's .frc external damping): 2 % and 3 deg — the
-  memory model carries A(w) and B(w). While the memory model is MSS's temporary fit
-  (simhelpers.TEMPORARY_MEMORY_MODEL), points where that fit alone misses the data by more than
-  the tolerance are an expected failure (its identification error), never a silent pass.
+  memory model carries A(w) and B(w).
 
 Five frequencies (0.35, the roll and heave resonances of the data, 0.8, 1.1 rad/s) in beam,
-bow-quartering and head seas.
+bow-quartering (140 deg) and head seas.
 """
 
 from __future__ import annotations
@@ -23,9 +21,10 @@ from hydro2vessel.simulation import simulate
 from hydro2vessel.simulation.loads import DirectionalTable
 from hydro2vessel.simulation.model import CumminsModel
 from hydro2vessel.simulation.verification import data_rao, harmonic_fit, natural_frequencies
-from simhelpers import TEMPORARY_MEMORY_MODEL, fitted_tanker
+from simhelpers import fitted_tanker
 
-HEADINGS = {"beam": np.pi / 2, "bow-quartering": 3 * np.pi / 4, "head": np.pi}
+# headings on the data grid (10 deg), so that the data RAO needs no heading interpolation
+HEADINGS = {"beam": np.pi / 2, "bow-quartering": np.radians(140.0), "head": np.pi}
 DOFS = {"Heave": 2, "Roll": 3, "Pitch": 4}
 H = 0.05
 
@@ -93,9 +92,8 @@ def test_regular_wave_response_equals_rao(setup, heading):
                                                             f"{100 * ident_amp:.2f} %, {ident_ph:.2f} deg)")
     assert checked >= 5
     assert not model_failures, "simulation differs from its own model's RAO: " + "; ".join(model_failures)
-    if data_failures and TEMPORARY_MEMORY_MODEL and len(explained) == len(data_failures):
-        pytest.xfail("temporary MSS memory model misses the data RAO: " + "; ".join(explained))
-    assert not data_failures, "simulation differs from the data RAO: " + "; ".join(data_failures)
+    assert not data_failures, ("simulation differs from the data RAO: " + "; ".join(data_failures)
+                               + (" — of which the fit's own error: " + "; ".join(explained) if explained else ""))
 
 
 def test_regular_waves_on_a_dataset_carrying_the_models_own_coefficients(setup):

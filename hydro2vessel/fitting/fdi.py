@@ -24,6 +24,10 @@ from .rational import RationalModel, reflect_unstable
 
 STABILITY_MARGIN = 1e-6       # eps_s, in normalised units (§4.6)
 EXTRA_ORDERS = 3              # orders tried beyond the first one rejected by `accept` only
+# Poles far above the fitted band are artefacts (a near feed-through): they make the model stiff
+# (an RK4 step of 3e-6 s for a 7.7e5 rad/s pole seen on the tanker's roll-yaw entry) and say
+# nothing the data support. Such a candidate is rejected like an unstable one.
+MAX_POLE_RATIO = 10.0         # largest |pole| / highest band frequency accepted
 WILD_MARGIN = 0.5             # a pairwise margin below -0.5 (unit-scaled) marks a wild model
 SK_ITERATIONS = 20
 SK_TOL = 1e-10
@@ -295,6 +299,16 @@ class Candidate:
     def score(self) -> float:
         return min(self.r2_A, self.r2_B)
 
+    @property
+    def pole_ratio(self) -> float:
+        """Largest |pole| over the highest band frequency (the model is normalised by it)."""
+        roots = npoly.polyroots(self.model.q) if self.model.order else np.zeros(0)
+        return float(np.abs(roots).max()) if roots.size else 0.0
+
+    @property
+    def bounded(self) -> bool:
+        return self.pole_ratio <= MAX_POLE_RATIO
+
 
 def fit_order(data: KernelData, n: int, *, diagonal: bool, grid: np.ndarray,
               norm: Normalised | None = None, cost_space: str = "F", iterations: int = SK_ITERATIONS,
@@ -433,8 +447,11 @@ def select_order(data: KernelData, *, diagonal: bool, min_order: int = 2, max_or
         except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
             warnings.append(f"order {n} failed: {exc}")
             continue
-        ok = (cand.full_rank and cand.meets(thresholds, rule) and cand.stable
+        ok = (cand.full_rank and cand.meets(thresholds, rule) and cand.stable and cand.bounded
               and (not diagonal or not enforce_passivity or bool(cand.passive)))
+        if cand.stable and not cand.bounded:
+            warnings.append(f"order {n}: a pole at {cand.pole_ratio:.3g} x the band's top frequency "
+                            f"(above {MAX_POLE_RATIO:g} x): rejected")
         cand.accepted_extra = True
         if ok:
             if accept is not None:
@@ -445,7 +462,8 @@ def select_order(data: KernelData, *, diagonal: bool, min_order: int = 2, max_or
             first_rejected = n
         ok = ok and cand.accepted_extra
         tried.append({"order": n, "r2_A": cand.r2_A, "r2_B": cand.r2_B, "stable": cand.stable,
-                      "passive": cand.passive, "rank_deficient": not cand.full_rank, "accepted": ok})
+                      "bounded": cand.bounded, "passive": cand.passive, "rank_deficient": not cand.full_rank,
+                      "accepted": ok})
         if accept is not None and hasattr(cand, "pairwise_margin"):
             tried[-1]["pairwise_margin"] = cand.pairwise_margin
             tried[-1]["pairwise_omega"] = cand.pairwise_omega
@@ -458,7 +476,8 @@ def select_order(data: KernelData, *, diagonal: bool, min_order: int = 2, max_or
         chosen = one(max_order + 1)  # MSS's off-by-one when the loop runs past OrdMax
         candidates.append(chosen)
     if chosen is None:
-        pool = [c for c in candidates if c.stable] or candidates
+        pool = ([c for c in candidates if c.stable and c.bounded] or [c for c in candidates if c.stable]
+                or candidates)
         if not pool:
             raise FloatingPointError("no order could be fitted")
         passive_pool = [c for c in pool if c.passive or not diagonal]

@@ -285,6 +285,10 @@ def _constant_matrix(ds, name, speed_index, w_lin, beta_lin, notes, required=Fal
         labels = [str(d) for d in ds[INFLUENCED].values]
         where = ", ".join(f"{labels[i]}-{labels[j]}" for i, j in zip(*np.nonzero(bad)))
         notes.append(f"{name}: entries not provided (NaN) taken as 0: {where}")
+        if name != "hydrostatic_stiffness_additional":
+            warnings.warn(f"{name}: entries not provided by the source (NaN) are taken as 0 in the time-domain "
+                          f"model: {where} (e.g. strip-theory surge: convert with --surge-estimate soding)",
+                          UserWarning, stacklevel=3)
         values = np.where(bad, 0.0, values)
     return values
 
