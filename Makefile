@@ -22,11 +22,22 @@ $(VENV)/.installed-test: $(BIN)/python pyproject.toml
 venv: $(VENV)/.installed
 test-venv: $(VENV)/.installed-test
 
+# The main job on the bundled MSS tanker (WAMIT): convert, fit the fluid memory, simulate 20 min
+# in JONSWAP head seas, plot, and export to MSS.
 demo: $(VENV)/.installed
 	mkdir -p $(DEMO)
 	$(BIN)/hydro2vessel convert sample_data/mss-tanker-wamit/tanker.out -o $(DEMO)/tanker.nc \
 		--particulars sample_data/mss-tanker-wamit/particulars.toml
 	$(BIN)/hydro2vessel info $(DEMO)/tanker.nc
+	$(BIN)/hydro2vessel fit $(DEMO)/tanker.nc -o $(DEMO)/tanker_fit.nc --report $(DEMO)/fit.json
+	$(BIN)/hydro2vessel simulate sample_data/mss-tanker-wamit/demo_scenario.toml \
+		--vessel $(DEMO)/tanker_fit.nc -o $(DEMO)/run.nc
+	$(BIN)/hydro2vessel plot rao $(DEMO)/tanker.nc -o $(DEMO)/rao.png
+	$(BIN)/hydro2vessel plot fit $(DEMO)/tanker_fit.nc -o $(DEMO)/fit.png
+	$(BIN)/hydro2vessel plot timeseries $(DEMO)/run.nc -o $(DEMO)/timeseries.png
+	$(BIN)/hydro2vessel export mss $(DEMO)/tanker_fit.nc -o $(DEMO)/tanker.mat --abc $(DEMO)/tankerABC.mat
+	$(BIN)/hydro2vessel report $(DEMO)/tanker_fit.nc -o $(DEMO)/tanker.html
+	@echo "demo outputs in $(DEMO)/"
 
 # GNU Octave checks that MSS exports load outside Python; installed when we may (root), else
 # those tests skip and say why.

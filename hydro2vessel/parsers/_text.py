@@ -12,7 +12,6 @@ import io
 import math
 import os
 import re
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Iterable, TextIO
 
@@ -80,25 +79,21 @@ def text_stream(data: bytes, name: str) -> TextIO:
 
 
 class SourceFiles:
-    """Reads each input file once: a text stream for its parser, and its sha256 record (for
-    the ``source_files`` attribute) computed in a background thread while parsing goes on
-    (hashlib releases the GIL)."""
+    """Reads each input file once: a text stream for its parser, and its sha256 record for the
+    ``source_files`` attribute from the same bytes."""
 
     def __init__(self):
-        self._pool = ThreadPoolExecutor(max_workers=1)
-        self._records: dict[str, object] = {}
+        self._records: dict[str, dict] = {}
 
     def stream(self, path) -> TextIO:
         path = Path(path)
         data = path.read_bytes()
         if str(path) not in self._records:
-            self._records[str(path)] = self._pool.submit(_record, path.name, data)
+            self._records[str(path)] = _record(path.name, data)
         return text_stream(data, str(path))
 
     def records(self) -> list[dict]:
-        out = [future.result() for future in self._records.values()]
-        self._pool.shutdown(wait=False)
-        return out
+        return list(self._records.values())
 
 
 def _record(name: str, data: bytes) -> dict:
