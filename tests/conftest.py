@@ -34,8 +34,8 @@ def tanker_mss():
                             mat_dtype=True, simplify_cells=True)["vessel"]
 
 
-# Every bundled fixture the current importers read, with the reader options it needs (the
-# sample_data README says which files need --rho/--g). Add a case here when an importer lands.
+# Every bundled fixture the importers read, with the reader options it needs (the sample_data
+# README says which files need --rho/--g). Add a case here when an importer lands.
 FIXTURE_CASES = {
     "mss-tanker-wamit": (("mss-tanker-wamit", "tanker.out"),
                          {"particulars": ("mss-tanker-wamit", "particulars.toml")}),
@@ -44,16 +44,52 @@ FIXTURE_CASES = {
                                  {"rho": 1025.0, "g": 9.81, "source_code": "capytaine"}),
     "wecsim-rm3-wamit": (("wecsim-rm3-wamit", "rm3.out"), {"rho": 1000.0}),
     "wecsim-sphere-drift-wamit": (("wecsim-sphere-drift-wamit", "sphere.1"), {"rho": 1000.0, "g": 9.81}),
+    "mss-supply-veres": (("mss-supply-shipx",), {}),
+    "mss-supply-seaway": (("mss-supply-shipx", "input.swy"), {}),
+    "capytaine-cylinder": (("capytaine-cylinder", "cylinder.nc"), {}),
+    "wecsim-cylinder-capytaine": (("wecsim-cylinder", "capytaine", "cylinder_hydrodynamics.nc"), {}),
+    "capytaine-cylinder-nemoh": (("capytaine-cylinder", "nemoh"),
+                                 {"rho": 1025.0, "g": 9.81, "water_depth": float("inf")}),
+    "wecsim-cylinder-nemoh": (("wecsim-cylinder", "nemoh"), {}),
+    "wecsim-cylinder-aqwa": (("wecsim-cylinder", "aqwa", "cylinder.AH1"), {}),
+}
+# Further imports of the same files, for the tests that need them (not in the every-fixture loops).
+DERIVED_CASES = {
+    # the strip-theory surge terms estimated as MSS's veres2vessel does (Söding), as in supply.mat
+    "mss-supply-veres-soding": (("mss-supply-shipx", "input.re7"), {"surge_estimate": "soding"}),
 }
 _FIXTURE_CACHE: dict = {}
+_FIT_CACHE: dict = {}
 
 
 def fixture_dataset(name: str):
-    """A bundled fixture read once per session (treat it as read-only; copy before changing)."""
+    """A bundled fixture read once per session (treat it as read-only; copy before changing).
+
+    The reader's own warnings (SEAWAY's pitch/roll deviation, AQWA's placeholder inertia) are
+    left to the importer tests, which check them, so that tests turning warnings into errors see
+    only their own code's."""
     if name not in _FIXTURE_CACHE:
+        import warnings
+
         import hydro2vessel as h2v
 
-        parts, options = FIXTURE_CASES[name]
+        parts, options = {**FIXTURE_CASES, **DERIVED_CASES}[name]
         options = {k: sample(*v) if isinstance(v, tuple) else v for k, v in options.items()}
-        _FIXTURE_CACHE[name] = h2v.read(sample(*parts), **options)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _FIXTURE_CACHE[name] = h2v.read(sample(*parts), **options)
     return _FIXTURE_CACHE[name]
+
+
+# fixtures whose default fit is too slow for the suite (RM3: 43 s, two bodies, 417 states) or that
+# have nothing to fit (the SEAWAY export has no added mass or damping)
+NOT_FITTED = {"wecsim-rm3-wamit": "43 s fit of the two-body RM3", "mss-supply-seaway": "no A, B in a SEAWAY export"}
+
+
+def fitted_dataset(name: str):
+    """``hydro2vessel.fitting.fit`` of a fixture with default settings, once per session."""
+    if name not in _FIT_CACHE:
+        from hydro2vessel import fitting
+
+        _FIT_CACHE[name] = fitting.fit(fixture_dataset(name))
+    return _FIT_CACHE[name]

@@ -13,14 +13,25 @@ relabelling. What it does (mss-export.md §1, §4):
 * ``main.CG``/``main.CB`` third component = height above keel (T - z), drift cells surge, sway, yaw;
 * doubles only, row vectors, MSS's field names and field order.
 
-``mss_compat=True`` reproduces MSS's known defects (mss-export.md §5) and its interactive defaults
-(viscous damping, the GM_L approximation) only to compare bit for bit with MSS-made files; never
-for use.
+``mss_compat=True`` reproduces MSS's known defects (mss-export.md §5; for VERES data formats/veres.md
+§9: RAOs and drift left at the VERES motion reference point (D2), the yaw drift copied when mirrored
+(D3), the roll damping of one heading block (D4), k_ii about the VERES point (D6), Minv with
+A(w_max) (D8)) and its interactive defaults (viscous damping, the GM_L approximation) only to
+compare bit for bit with MSS-made files; never for use.
+
+VERES-origin data also get ``vessel.roll`` (the .re7 roll-damping line), GM_T, GM_L and C_B from
+the .hyd, and veres2vessel's ``Lwl := Lpp``, ``S := B (Lpp + 2 T)`` (VERES gives neither).
 
 The ``vesselABC`` part takes per-coupling transfer functions ``{(i, k): (numerator, denominator)}``
 (0-based DOF indices, coefficients in descending powers of s) and realises them in the
 controllable canonical form of MATLAB's ``tf2ss``, as ``vessel2ss`` does.
-:func:`transfer_functions_from_dataset` derives them from a fitted dataset's stored model.
+:func:`transfer_functions_from_fit` reads them from the per-coupling results of
+:func:`hydro2vessel.fitting.fit` (numerator, denominator, status); a dataset that carries only an
+assembled model (``radiation_model_A/B/C``) is split into its SISO blocks
+(:func:`transfer_functions_from_dataset`). The cells follow ``vessel2ss``: a model where there is
+one; the scalar 0 for a coupling with no data (strip-theory 13, 15) and for a coupling MSS's DP
+model wires that has no model (negligible, as ``vessel2ss`` writes zero data); ``[]`` for the
+couplings MSS never computes.
 """
 
 from __future__ import annotations
@@ -46,6 +57,13 @@ MSS_VISCOUS_TIME_CONSTANTS = {0: 50.0, 1: 100.0, 5: 20.0}
 MSS_ROLL_DAMPING_RATIOS = (0.05, 0.10, 0.15, 0.20, 0.25)
 # Largest gap between data headings (deg) that periodic interpolation may bridge.
 MAX_HEADING_GAP_DEG = 90.0
+# main fields the source's own hydrostatics give, by the names its importer stores them under
+# (VERES .hyd: parsers/veres.py)
+SOURCE_HYDROSTATICS = {"GM_T": "hyd_GMt", "GM_L": "hyd_GMl", "C_B": "hyd_Cb"}
+# the VERES roll-damping line (.re7): VISCDL, VISCDN, VISCDNL, as vessel.roll.veres holds them
+ROLL_DAMPING = ("roll_damping_linear", "roll_damping_quadratic", "roll_damping_equivalent_linear")
+ROLL_HEADING = np.pi / 2           # default export: the beam-sea block (where roll damping matters)
+MSS_ROLL_HEADING = 0.0             # MSS: the last block it reads, VERES 180 deg = canonical 0 (D4)
 
 # The 18 SISO blocks MSS's Simulink DP model wires (0-based): the port/starboard-symmetric set.
 _SYMMETRIC_UPPER = ((0, 0), (0, 2), (0, 4), (1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (3, 3), (3, 5), (4, 4), (5, 5))
@@ -330,7 +348,8 @@ def _viscous(ds: xr.Dataset, freqs, mats: dict, MRB, viscous: str, log: list) ->
     return _zero_nan(np.repeat(var.values[:, :, None], freqs.size, axis=2), "vessel.Bv", log)
 
 
-def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bool, log: list) -> dict:
+def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bool, log: list,
+          veres_point=None) -> dict:
     T = _value(ds, "draught", "the draught T at CO")
     Lpp = _value(ds, "Lpp", "the length between perpendiculars Lpp")
     beam = _value(ds, "beam", "the beam B")
@@ -341,31 +360,76 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
         raise ConventionError("MSS needs the centre of gravity (center_of_gravity)")
     cg = np.asarray(ds["center_of_gravity"].values, float)
     main = {"name": name, "T": T, "B": beam, "Lpp": Lpp, "m": m, "rho": rho, "g": g, "nabla": nabla}
+    M_k = MRB
+    if mss_compat and style == "veres":
+        # D6: veres2vessel takes k_ii from M_RB about the VERES motion reference point, before the move
+        M_k = transforms.H_matrix(-veres_point).T @ MRB @ transforms.H_matrix(-veres_point)
+        log.append("k44, k55, k66 from M_RB about the VERES motion reference point (MSS, mss_compat)")
     for k, label in ((3, "k44"), (4, "k55"), (5, "k66")):
-        main[label] = np.sqrt(MRB[k, k] / m)  # MSS: about CO (mss-export.md §2.1)
+        main[label] = np.sqrt(M_k[k, k] / m)  # about CO (mss-export.md §2.1)
     main["CG"] = _row([cg[0], cg[1], T - cg[2]])
     if _finite(ds, "center_of_buoyancy"):
         cb = np.asarray(ds["center_of_buoyancy"].values, float)
         main["CB"] = _row([cb[0], cb[1], T - cb[2]])
     C = np.nan_to_num(ds["hydrostatic_stiffness"].values)
-    if ds.attrs.get("restoring_includes_gravity", "true") == "false":
+    source = {key: ds.attrs.get(attr) for key, attr in SOURCE_HYDROSTATICS.items() if attr in ds.attrs}
+    if ds.attrs.get("restoring_includes_gravity", "true") == "false" and not ("GM_T" in source and "GM_L" in source):
         log.append("GM_T, GM_L: the restoring matrix has no gravity terms, so neither do they")
-    source_gm = {key: ds.attrs.get(key) for key in ("GM_T", "GM_L")}
-    main["GM_T"] = float(source_gm["GM_T"]) if source_gm["GM_T"] is not None else C[3, 3] / (m * g)
+    if source:
+        log.append(f"{', '.join(source)} from the source's hydrostatics (attributes "
+                   f"{', '.join(SOURCE_HYDROSTATICS[key] for key in source)})")
+    if "GM_T" in source:
+        main["GM_T"] = float(source["GM_T"])
+    else:
+        main["GM_T"] = C[3, 3] / (m * g)
     if mss_compat and style == "wamit":
         factor = 0.8 if Lpp >= 100 else (0.65 if Lpp >= 50 else 0.5)
         lcf = -0.1 * Lpp
         main["GM_L"] = (C[4, 4] - rho * g * factor * Lpp * beam * lcf**2) / (m * g)
         log.append("GM_L: MSS's waterplane approximation (mss_compat)")
-    elif source_gm["GM_L"] is not None:
-        main["GM_L"] = float(source_gm["GM_L"])
+    elif "GM_L" in source:
+        main["GM_L"] = float(source["GM_L"])
     else:
         main["GM_L"] = (C[4, 4] - (C[2, 4] ** 2 / C[2, 2] if C[2, 2] != 0 else 0.0)) / (m * g)
-    for key, variable in (("C_B", "block_coefficient"), ("Lwl", "waterline_length"), ("S", "wetted_surface")):
-        if _finite(ds, variable):
-            main[key] = float(ds[variable].values)
+    if "C_B" in source:
+        main["C_B"] = float(source["C_B"])
+    if style == "veres":
+        # veres2vessel writes Lwl and S although VERES gives neither: its approximations
+        main["Lwl"], main["S"] = Lpp, beam * (Lpp + 2 * T)
+        log.append("Lwl := Lpp and S := B (Lpp + 2 T): veres2vessel's approximations (the VERES files give "
+                   "neither the waterline length nor the wetted surface)")
     ordered = {key: main[key] for key in _MAIN_ORDER[style] if key in main}
     return {key: (value if isinstance(value, (str, np.ndarray)) else _scalar(value)) for key, value in ordered.items()}
+
+
+def _heading_block(ds: xr.Dataset, variable: str, beta: float, log: list) -> xr.DataArray:
+    """``variable`` at the data heading nearest to ``beta`` (rad)."""
+    headings = ds[DIRECTION].values
+    j = int(np.argmin(np.abs(np.angle(np.exp(1j * (headings - beta))))))
+    if abs(np.angle(np.exp(1j * (headings[j] - beta)))) > transforms.HEADING_TOL:
+        log.append(f"{variable}: no data at {np.degrees(beta):.4g} deg; the nearest heading "
+                   f"{np.degrees(headings[j]):.4g} deg taken")
+    return ds[variable].isel({DIRECTION: j})
+
+
+def _roll_struct(ds: xr.Dataset, keep, mss_compat: bool, log: list) -> dict | None:
+    """``vessel.roll`` (mss-export.md §2.6) from the VERES roll-damping variables, over the
+    exported frequencies: ``Bv44`` = max(VISCDL + VISCDNL, 0) (Nf x Nv) and ``veres`` = the raw
+    line VISCDL, VISCDN, VISCDNL (1 x 3 x Nf x Nv). MSS's layout has no heading: the default takes
+    the beam-sea block, ``mss_compat`` MSS's following-sea block (D4)."""
+    if not all(name in ds for name in ROLL_DAMPING):
+        return None
+    beta = MSS_ROLL_HEADING if mss_compat else ROLL_HEADING
+    lines = []
+    for name in ROLL_DAMPING:
+        var = _heading_block(ds, name, beta, log) if DIRECTION in ds[name].dims else ds[name]
+        lines.append(var.transpose(OMEGA, SPEED).values[keep])
+    lines = _zero_nan(np.stack(lines), "vessel.roll", log)              # (3, Nf, Nv)
+    log.append(f"roll: VERES roll damping of the {np.degrees(beta):g} deg heading block"
+               + (" (MSS's choice, D4, mss_compat)" if mss_compat else
+                  " (MSS's layout has no heading; MSS takes the following-sea block)"))
+    veres = lines[None]
+    return {"Bv44": np.maximum(lines[0] + lines[2], 0.0), "veres": veres[..., 0] if veres.shape[-1] == 1 else veres}
 
 
 def _rao_struct(values: np.ndarray, omega: np.ndarray, style: str) -> dict:
@@ -406,16 +470,33 @@ def _drift_struct(D: np.ndarray, omega: np.ndarray, style: str) -> dict:
     return {key: parts[key] for key in _DRIFT_ORDER[style]}
 
 
-def _rao_point_dataset(ds_co: xr.Dataset, point, log: list) -> xr.Dataset:
-    """mss_compat for VERES data (bug 3): RAOs and drift at the VERES motion reference point."""
-    if point is None:
-        point = ds_co.attrs.get("source_reference_point")
+def _without_model(ds: xr.Dataset) -> xr.Dataset:
+    """The dataset without its fitted radiation model (the transforms refuse fitted data)."""
+    names = [v for v in ds.data_vars if str(v).startswith("radiation_model")]
+    out = ds.drop_vars(names)
+    used = {d for v in out.data_vars.values() for d in v.dims}
+    out = out.drop_dims([d for d in {d for n in names for d in ds[n].dims} if d not in used], errors="ignore")
+    out.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("radiation_model")}
+    return out
+
+
+def source_motion_reference_point(ds: xr.Dataset, point=None) -> np.ndarray:
+    """The VERES motion reference point (XMTN, 0, ZMTN) in canonical axes from CO (m): ``point``
+    when given, else the dataset's ``source_reference_point`` (first forward speed)."""
+    if point is None and "source_reference_point" in ds:
+        point = np.asarray(ds["source_reference_point"].values, float).reshape(-1, 3)[0]
     if point is None:
         raise ConventionError("mss_compat for VERES data needs the VERES motion reference point "
                               "(veres_motion_reference_point=(x, y, z) m from CO, canonical axes)")
-    log.append(f"RAOs and drift left at the VERES motion reference point {np.asarray(point, float).tolist()} "
-               "(MSS bug 3, mss_compat)")
-    return transforms.move_reference_point(ds_co, np.asarray(point, float))
+    return np.asarray(point, float)
+
+
+def _rao_point_dataset(ds_co: xr.Dataset, point: np.ndarray, log: list) -> xr.Dataset:
+    """mss_compat for VERES data (D2): RAOs and drift at the VERES motion reference point, the
+    phase referred to its horizontal position."""
+    log.append(f"RAOs and drift left at the VERES motion reference point {np.round(point, 6).tolist()} m from CO "
+               "(MSS, D2, mss_compat)")
+    return transforms.move_reference_point(_without_model(ds_co), point)
 
 
 def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool = False,
@@ -428,7 +509,9 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
     interactive defaults); ``ainf_slot``: ``"computed"`` (WAMIT style only when A(inf) was
     computed by the source), ``"estimated"`` (force the WAMIT style with an estimated A(inf)) or
     ``"none"``; ``a0_slot``: ``"computed"`` or ``"estimated"`` (allow an estimated A(0) in the zero
-    slot); ``mss_compat``: reproduce MSS's defects (mss-export.md §5) and its defaults.
+    slot); ``mss_compat``: reproduce MSS's defects (mss-export.md §5, veres.md §9) and its
+    defaults; ``veres_motion_reference_point``: the VERES point (m from CO, canonical axes) that
+    ``mss_compat`` leaves the RAOs at (default: the dataset's ``source_reference_point``).
     """
     log: list[str] = []
     _require_single_rigid_body(ds)
@@ -444,12 +527,14 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
     if has_waves:
         ds = _headings_complete(ds, log)
     name = name or str(ds.attrs.get("vessel_name", "vessel"))
+    veres_compat = mss_compat and style == "veres"
+    point = source_motion_reference_point(ds, veres_motion_reference_point) if veres_compat else None
     MRB = _zero_nan(ds["inertia_matrix"].values, "vessel.MRB", log)
     keep, wamit_style, zero_slot = _frequency_grid(ds, ainf_slot, a0_slot, log)
     mats = _matrices(ds, keep, wamit_style, zero_slot, log)
     freqs = mats.pop("freqs")
     parts = {
-        "main": _main(ds, name, MRB, style, mss_compat, log),
+        "main": _main(ds, name, MRB, style, mss_compat, log, point),
         "velocities": _row(speeds),
         "headings": _row(MSS_HEADINGS),
         "MRB": MRB,
@@ -458,8 +543,10 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
         "Bv": _viscous(ds, freqs, mats, MRB, "mss" if (viscous is None and mss_compat) else (viscous or "dataset"),
                        log),
     }
-    waves = _rao_point_dataset(ds, veres_motion_reference_point, log) if (mss_compat and style == "veres"
-                                                                          and has_waves) else ds
+    roll = _roll_struct(ds, keep, mss_compat, log)
+    if roll is not None:
+        parts["roll"] = roll
+    waves = _rao_point_dataset(ds, point, log) if (veres_compat and has_waves) else ds
     beta, omega = waves[DIRECTION].values, waves[OMEGA].values
     interpolated = False
     for field, variable in (("forceRAO", "excitation_force"), ("motionRAO", "motion_rao")):
@@ -555,6 +642,42 @@ def transfer_functions_from_dataset(ds: xr.Dataset, speed_index: int = 0) -> dic
 
 
 NO_DATA = None  # value of a coupling "with no data": MSS writes the scalar 0 in all four cells
+FIT_RESULTS = ("radiation_model_status", "radiation_model_order", "radiation_model_numerator",
+               "radiation_model_denominator")
+
+
+def transfer_functions_from_fit(ds: xr.Dataset, speed_index: int = 0) -> tuple[dict, dict, dict] | None:
+    """The per-coupling results of :func:`hydro2vessel.fitting.fit` at one speed, or None when the
+    dataset does not carry them: ({(i, k): (num, den) or NO_DATA}, {status: [labels]} of the
+    couplings without a model, {(i, k): A(inf) the fit used}). num, den in descending powers of s
+    (the stored coefficients are ascending); "fitted" and "copied from ..." couplings have a
+    model, "no data" ones NO_DATA."""
+    if not all(name in ds for name in FIT_RESULTS):
+        return None
+    labels = [str(d) for d in ds[INFLUENCED].values]
+    at = {SPEED: speed_index}
+    status = ds["radiation_model_status"].isel(at).values
+    order = ds["radiation_model_order"].isel(at).values
+    numerator = ds["radiation_model_numerator"].isel(at).values
+    denominator = ds["radiation_model_denominator"].isel(at).values
+    used = (ds["radiation_model_added_mass_infinite_frequency"].isel(at).values
+            if "radiation_model_added_mass_infinite_frequency" in ds else np.full(status.size, np.nan))
+    rows = ds["coupling_influenced_dof"].values
+    cols = ds["coupling_radiating_dof"].values
+    tfs, others, ainf = {}, {}, {}
+    for c in range(status.size):
+        pair = (labels.index(str(rows[c])), labels.index(str(cols[c])))
+        text, n = str(status[c]), int(order[c])
+        if (text == "fitted" or text.startswith("copied from")) and n > 0:
+            den = denominator[c, :n + 1][::-1]
+            tfs[pair] = (numerator[c, :n][::-1] / den[0], den / den[0])
+            if np.isfinite(used[c]):
+                ainf[pair] = float(used[c])
+        elif text == "no data":
+            tfs[pair] = NO_DATA
+        else:
+            others.setdefault(text, []).append(f"{labels[pair[0]]}-{labels[pair[1]]}")
+    return tfs, others, ainf
 
 
 def abc_struct(transfer_functions: dict, *, MRB, MA, G, r_g, Minv=None, symmetric_copies: bool = True,
@@ -594,24 +717,49 @@ def abc_struct(transfer_functions: dict, *, MRB, MA, G, r_g, Minv=None, symmetri
 
 def vessel_abc_struct(ds: xr.Dataset, transfer_functions: dict | None = None, *, speed_index: int = 0,
                       mss_compat: bool = False) -> tuple[dict, list[str]]:
-    """``vesselABC`` for a dataset: MRB, MA = A(inf) (computed or estimated), G = C, r_g from the
-    dataset at CO; the couplings from ``transfer_functions`` or, when omitted, from the dataset's
-    fitted model. ``mss_compat`` for VERES data takes Minv from MRB + A(w_max) (MSS bug 4)."""
+    """``vesselABC`` for a dataset: MRB, MA = A(inf) (computed, or the estimate the fit used and
+    stored; for the fitted couplings the value each model was identified with), G = C, r_g from
+    the dataset at CO, Minv = inv(MRB + MA); the couplings from ``transfer_functions`` or, when
+    omitted, from the fit's per-coupling results
+    (:func:`transfer_functions_from_fit`), else from the SISO blocks of the stored model. A
+    coupling of MSS's DP model (:data:`SIMULINK_COUPLINGS`) without a model is the scalar 0, as
+    ``vessel2ss`` writes a coupling with zero data; other couplings without a model are ``[]``.
+    ``mss_compat`` for VERES data takes Minv from MRB + A(w_max) (MSS, D8)."""
     log: list[str] = []
     _require_single_rigid_body(ds)
     ds = to_co(ds, log)
+    ainf_used: dict = {}
     if transfer_functions is None:
-        transfer_functions = transfer_functions_from_dataset(ds, speed_index)
-    if not _finite(ds, "added_mass_infinite_frequency"):
+        from_fit = transfer_functions_from_fit(ds, speed_index)
+        if from_fit is not None:
+            transfer_functions, others, ainf_used = from_fit
+            log.append("vesselABC couplings from the fit's numerators and denominators ("
+                       + ", ".join(f"{len(v)} {k}" for k, v in sorted(others.items())) + " without a model)")
+        else:
+            transfer_functions = transfer_functions_from_dataset(ds, speed_index)
+            log.append("vesselABC couplings: the SISO blocks of the stored model")
+    tfs = dict(transfer_functions)
+    zero = sorted(pair for pair in SIMULINK_COUPLINGS if pair not in tfs and pair[::-1] not in tfs)
+    for pair in zero:
+        tfs[pair] = NO_DATA
+    if any(value is NO_DATA for value in tfs.values()):
+        dofs = [str(d) for d in ds[INFLUENCED].values]
+        log.append("scalar 0 (vessel2ss's form of a coupling without memory) in "
+                   + ", ".join(f"{dofs[i]}-{dofs[k]}" for (i, k), v in sorted(tfs.items()) if v is NO_DATA))
+    if "added_mass_infinite_frequency" not in ds or not np.isfinite(ds["added_mass_infinite_frequency"].values).any():
         raise ConventionError("vesselABC needs A(inf) (computed, or estimated by the fluid-memory fit)")
-    MA = ds["added_mass_infinite_frequency"].isel({SPEED: speed_index}).values
-    MRB = ds["inertia_matrix"].values
+    MA = np.array(ds["added_mass_infinite_frequency"].isel({SPEED: speed_index}).values, float)
+    for (i, k), value in ainf_used.items():  # the A(inf) each model was identified with (symmetrised at rest)
+        MA[i, k] = value
+    MA = _zero_nan(MA, "vesselABC.MA", log)
+    MRB = _zero_nan(ds["inertia_matrix"].values, "vesselABC.MRB", log)
     Minv = None
     if mss_compat and source_style(ds) == "veres":
-        Minv = np.linalg.inv(MRB + ds["added_mass"].isel({SPEED: speed_index}).values[-1])
-        log.append("Minv from MRB + A(w_max) (MSS bug 4, mss_compat)")
+        A = _speed_block(ds["added_mass"], []).isel({SPEED: speed_index}).transpose(OMEGA, INFLUENCED, RADIATING)
+        Minv = np.linalg.inv(MRB + np.nan_to_num(A.values[-1]))
+        log.append(f"Minv from MRB + A(w_max = {float(A[OMEGA].values[-1]):.4g} rad/s) (MSS, D8, mss_compat)")
     log.append(f"MA from A(inf) ({ds.attrs.get('added_mass_infinite_frequency_source', 'unknown source')})")
-    structure = abc_struct(transfer_functions, MRB=MRB, MA=MA, G=np.nan_to_num(ds["hydrostatic_stiffness"].values),
+    structure = abc_struct(tfs, MRB=MRB, MA=MA, G=np.nan_to_num(ds["hydrostatic_stiffness"].values),
                            r_g=np.asarray(ds["center_of_gravity"].values, float), Minv=Minv)
     return structure, log
 
@@ -646,5 +794,5 @@ def export_mss(ds: xr.Dataset, path, abc_path=None, *, transfer_functions: dict 
 
 
 __all__ = ["export_mss", "vessel_struct", "vessel_abc_struct", "abc_struct", "tf2ss", "transfer_function",
-           "transfer_functions_from_dataset", "mss_default_viscous_damping", "write_mat", "MSS_HEADINGS",
-           "SIMULINK_COUPLINGS"]
+           "transfer_functions_from_dataset", "transfer_functions_from_fit", "mss_default_viscous_damping",
+           "write_mat", "MSS_HEADINGS", "SIMULINK_COUPLINGS"]
