@@ -147,9 +147,13 @@ def test_impulse_response_and_tail():
     exact = k * np.exp(-sigma * t) * (np.cos(wd * t) - (sigma / wd) * np.sin(wd * t))
     got = hankel.impulse_response(nu, B33(nu), t)
     assert np.abs(got - exact).max() <= 1e-3 * np.abs(exact).max()
-    deficit = k - hankel.impulse_response(nu, B33(nu), [0.0], tail=False)[0]
+    no_tail = hankel.impulse_response(nu, B33(nu), [0.0], tail=False)[0]
+    deficit = k - no_tail
     expected = 2 / np.pi * quad(B33, 2.5, np.inf, limit=200)[0]
     assert deficit == pytest.approx(expected, rel=0.01)
+    # at t = 0 the tail beta / omega^2 above Omega adds exactly (2/pi) B(Omega) Omega
+    with_tail = hankel.impulse_response(nu, B33(nu), [0.0])[0]
+    assert abs((with_tail - no_tail) - 2 / np.pi * B33(2.5) * 2.5) < 1e-9 * k
 
 
 # -- 9.2 test 5: negative controls ----------------------------------------------------------

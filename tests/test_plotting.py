@@ -1,6 +1,8 @@
-"""Plots (issue 7, point 3): every kind renders for every fixture it applies to without a warning,
-and the plotted data are the dataset's values (checked on the axes' line data, not on pixels),
-or independent references where the plot computes something (K(t), the model's A and B)."""
+"""Plots (issue 7, point 3): every kind renders for every fixture it applies to without a warning
+(the fit and K(t) plots also for every fixture fitted by ``hydro2vessel.fitting.fit``, the
+simulation plots on a real simulator run), and the plotted data are the dataset's values (checked
+on the axes' line data, not on pixels), or independent references where the plot computes
+something (K(t), the model's A and B: from the fit's stored per-coupling polynomials)."""
 
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from hydro2vessel.cli import main
 from hydro2vessel.errors import Hydro2VesselError
 from hydro2vessel.fitting.statespace import assemble_mimo, store_state_space
 
-from conftest import FIXTURE_CASES, fixture_dataset, sample
+from conftest import FIXTURE_CASES, NOT_FITTED, fitted_dataset, fixture_dataset, sample
 
 pytestmark = pytest.mark.filterwarnings("error")  # "renders without warnings"
 
@@ -231,24 +233,122 @@ def test_irf_from_data_and_model(fitted_tanker, mss_blocks):
     assert "[N/m]" in ax.get_ylabel()
 
 
-def test_impulse_response_of_the_published_k33():
-    """fluid-memory §9.2 test 4: K33_FD = 3.124e7 s / (s^2 + 0.6258 s + 0.2088); B sampled to
-    2.5 rad/s with dw = 0.002: with the tail K(t) within 1e-3 of max|K|; without it K(0+) is low
-    by (2/pi) int_2.5^inf B dw (1 % agreement)."""
+# ---------------------------------------------------------------------------------------------
+# hydro2vessel's own fits
+# ---------------------------------------------------------------------------------------------
+FITTED = [name for name in FIXTURE_CASES if name not in NOT_FITTED]
+OWN_FITS = ["mss-tanker-wamit", "mss-supply-veres-soding", "capytaine-cylinder"]
+
+
+@pytest.mark.parametrize("kind", ["fit", "irf"])
+@pytest.mark.parametrize("name", FITTED)
+def test_model_plots_render_for_every_fitted_fixture(name, kind):
+    ds = fitted_dataset(name)
+    fig = plotting.PLOTS[kind][0](ds)
+    assert _render(fig).startswith(b"\x89PNG")
+    assert all(ax.get_ylabel() for ax in fig.axes) and any(ax.get_legend() for ax in fig.axes)
+
+
+def _stored_tf(ds, i, k):
+    """K_ik = N/D of the fit's per-coupling results (ascending powers stored; descending here)."""
+    c = list(ds.coupling.values).index(f"{DOFS[i]}-{DOFS[k]}")
+    n = int(ds.radiation_model_order.values[0, c])
+    return (ds.radiation_model_numerator.values[0, c, :n][::-1],
+            ds.radiation_model_denominator.values[0, c, :n + 1][::-1], c)
+
+
+def _fitted_pairs(ds):
+    status = ds.radiation_model_status.values[0]
+    pairs = set()
+    for c, label in enumerate(ds.coupling.values):
+        i, k = (DOFS.index(x) for x in str(label).split("-"))
+        if status[c] == "fitted" or str(status[c]).startswith("copied"):
+            pairs.add((min(i, k), max(i, k)))
+    return pairs
+
+
+@pytest.mark.parametrize("name", OWN_FITS)
+def test_fit_plot_of_a_hydro2vessel_fit(name):
+    """The model lines are the fit's own transfer functions N/D per coupling (not the assembled
+    model the plot evaluates), with the A(inf) the fit used; the data lines the dataset's."""
+    ds = fitted_dataset(name)
+    fig = plotting.fit(ds)
+    shown = {(DOFS.index(g.split("/")[1]), DOFS.index(g.split("/")[2])) for g in
+             (ax.get_gid() for ax in fig.axes) if g.endswith("/radiation_damping")}
+    assert shown == _fitted_pairs(ds)
+    for i, k in shown:
+        num, den, c = _stored_tf(ds, i, k)
+        b_ax = _axis(fig, f"fit/{DOFS[i]}/{DOFS[k]}/radiation_damping")
+        model = _line(b_ax, "model")
+        w = np.asarray(model.get_xdata())
+        K = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
+        scale = np.abs(K).max()
+        np.testing.assert_allclose(model.get_ydata(), K.real, rtol=0, atol=1e-8 * scale)
+        ainf = float(ds.radiation_model_added_mass_infinite_frequency.values[0, c])
+        a_model = _line(_axis(fig, f"fit/{DOFS[i]}/{DOFS[k]}/added_mass"), "model").get_ydata()
+        np.testing.assert_allclose(a_model, ainf + K.imag / w, rtol=0, atol=1e-8 * np.abs(K.imag / w).max())
+        np.testing.assert_array_equal(_line(b_ax, "data").get_ydata(), ds.radiation_damping.values[0, :, i, k])
+        plotted = _axis(fig, f"fit/{DOFS[i]}/{DOFS[k]}/poles").get_lines()[0]
+        poles = ds.radiation_model_poles.values[0, c]
+        shown_poles = np.asarray(plotted.get_xdata()) + 1j * np.asarray(plotted.get_ydata())
+        np.testing.assert_allclose(np.sort_complex(shown_poles), np.sort_complex(poles[np.isfinite(poles)]), rtol=1e-7)
+
+
+def _damping_kernel(omega, B, t):
+    """(2/pi) int_0^inf B cos(w t) dw for B linear between the data points, B(0) = 0 and
+    B(w_N) w_N^2 / w^2 above the data, by brute-force quadrature (trapezoid on a 2000-times finer
+    grid; the tail by QAWO to 100 w_N plus the leading asymptotic term beyond), independent of the
+    cosine-transform code."""
     from scipy.integrate import quad
 
-    c, q1, q0 = 3.124e7, 0.6258, 0.2088
-    B = lambda w: c * q1 * w**2 / ((q0 - w**2) ** 2 + (q1 * w) ** 2)  # noqa: E731
-    w = np.arange(0.002, 2.5 + 1e-12, 0.002)
-    t = np.linspace(0.0, 60.0, 601)
-    K = plotting.impulse_response_from_damping(w, B(w), t)
-    exact = c * np.exp(-0.3129 * t) * (np.cos(0.3330 * t) - 0.3129 / 0.3330 * np.sin(0.3330 * t))
-    assert np.abs(K - exact).max() < 1e-3 * np.abs(exact).max()
-    no_tail = plotting.impulse_response_from_damping(w, B(w), [0.0], tail=False)[0]
-    deficit = 2 / np.pi * quad(B, 2.5, np.inf)[0]
-    with_tail = plotting.impulse_response_from_damping(w, B(w), [0.0])[0]
-    assert abs((with_tail - no_tail) - 2 / np.pi * B(2.5) * 2.5) < 1e-9 * c
-    assert abs((c - no_tail) - deficit) < 0.01 * deficit
+    nodes = np.concatenate([[0.0], omega])
+    fine = np.concatenate([np.linspace(a, b, 2000, endpoint=False) for a, b in zip(nodes[:-1], nodes[1:])]
+                          + [[nodes[-1]]])
+    b = np.interp(fine, nodes, np.concatenate([[0.0], B]))
+    beta, top = B[-1] * omega[-1] ** 2, omega[-1]
+    out = []
+    for ti in t:
+        body = np.trapezoid(b * np.cos(fine * ti), fine)
+        far = 100 * top
+        tail = beta / top if ti == 0 else (quad(lambda w: beta / w**2, top, far, weight="cos", wvar=ti, limit=500)[0]
+                                           - beta * np.sin(far * ti) / (far**2 * ti))
+        out.append(2 / np.pi * (body + tail))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", OWN_FITS)
+def test_irf_of_a_hydro2vessel_fit(name):
+    """Model line: the inverse Laplace transform of the fit's own N/D per coupling (residues at
+    the stored poles). Data line: the cosine transform of B with the w^-2 tail."""
+    ds = fitted_dataset(name)
+    fig = plotting.irf(ds)
+    for i, k in _fitted_pairs(ds):
+        ax = _axis(fig, f"irf/{DOFS[i]}/{DOFS[k]}")
+        model = _line(ax, "model")
+        t = np.asarray(model.get_xdata())
+        num, den, _ = _stored_tf(ds, i, k)
+        p = np.roots(den)
+        residues = np.polyval(num, p) / np.polyval(np.polyder(den), p)
+        analytic = np.real(np.exp(np.outer(t, p)) @ residues)
+        np.testing.assert_allclose(model.get_ydata(), analytic, rtol=0, atol=1e-6 * np.abs(analytic).max())
+        if i == k:
+            data = np.asarray(_line(ax, "from B(ω) (cosine transform + tail)").get_ydata())
+            pick = np.linspace(0, t.size - 1, 4).astype(int)
+            expected = _damping_kernel(ds.omega.values, ds.radiation_damping.values[0, :, i, k], t[pick])
+            np.testing.assert_allclose(data[pick], expected, rtol=0, atol=1e-5 * np.abs(data).max())
+
+
+def test_irf_leaves_out_a_frequency_without_data():
+    """WEC-Sim's capytaine run has one frequency with NaN coefficients: K(t) comes from the others."""
+    ds = fixture_dataset("wecsim-cylinder-capytaine")
+    B = ds.radiation_damping.values[0, :, 2, 2]
+    assert np.isnan(B).sum() == 1
+    fig = plotting.irf(ds, ["Heave"])
+    line = _line(_axis(fig, "irf/Heave/Heave"), "from B(ω) (cosine transform + tail; 1 NaN frequency left out)")
+    t = np.asarray(line.get_xdata())[:3]
+    finite = np.isfinite(B)
+    np.testing.assert_allclose(np.asarray(line.get_ydata())[:3], _damping_kernel(ds.omega.values[finite], B[finite], t),
+                               rtol=1e-4)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -315,6 +415,65 @@ def test_spectrum_against_the_input_components(simulation):
     assert "[deg² s]" in _axis(fig, "spectrum/eta/Pitch").get_ylabel()
     with pytest.raises(Hydro2VesselError, match="time"):
         plotting.spectrum(fixture_dataset("wecsim-sphere-drift-wamit"))
+
+
+# ---------------------------------------------------------------------------------------------
+# simulation output of the simulator itself: 600 s of JONSWAP on the fitted tanker
+# ---------------------------------------------------------------------------------------------
+HS, TP = 3.0, 10.0
+
+
+@pytest.fixture(scope="module")
+def run():
+    from hydro2vessel.simulation import simulate
+
+    return simulate({"waves": {"spectrum": "jonswap", "Hs": HS, "Tp": TP, "normalise": "exact",
+                               "direction": 0.75 * np.pi, "n_frequencies": 300, "drift": "none"},
+                     "simulation": {"duration": 600.0, "time_step": 0.1, "output_interval": 0.5, "seed": 3}},
+                    vessel=fitted_dataset("mss-tanker-wamit"))
+
+
+def test_timeseries_of_a_simulator_run(run):
+    fig = plotting.timeseries(run)
+    _render(fig)
+    zeta = _line(_axis(fig, "timeseries/wave_elevation"), "ζ at earth_origin")
+    np.testing.assert_array_equal(zeta.get_xdata(), run.time.values)
+    np.testing.assert_array_equal(zeta.get_ydata(), run.wave_elevation.sel(elevation_point="earth_origin").values)
+    for k, dof in enumerate(DOFS):
+        line = _axis(fig, f"timeseries/eta/{dof}").get_lines()[0]
+        factor = 180 / np.pi if k >= 3 else 1.0
+        np.testing.assert_allclose(line.get_ydata(), run.eta.values[:, k] * factor, rtol=1e-12)
+    assert "[deg]" in _axis(fig, "timeseries/eta/Roll").get_ylabel()
+    title = fig.get_suptitle()
+    assert "jonswap" in title and "Hs = 3 m" in title and "Tp = 10 s" in title
+
+
+def test_spectrum_of_a_simulator_run(run):
+    """The input spectrum holds the energy of the simulator's components (and so Hs^2/16, the
+    0.1 % left outside the band and the random-in-bin sampling aside); the simulated spectra
+    integrate to the variance of the record after the ramp: the wave elevation within 2 %, the
+    motions within 20 % (Welch over 8 segments of 550 s scatters by up to 13 % around the record
+    variance, seeds 1-4): what this catches is a unit or scaling slip (deg^2 against rad^2 is a
+    factor 3283, per Hz against per rad/s 6.3)."""
+    fig = plotting.spectrum(run, ["Heave", "Roll", "Pitch"])
+    _render(fig)
+    simulated, given = _axis(fig, "spectrum/wave_elevation").get_lines()
+    w_in, S_in = np.asarray(given.get_xdata()), np.asarray(given.get_ydata())
+    widths = np.diff(np.concatenate([[1.5 * w_in[0] - 0.5 * w_in[1]], (w_in[1:] + w_in[:-1]) / 2,
+                                     [1.5 * w_in[-1] - 0.5 * w_in[-2]]]))
+    a = run.component_amplitude.values
+    assert np.isclose(np.sum(S_in * widths), np.sum(a**2) / 2, rtol=1e-12)
+    assert np.isclose(np.sum(a**2) / 2, HS**2 / 16, rtol=0.01)
+    assert abs(w_in[np.argmax(S_in)] - 2 * np.pi / TP) < 0.05
+    keep = run.time.values >= run.attrs["ramp_time"]
+    zeta = run.wave_elevation.sel(elevation_point="earth_origin").values[keep]
+    assert np.isclose(np.trapezoid(simulated.get_ydata(), simulated.get_xdata()), np.var(zeta), rtol=0.02)
+    for k, dof in ((2, "Heave"), (3, "Roll"), (4, "Pitch")):
+        line = _axis(fig, f"spectrum/eta/{dof}").get_lines()[0]
+        factor = 180 / np.pi if k >= 3 else 1.0
+        assert np.isclose(np.trapezoid(line.get_ydata(), line.get_xdata()), np.var(run.eta.values[keep, k] * factor),
+                          rtol=0.2), dof
+    assert "[deg² s]" in _axis(fig, "spectrum/eta/Roll").get_ylabel()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -13,9 +13,8 @@ changing rcParams. Save with :func:`save_figure` (atomic; png, pdf or svg) or ``
 """
 
 from ._common import save_figure
-from ._irf import impulse_response_from_damping, impulse_response_from_model
 from .frequency import coefficients, drift, rao
-from .model import fit, irf
+from .model import fit, impulse_response_from_damping, impulse_response_from_model, irf
 from .simulation import spectrum, timeseries
 
 # plot kind (CLI) -> (function, what it reads: "vessel" or "simulation")

@@ -2,7 +2,9 @@
 
 Both read the stored model only through
 :func:`hydro2vessel.fitting.statespace.radiation_state_space` (the storage contract), so they
-work for any dataset carrying ``radiation_model_A/B/C``, whatever method produced it.
+work for any dataset carrying ``radiation_model_A/B/C``, whatever method produced it. K(t) from
+the data is the fitting package's cosine transform with the w^-2 tail
+(:func:`hydro2vessel.fitting.hankel.impulse_response`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ import xarray as xr
 from ..dataset import INFLUENCED, OMEGA, SPEED
 from ..errors import Hydro2VesselError
 from ._common import finish_axes, matrix_unit, new_figure, select_dofs, select_speed, suptitle
-from ._irf import impulse_response_from_damping, impulse_response_from_model
 from .frequency import _matrix_over_omega, _title, matrix_symbol, significant_pairs
 
 KERNEL_FLOOR = 5e-3  # the automatic time axis ends where |K| stays below this of its peak
@@ -41,9 +42,25 @@ def _pairs(ds, dofs, s, blocks) -> list[tuple[int, int]]:
     return significant_pairs(ds, [labels[i] for i in sorted(chosen)], s, names=("radiation_damping",))
 
 
+def _ainf_used(ds: xr.Dataset, s: int, labels: list[str]) -> np.ndarray:
+    """A(inf) per coupling as the fit used it (``radiation_model_added_mass_infinite_frequency``:
+    at rest the symmetrised value), else the dataset's ``added_mass_infinite_frequency``."""
+    d = len(labels)
+    ainf = (np.array(ds["added_mass_infinite_frequency"].isel({SPEED: s}).values, float)
+            if "added_mass_infinite_frequency" in ds else np.full((d, d), np.nan))
+    name = "radiation_model_added_mass_infinite_frequency"
+    if name in ds and "coupling_influenced_dof" in ds.coords:
+        used = ds[name].isel({SPEED: s}).values
+        for c, (i, k) in enumerate(zip(ds["coupling_influenced_dof"].values, ds["coupling_radiating_dof"].values)):
+            if np.isfinite(used[c]):
+                ainf[labels.index(str(i)), labels.index(str(k))] = used[c]
+    return ainf
+
+
 def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> "Figure":  # noqa: F821
-    """Data against the fitted model per coupling: A(w) with A_hat = A(inf) + Im K(iw)/w, B(w)
-    with B_hat = Re K(iw), and the poles of the coupling's realisation (rad/s).
+    """Data against the fitted model per coupling: A(w) with A_hat = A(inf) + Im K(iw)/w (the
+    A(inf) the fit used), B(w) with B_hat = Re K(iw), and the poles of the coupling's realisation
+    (rad/s).
 
     omega: the model's frequency grid (default 0.1 w_min .. 1.5 w_max, 600 points).
     """
@@ -60,8 +77,7 @@ def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> "Fi
     K = frequency_response(*mimo, grid)
     A_data, _ = _matrix_over_omega(ds, "added_mass", s) if "added_mass" in ds else (None, "")
     B_data, _ = _matrix_over_omega(ds, "radiation_damping", s)
-    ainf = ds["added_mass_infinite_frequency"].isel({SPEED: s}).values if "added_mass_infinite_frequency" in ds \
-        else np.full((len(labels),) * 2, np.nan)
+    ainf = _ainf_used(ds, s, labels)
     fig, axes = new_figure(len(pairs), 3, sharex=False)
     for row, (i, k) in enumerate(pairs):
         ax_a, ax_b, ax_p = axes[row]
@@ -97,6 +113,39 @@ def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> "Fi
     return fig
 
 
+def impulse_response_from_damping(omega, damping, t, *, tail: bool = True) -> np.ndarray:
+    """K(t) of each column of ``damping`` (omega along axis 0, SI damping units; at rest) by
+    :func:`hydro2vessel.fitting.hankel.impulse_response`: (t.size, n_columns), damping units per
+    second. A column's NaN frequencies are left out (the transform runs on its finite points);
+    a column with fewer than two finite points gives NaN."""
+    from ..fitting.hankel import impulse_response
+
+    omega = np.asarray(omega, float)
+    columns = np.asarray(damping, float).reshape(omega.size, -1)
+    t = np.atleast_1d(np.asarray(t, float))
+    out = np.full((t.size, columns.shape[1]), np.nan)
+    for c in range(columns.shape[1]):
+        finite = np.isfinite(columns[:, c])
+        if finite.sum() >= 2:
+            out[:, c] = impulse_response(omega[finite], columns[finite, c], t, tail)
+    return out
+
+
+def impulse_response_from_model(A, B, C, t) -> np.ndarray:
+    """K(t) = C exp(A t) B of a state-space model (t in s): array (t.size, n_out, n_in)."""
+    from scipy.linalg import expm
+
+    A, B, C = (np.atleast_2d(np.asarray(x, float)) for x in (A, B, C))
+    t = np.atleast_1d(np.asarray(t, float))
+    if A.shape[0] == 0:
+        return np.zeros((t.size, C.shape[0], B.shape[1]))
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) < 1e8:
+        left, right = C @ V, np.linalg.solve(V, B)
+        return np.real(np.einsum("in,tn,nk->tik", left, np.exp(np.outer(t, lam)), right))
+    return np.stack([C @ expm(A * ti) @ B for ti in t])
+
+
 def kernel_time_grid(omega, damping) -> np.ndarray:
     """Automatic times (s) for K(t): step <= 2 pi / (20 w_max), to where |K| stays below
     0.5 % of its peak (plus 20 %). damping: (omega, n) columns that decide."""
@@ -107,7 +156,7 @@ def kernel_time_grid(omega, damping) -> np.ndarray:
     horizon = 40 * 2 * np.pi / centre
     dt = min(2 * np.pi / (20 * omega[-1]), horizon / 400)
     t = np.arange(0.0, horizon + dt, dt)
-    K = np.abs(impulse_response_from_damping(omega, np.nan_to_num(damping).reshape(omega.size, -1), t))
+    K = np.nan_to_num(np.abs(impulse_response_from_damping(omega, damping, t)))
     above = np.nonzero((K > KERNEL_FLOOR * K.max(axis=0, keepdims=True)).any(axis=1))[0]
     end = t[above[-1]] * 1.2 if above.size else horizon
     return t[t <= max(end, 10 * dt)]
@@ -140,8 +189,11 @@ def irf(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, t=None, tail: bool
         ax = axes[row, 0]
         li, lk = labels[i], labels[k]
         ax.set_gid(f"irf/{li}/{lk}")
-        if np.isfinite(columns[:, row]).all():
-            ax.plot(t, K_data[:, row], "-", lw=1.6, label="from B(ω) (cosine transform" + (" + tail)" if tail else ")"))
+        missing = int((~np.isfinite(columns[:, row])).sum())
+        if np.isfinite(K_data[:, row]).all():
+            note = f"; {missing} NaN frequenc{'y' if missing == 1 else 'ies'} left out" if missing else ""
+            ax.plot(t, K_data[:, row], "-", lw=1.6,
+                    label="from B(ω) (cosine transform" + (" + tail" if tail else "") + note + ")")
         if K_model is not None:
             ax.plot(t, K_model[:, i, k], "--", lw=1.2, label="model")
         symbol = matrix_symbol("K", labels, i, k)

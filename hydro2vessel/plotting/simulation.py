@@ -23,13 +23,14 @@ from ._common import angle_factor, finish_axes, new_figure, suptitle, vector_uni
 
 TIME = "time"
 POSE_LABELS = ("N", "E", "D", "roll φ", "pitch θ", "yaw ψ")
-# attribute spellings accepted for the sea state (first found wins)
+# attribute spellings accepted for the sea state (first found wins): hydro2vessel.simulation's
+# output (simulation/output.py: wave_spectrum, waves_Hs, ...) first, then other spellings
 SEA_STATE_ATTRS = {
-    "spectrum": ("spectrum", "spectrum_type", "wave_spectrum"),
-    "Hs": ("Hs", "hs", "significant_wave_height", "H_s"),
-    "Tp": ("Tp", "tp", "peak_period", "T_p"),
-    "gamma": ("gamma", "peak_enhancement", "jonswap_gamma"),
-    "T_ramp": ("T_ramp", "ramp_time", "t_ramp", "ramp_duration"),
+    "spectrum": ("wave_spectrum", "spectrum", "spectrum_type"),
+    "Hs": ("waves_Hs", "Hs", "hs", "significant_wave_height", "H_s"),
+    "Tp": ("waves_Tp", "Tp", "tp", "peak_period", "T_p"),
+    "gamma": ("waves_spectrum_gamma", "gamma", "peak_enhancement", "jonswap_gamma"),
+    "T_ramp": ("ramp_time", "T_ramp", "t_ramp", "ramp_duration"),
 }
 
 
