@@ -430,7 +430,7 @@ def _passivity(ds) -> CheckResult:
 
     omega = ds[OMEGA].values
     grid = np.union1d(np.logspace(np.log10(omega.min() / 100), np.log10(omega.max() * 100), 4000), omega)
-    worst_diag, worst_mimo, detail = 0.0, 0.0, ""
+    worst_diag, worst_mimo, detail, mimo_detail = 0.0, 0.0, "", ""
     labels = _labels(ds)
     f = unit_consistent_factors(ds)
     for A_r, B_r, C_r in _models(ds):
@@ -445,10 +445,17 @@ def _passivity(ds) -> CheckResult:
             detail = f"; worst diagonal {labels[k]} at {grid[np.argmin(diag[:, k])]:.4g} rad/s"
         hermitian = (K + np.conj(np.swapaxes(K, 1, 2))) / 2
         scale = max(float(peak.max()), 1e-300)
-        worst_mimo = max(worst_mimo, float(max(0.0, -np.linalg.eigvalsh(hermitian).min()) / scale))
+        lam, vectors = np.linalg.eigh(hermitian)
+        j = int(np.argmin(lam[:, 0]))
+        if -lam[j, 0] / scale > worst_mimo:
+            worst_mimo = float(-lam[j, 0] / scale)
+            # the DOFs the violating direction moves (components above 10 % of the largest)
+            v = np.abs(vectors[j, :, 0])
+            dofs = [labels[n] for n in np.nonzero(v >= 0.1 * v.max())[0]]
+            mimo_detail = f"; worst MIMO direction at {grid[j]:.4g} rad/s in {', '.join(dofs)}"
     message = (f"max(0, -min Re K_ii) = {worst_diag:.2e} of the entry's peak, max(0, -min eig (K + K^H)/2) = "
                f"{worst_mimo:.2e} of the largest diagonal (unit-consistent), on {grid.size} frequencies "
-               f"{grid[0]:.3g}..{grid[-1]:.3g} rad/s{detail}")
+               f"{grid[0]:.3g}..{grid[-1]:.3g} rad/s{detail}{mimo_detail if worst_mimo > PASSIVITY_TOL else ''}")
     if worst_diag > PASSIVITY_TOL:
         return CheckResult("model_passivity", title, FAIL, worst_diag, message)
     if worst_mimo > PASSIVITY_TOL:

@@ -1,8 +1,9 @@
 """One self-contained HTML page about a vessel dataset: ``hydro2vessel report``.
 
-The page holds the particulars, the table of :func:`hydro2vessel.check.run_checks` and the main
-figures of :mod:`hydro2vessel.plotting`, embedded as base64 PNG (or inline SVG): no external
-resources, so it can be mailed or archived as one file. The layout is
+The page holds the particulars, the table of :func:`hydro2vessel.check.run_checks`, for a fitted
+dataset the identification table of ``hydro2vessel fit``, and the main figures of
+:mod:`hydro2vessel.plotting` (with the fit and K(t) figures when fitted), embedded as base64 PNG
+(or inline SVG): no external resources, so it can be mailed or archived as one file. The layout is
 ``templates/report.html``.
 """
 
@@ -149,6 +150,58 @@ def _figures_html(ds, image_format: str, dpi: int) -> str:
     return "\n".join(parts)
 
 
+def _fit_html(ds) -> str:
+    """The fluid-memory identification per coupling (the JSON report of ``hydro2vessel fit``, as
+    :func:`hydro2vessel.fitting.report.table` prints it): fitted couplings and the diagonal
+    entries, with order, R² of A and B, stability, passivity and the A(∞) used."""
+    from .fitting.report import _fmt as fmt
+    from .fitting.report import load_report
+
+    try:
+        rep = load_report(ds)
+    except KeyError:
+        if "radiation_model_A" in ds:
+            return (f'<p class="note">Stored model {_esc(ds.attrs.get("radiation_model", "?"))} without an '
+                    "identification report.</p>")
+        return '<p class="note">Not fitted (hydro2vessel fit).</p>'
+    parts = [f"<p>Method {_esc(rep.get('method', '?'))}; settings and every record in the dataset's "
+             "<code>radiation_model_report</code> attribute.</p>"]
+
+    for speed in rep.get("speeds", []):
+        rows, classes = [], []
+        for rec in speed.get("couplings", []):
+            status = rec.get("status", "")
+            if status.startswith("copied") or status == "not requested" or \
+                    (not rec.get("diagonal") and status.startswith("skipped")):
+                continue
+            fitted = status == "fitted"
+            note = status + ("" if not fitted or rec.get("converged", True) else " (not converged)")
+            ainf = (f"{rec['ainf']:.6g} ({rec.get('ainf_source', '?')})" if fitted and rec.get("ainf") is not None
+                    else "–")
+            rows.append((rec.get("pair_label", "?"), note, str(rec.get("order", "–")) if fitted else "–",
+                         fmt(rec.get("r2_A")) if fitted else "–", fmt(rec.get("r2_B")) if fitted else "–",
+                         fmt(rec.get("stable")) if fitted else "–",
+                         fmt(rec.get("passive")) if fitted and rec.get("diagonal") else "–", ainf))
+            bad = fitted and not rec.get("converged", True)
+            classes.append(("", "status warn" if bad else "", "num", "num", "num", "", "", "num"))
+        heading = (f"<h3>forward speed {speed['forward_speed']:g} m/s</h3>" if len(rep["speeds"]) > 1 else "")
+        header = ("coupling", "status", "order", "R² A", "R² B", "stable", "passive", "A(∞) used")
+        parts.append(heading + _table(header, rows, classes))
+        notes = []
+        band = speed.get("band")
+        if band:
+            notes.append(f"band {band[0]:.4g}–{band[1]:.4g} rad/s")
+        mimo = speed.get("mimo") or {}
+        if mimo:
+            notes.append(f"MIMO: {mimo.get('states', 0)} states, min eigenvalue of the Hermitian part of K(iω) "
+                         f"(unit-scaled) {fmt(mimo.get('min_eigenvalue_scaled'), '.3g')}")
+        if speed.get("removed"):
+            notes.append(f"{len(speed['removed'])} data point(s) removed (irregular frequencies, wild points)")
+        if notes:
+            parts.append(f'<p class="note">{_esc("; ".join(notes))}.</p>')
+    return "\n".join(parts)
+
+
 def _provenance_html(ds) -> str:
     files = ds.attrs.get("source_files")
     rows = []
@@ -180,6 +233,7 @@ def build_report(ds: xr.Dataset, *, title: str | None = None, image_format: str 
         subtitle=_esc(f"hydro2vessel {__version__} — checks: {worst_status(results)}"),
         particulars=_table(("quantity", "value"), particulars_rows(ds)),
         checks=_checks_html(results),
+        fit=_fit_html(ds),
         figures=_figures_html(ds, image_format, dpi),
         provenance=_provenance_html(ds),
     )

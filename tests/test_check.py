@@ -15,7 +15,8 @@ from hydro2vessel import check
 from hydro2vessel.cli import main
 from hydro2vessel.fitting.statespace import assemble_mimo, store_state_space
 
-from conftest import FIXTURE_CASES, fixture_dataset, sample
+from conftest import FIXTURE_CASES, NOT_FITTED, fitted_dataset, fixture_dataset, sample
+from fitting_helpers import K33_TD
 
 
 def _by_name(results) -> dict:
@@ -26,19 +27,33 @@ def _failing(results) -> set:
     return {r.name for r in results if r.status == check.FAIL}
 
 
+_CHECKS: dict = {}
+
+
+def _fixture_checks(name) -> list:
+    """run_checks of a bundled fixture, once per module (the fixtures are read-only)."""
+    if name not in _CHECKS:
+        _CHECKS[name] = check.run_checks(fixture_dataset(name))
+    return _CHECKS[name]
+
+
 # ---------------------------------------------------------------------------------------------
 # the fixtures
 # ---------------------------------------------------------------------------------------------
 # The fixtures' own unusual data, each confirmed from the raw files below.
 EXPECTED_FAILURES = {
+    # WEC-Sim's cylinder: the same body in four codes, each with negative roll and pitch restoring
     "wecsim-cylinder-wamit": {"restoring_positive"},
+    "wecsim-cylinder-capytaine": {"restoring_positive"},
+    "wecsim-cylinder-nemoh": {"restoring_positive"},
+    "wecsim-cylinder-aqwa": {"restoring_positive"},
     "wecsim-rm3-wamit": {"symmetry_added_mass", "symmetry_radiation_damping", "kramers_kronig"},
 }
 
 
 @pytest.mark.parametrize("name", list(FIXTURE_CASES))
 def test_fixtures_pass_or_fail_only_where_their_data_are_unusual(name):
-    results = check.run_checks(fixture_dataset(name))
+    results = _fixture_checks(name)
     assert len(results) == 12 and all(r.status in ("pass", "warn", "fail", "n/a", "not available") for r in results)
     assert _failing(results) == EXPECTED_FAILURES.get(name, set()), check.format_table(results)
     assert _by_name(results)["structure"].status == "pass"
@@ -47,7 +62,7 @@ def test_fixtures_pass_or_fail_only_where_their_data_are_unusual(name):
 def test_tanker_numbers():
     """Haskind (WAMIT's own B33 against its own excitation) closes to 0.03 %; the RAOs follow
     from the coefficients; the irregular-frequency glitches of this run (no IRR) warn."""
-    r = _by_name(check.run_checks(fixture_dataset("mss-tanker-wamit")))
+    r = _by_name(_fixture_checks("mss-tanker-wamit"))
     assert r["haskind"].status == "pass" and r["haskind"].value < 1e-3
     assert "integrated over the headings" in r["haskind"].message
     assert r["rao_equation"].status == "pass" and r["rao_equation"].value < 0.01
@@ -62,8 +77,8 @@ def test_tanker_numbers():
 def test_haskind_holds_for_another_code_and_in_finite_depth():
     """capytaine (full circle after mirroring) and WAMIT at 3 m depth (one heading of an
     axisymmetric body, so |X_3| does not depend on the heading)."""
-    capytaine = _by_name(check.run_checks(fixture_dataset("capytaine-cylinder-wamit")))["haskind"]
-    shallow = _by_name(check.run_checks(fixture_dataset("wecsim-cylinder-wamit")))["haskind"]
+    capytaine = _by_name(_fixture_checks("capytaine-cylinder-wamit"))["haskind"]
+    shallow = _by_name(_fixture_checks("wecsim-cylinder-wamit"))["haskind"]
     assert capytaine.status == "pass" and capytaine.value < 0.02
     assert shallow.status == "pass" and shallow.value < 0.005
     assert "axisymmetric" in shallow.message
@@ -86,12 +101,41 @@ def _hst_diagonal(path, i):
     raise AssertionError(f"no C({i},{i}) in {path}")
 
 
-def test_cylinder_negative_restoring_is_in_the_source_file():
-    r = _by_name(check.run_checks(fixture_dataset("wecsim-cylinder-wamit")))["restoring_positive"]
+def _kh_diagonal(path, i):
+    return float(open(path).read().split("\n")[i - 1].split()[i - 1])
+
+
+def _ah1_stiffness_diagonal(path, i):
+    lines = open(path).read().splitlines()
+    start = next(n for n, line in enumerate(lines) if line.strip() == "HYDSTIFFNESS")
+    row = lines[start + i].split()
+    return float(row[i] if i == 1 else row[i - 1])  # the first row starts with the structure number
+
+
+def _nc_diagonal(path, i):
+    import xarray as xr
+
+    with xr.open_dataset(path) as nc:
+        return float(nc["hydrostatic_stiffness"].values[i - 1, i - 1])
+
+
+# source files of the WEC-Sim cylinder and how to read C(i, i) from each (1-based DOF); every
+# code's axes map roll and pitch onto themselves with sign +1 (T C T^T with T = diag(+-1))
+CYLINDER_SOURCES = {
+    "wecsim-cylinder-wamit": (("wecsim-cylinder", "wamit", "cyl.hst"), _hst_diagonal),
+    "wecsim-cylinder-nemoh": (("wecsim-cylinder", "nemoh", "Mesh", "KH.dat"), _kh_diagonal),
+    "wecsim-cylinder-capytaine": (("wecsim-cylinder", "capytaine", "cylinder_hydrodynamics.nc"), _nc_diagonal),
+    "wecsim-cylinder-aqwa": (("wecsim-cylinder", "aqwa", "cylinder.AH1"), _ah1_stiffness_diagonal),
+}
+
+
+@pytest.mark.parametrize("name", list(CYLINDER_SOURCES))
+def test_cylinder_negative_restoring_is_in_the_source_file(name):
+    r = _by_name(_fixture_checks(name))["restoring_positive"]
     assert "Roll" in r.message and "Pitch" in r.message and "Heave" not in r.message
-    hst = sample("wecsim-cylinder", "wamit", "cyl.hst")
-    # WAMIT axes (y port, z up) map roll and pitch onto themselves with sign +1 (T6 C T6^T)
-    assert _hst_diagonal(hst, 4) < 0 and _hst_diagonal(hst, 5) < 0 and _hst_diagonal(hst, 3) > 0
+    parts, diagonal = CYLINDER_SOURCES[name]
+    path = sample(*parts)
+    assert diagonal(path, 4) < 0 and diagonal(path, 5) < 0 and diagonal(path, 3) > 0
 
 
 def test_rm3_kramers_kronig_failure_is_in_the_source_file():
@@ -99,7 +143,7 @@ def test_rm3_kramers_kronig_failure_is_in_the_source_file():
     at the highest frequency computed (A(5.2 rad/s) - A(inf) = +8.4e3 kg) although its damping has
     nearly vanished above 3 rad/s: Kramers-Kronig requires A(w) - A(inf) ~ -(2/pi) int B dnu / w^2 < 0
     there. The check names the spar, not the float."""
-    r = _by_name(check.run_checks(fixture_dataset("wecsim-rm3-wamit")))["kramers_kronig"]
+    r = _by_name(_fixture_checks("wecsim-rm3-wamit"))["kramers_kronig"]
     assert r.status == "fail" and "spar__Surge" in r.message
     rows = [line.split() for line in open(sample("wecsim-rm3-wamit", "rm3.1")).read().splitlines()[1:]]
     surge = {float(t[0]): float(t[3]) for t in rows if t[1] == "7" and t[2] == "7"}
@@ -114,7 +158,7 @@ def test_rm3_kramers_kronig_failure_is_in_the_source_file():
 
 def test_rm3_asymmetry_is_in_the_source_file():
     """WAMIT's own rm3.1 has A(1,5) != A(5,1) for the float at every period."""
-    r = _by_name(check.run_checks(fixture_dataset("wecsim-rm3-wamit")))["symmetry_added_mass"]
+    r = _by_name(_fixture_checks("wecsim-rm3-wamit"))["symmetry_added_mass"]
     assert "float__Surge, float__Pitch" in r.message and "100%" in r.message
     rows = [line.split() for line in open(sample("wecsim-rm3-wamit", "rm3.1")).read().splitlines()[1:]]
     a15 = {p: float(a) for p, i, j, a, *_ in rows if (i, j) == ("1", "5") and float(p) > 0}
@@ -123,6 +167,16 @@ def test_rm3_asymmetry_is_in_the_source_file():
     a55 = {p: float(a) for p, i, j, a, *_ in rows if (i, j) == ("5", "5") and float(p) > 0}
     scale = np.sqrt(max(map(abs, a11.values())) * max(map(abs, a55.values())))
     assert all(abs(a15[p] - a51[p]) > 0.1 * scale for p in a15)
+
+
+def test_soding_surge_estimate_is_not_the_surge_model_of_veres():
+    """VERES's own motion RAOs follow from its coefficients (the plain import passes), but not
+    once the strip-theory surge terms are replaced by the Söding estimate MSS uses: the surge RAO
+    then departs by about 25 %, the other DOFs are unchanged. The check names surge."""
+    plain = _by_name(_fixture_checks("mss-supply-veres"))["rao_equation"]
+    soding = _by_name(_fixture_checks("mss-supply-veres-soding"))["rao_equation"]
+    assert plain.status == "pass" and plain.value < 0.01
+    assert soding.status == "fail" and "worst Surge" in soding.message and 0.15 < soding.value < 0.35
 
 
 # ---------------------------------------------------------------------------------------------
@@ -221,6 +275,56 @@ def test_passive_and_unstable_models(mss_models):
     ds = store_state_space(fixture_dataset("mss-tanker-wamit"), [assemble_mimo(unstable, 6)], "mss-reference")
     r = _by_name(check.run_checks(ds))
     assert r["model_stability"].status == "fail" and r["model_stability"].value > 0
+
+
+FITTED = [name for name in FIXTURE_CASES if name not in NOT_FITTED]
+
+
+def _diagonal_converged(ds) -> bool:
+    status, converged = ds.radiation_model_status.values[0], ds.radiation_model_converged.values[0]
+    return all(converged[c] for c, label in enumerate(ds.coupling.values)
+               if status[c] == "fitted" and label.split("-")[0] == label.split("-")[1])
+
+
+@pytest.mark.parametrize("name", FITTED)
+def test_checks_on_hydro2vessel_fits(name):
+    """``check`` on ``hydro2vessel.fitting.fit`` outputs: the data checks as before the fit, the
+    model stable (its largest pole real part equals the one of the fit's stored per-coupling
+    poles: two storage routes), and passive wherever the fit converged on every diagonal entry.
+    The supply vessel's heave does not converge (a fit limitation, reported by the fit): its
+    heave-pitch block is slightly non-passive just above the band, and the check warns, naming it."""
+    fitted = fitted_dataset(name)
+    results = check.run_checks(fitted)
+    assert _failing(results) == EXPECTED_FAILURES.get(name, set()), check.format_table(results)
+    r = _by_name(results)
+    assert r["model_stability"].status == "pass" and r["structure"].status == "pass"
+    poles = fitted.radiation_model_poles.values
+    assert r["model_stability"].value == pytest.approx(np.nanmax(poles.real), rel=1e-6)
+    if _diagonal_converged(fitted):
+        assert r["model_passivity"].status == "pass", r["model_passivity"].message
+    else:
+        assert name == "mss-supply-veres"
+        assert not fitted.radiation_model_converged.sel(coupling="Heave-Heave").values[0]
+        assert r["model_passivity"].status == "warn" and "in Heave, Pitch" in r["model_passivity"].message
+
+
+def test_published_non_passive_kernel_fails_the_check():
+    """fluid-memory §9.2 test 5: the realisation-theory K33_TD = 1e7 (3.4522 s - 0.0524) /
+    (s^2 + 0.7212 s + 0.2) has Re K(0) = -0.0524e7 / 0.2 < 0. Stored in place of the heave model
+    of the fitted tanker, the check fails passivity in heave; it stays stable."""
+    from hydro2vessel.exporters.mss import tf2ss
+    from hydro2vessel.fitting.statespace import radiation_state_space, split_mimo
+
+    fitted = fitted_dataset("mss-tanker-wamit")
+    blocks = split_mimo(*radiation_state_space(fitted))
+    A, B, C, _ = tf2ss(*K33_TD)
+    blocks[(2, 2)] = (A, B, C)
+    corrupted = store_state_space(fitted, [assemble_mimo(blocks, 6)], "published K33_TD in heave")
+    r = _by_name(check.run_checks(corrupted))
+    assert r["model_passivity"].status == "fail" and "worst diagonal Heave" in r["model_passivity"].message
+    re = _re_k((A, B, C), np.logspace(-4, 3, 200001))  # from the polynomials, not the check's code
+    assert re[0] < 0 and r["model_passivity"].value == pytest.approx(-re.min() / re.max(), rel=1e-3)
+    assert r["model_stability"].status == "pass"
 
 
 def test_kramers_kronig_check_catches_inconsistent_a_and_b():

@@ -18,7 +18,7 @@ from hydro2vessel.cli import main
 from hydro2vessel.errors import Hydro2VesselError
 from hydro2vessel.fitting.statespace import assemble_mimo, store_state_space
 
-from conftest import fixture_dataset, sample
+from conftest import fitted_dataset, fixture_dataset, sample
 
 pytestmark = pytest.mark.filterwarnings("error")
 
@@ -75,6 +75,35 @@ def test_report_is_one_self_contained_file(tmp_path, fitted_tanker):
         assert f"<td>{result.title.replace('>', '&gt;')}</td>" in page
         assert f'<td class="status {report._STATUS_CLASS[result.status]}">{result.status}</td>' in page
     assert "mss-reference (" in page  # the fitted model's method and states
+
+
+def test_report_of_a_hydro2vessel_fit_has_the_fit_table_and_figures(tmp_path):
+    """On a dataset fitted by hydro2vessel.fitting.fit: the fit and K(t) figures and one table row
+    per fitted coupling and diagonal entry with the stored order, R^2 and A(inf)."""
+    ds = fitted_dataset("capytaine-cylinder")
+    page = report.write_report(ds, tmp_path / "fitted.html", dpi=20)
+    _assert_self_contained(page)
+    assert len([a for t, a in _tags(page) if t == "img"]) == 4  # coefficients, force RAO, fit, K(t)
+    assert "<figcaption>Fluid-memory model against the data" in page and "<figcaption>Retardation" in page
+    assert "Method fdi-sk" in page and "Not fitted" not in page
+    status = ds.radiation_model_status.values[0]
+    shown = 0
+    for c, label in enumerate(ds.coupling.values):
+        if status[c] != "fitted":
+            assert f"<tr><td>{label}</td>" not in page or label.split("-")[0] == label.split("-")[1]
+            continue
+        shown += 1
+        order, r2a, r2b = (ds[f"radiation_model_{n}"].values[0, c] for n in ("order", "r2_A", "r2_B"))
+        converged = ds.radiation_model_converged.values[0, c]
+        cell = '<td>fitted</td>' if converged else '<td class="status warn">fitted (not converged)</td>'
+        row = (f'<tr><td>{label}</td>{cell}<td class="num">{order}</td>'
+               f'<td class="num">{r2a:.4f}</td><td class="num">{r2b:.4f}</td>')
+        assert row in page, label
+        ainf = ds.radiation_model_added_mass_infinite_frequency.values[0, c]
+        assert f"{ainf:.6g} (computed)" in page
+    assert shown == 7  # 11, 15, 22, 24, 33, 44, 55 of the cylinder
+    unfitted = report.build_report(fixture_dataset("wecsim-sphere-drift-wamit"), dpi=20)
+    assert "Not fitted (hydro2vessel fit)." in unfitted
 
 
 def test_svg_report_is_self_contained_with_unique_ids(tmp_path):
