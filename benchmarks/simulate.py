@@ -27,7 +27,10 @@ import numpy as np  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tests"))
 
-from simhelpers import fitted_tanker  # noqa: E402  (the tanker with its memory model)
+from conftest import sample  # noqa: E402
+
+import hydro2vessel as h2v  # noqa: E402
+from hydro2vessel import fitting  # noqa: E402
 
 from hydro2vessel.simulation import runner  # noqa: E402
 from hydro2vessel.simulation import scenario as scn  # noqa: E402
@@ -94,7 +97,10 @@ def main():
     parser.add_argument("--baseline-minutes", type=float, default=20.0,
                         help="simulated minutes of the RK4 baseline (scaled to 3 hours)")
     args = parser.parse_args()
-    ds = fitted_tanker()
+    # the tanker as `hydro2vessel convert` + `hydro2vessel fit` (default settings) give it
+    tanker = h2v.read(sample("mss-tanker-wamit", "tanker.out"),
+                      particulars=sample("mss-tanker-wamit", "particulars.toml"))
+    ds = fitting.fit(tanker)
     hydro2vessel_run(ds, 60.0, repeat=1)  # warm-up (imports, caches)
     ours, out = hydro2vessel_run(ds, DURATION)
     ours_coarse, _ = hydro2vessel_run(ds, DURATION, output_interval=10 * H)
