@@ -14,6 +14,7 @@ from .._version import __version__
 
 # command name -> "module:attribute"
 COMMANDS = {
+    "batch": "hydro2vessel.cli.batch:batch",
     "check": "hydro2vessel.cli.check:check",
     "convert": "hydro2vessel.cli.convert:convert",
     "export": "hydro2vessel.cli.export:export",

@@ -102,6 +102,10 @@ SCHEMA: dict = {
     "external_force": {"tau": (None, "list"), "frame": ("body", _choice("body", "ned"))},
 }
 
+# sections other commands read from the same file ('hydro2vessel batch': [criteria]); the simulator
+# passes over them and their owner validates them
+OTHER_SECTIONS = ("criteria",)
+
 ANGLE_KEYS = {("simulation", "heading"), ("waves", "direction"), ("waves", "direction_from"),
               ("waves", "phase"), ("current", "direction"), ("current", "direction_from"),
               ("wind", "direction"), ("wind", "direction_from")}
@@ -154,9 +158,9 @@ def _check_value(origin, section, key, value, kind):
 def validate(data: dict, origin: str = "scenario") -> dict:
     """Scenario with every key checked and defaults filled in (a new dict)."""
     out = {}
-    unknown = [s for s in data if s not in SCHEMA]
+    unknown = [s for s in data if s not in SCHEMA and s not in OTHER_SECTIONS]
     if unknown:
-        raise Hydro2VesselError(f"{origin}: unknown section(s) {unknown}; known: {list(SCHEMA)}")
+        raise Hydro2VesselError(f"{origin}: unknown section(s) {unknown}; known: {list(SCHEMA) + list(OTHER_SECTIONS)}")
     for section, keys in SCHEMA.items():
         given = dict(data.get(section, {}))
         if not isinstance(given, dict):

@@ -1,0 +1,121 @@
+"""The dask executor: cases on a dask.distributed cluster (optional dependency).
+
+* ``DaskExecutor(workers=N)`` starts a LocalCluster of N worker processes with one thread each
+  (the simulator is single-threaded numpy; processes avoid the GIL); ``scheduler=ADDRESS`` joins
+  any running cluster instead. Workers need hydro2vessel importable, nothing else: the vessel
+  datasets are scattered to every worker once (:meth:`map`'s ``shared``), never read from paths.
+* BLAS: dask's nanny starts local workers with OPENBLAS/OMP/MKL_NUM_THREADS=1, and every case runs
+  inside :func:`~hydro2vessel.simulation._blas.single_threaded_blas` as well.
+* Faults: results are fetched as soon as each case finishes, so a worker that dies holds at most
+  the case it was running. The scheduler re-runs that case on another worker (a LocalCluster
+  allows ``retries`` worker deaths per case); a case whose worker died more often, or whose
+  shared data were lost with the last worker holding them, is resubmitted by the client up to
+  ``retries`` times, with the data scattered again. An exception raised by a case is not retried
+  (a case is deterministic): it is reported in that case's outcome.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import uuid
+
+from .executor import Outcome, describe_error
+
+LOST = ("KilledWorker", "CancelledError", "FutureCancelledError", "CommClosedError", "FutureLost")
+
+
+def _worker_loss(exc) -> bool:
+    text = f"{type(exc).__name__} {exc}"
+    return any(name in text for name in LOST) or "lost" in str(exc).lower()
+
+
+class DaskExecutor:
+    name = "dask"
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, retries: int = 2, client=None):
+        self.address = scheduler
+        self.n_workers = workers
+        self.retries = int(retries)
+        self.client = client
+        self._own = client is None
+        self.cluster = None
+        self.lost_workers = 0
+        self.started_with = 0
+
+    def __enter__(self):
+        import dask
+        from distributed import Client, LocalCluster
+
+        if self.client is None:
+            if self.address:
+                self.client = Client(self.address)
+            else:
+                n = self.n_workers or os.cpu_count() or 1
+                with dask.config.set({"distributed.scheduler.allowed-failures": self.retries}):
+                    self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                dashboard_address=None, silence_logs=logging.ERROR)
+                self.client = Client(self.cluster)
+        return self
+
+    def __exit__(self, *exc):
+        if self._own and self.client is not None:
+            self.client.close()
+            if self.cluster is not None:
+                self.cluster.close()
+            self.client = self.cluster = None
+        return False
+
+    @property
+    def workers(self) -> int:
+        return len(self.client.scheduler_info()["workers"]) if self.client is not None else 0
+
+    def describe(self) -> str:
+        where = f"scheduler {self.address}" if self.address else "LocalCluster"
+        return f"dask.distributed, {where}, {self.started_with} worker(s)"
+
+    def map(self, function, items, shared=None, key=None, label: str = "batch"):
+        from distributed import as_completed
+
+        client = self.client
+        token = uuid.uuid4().hex[:8]
+        items = list(items)
+        data = {}
+
+        def scattered(name):
+            future = data.get(name)
+            if future is None or future.status != "finished":
+                if not client.scheduler_info()["workers"]:
+                    client.wait_for_workers(1)  # a nanny is restarting the last worker
+                data[name] = future = client.scatter(shared[name], broadcast=True, hash=False)
+            return future
+
+        def submit(index, attempt):
+            item = items[index]
+            args = (item, scattered(key(item))) if shared is not None else (item,)
+            future = client.submit(function, *args, key=f"{label}-{index}-{attempt}-{token}", pure=False)
+            owner[future.key] = (index, attempt)
+            return future
+
+        owner = {}
+        before = set(client.scheduler_info()["workers"])
+        self.started_with = len(before)
+        completed = as_completed([submit(i, 1) for i in range(len(items))], with_results=True, raise_errors=False)
+        for future, result in completed:
+            index, attempt = owner.pop(future.key)
+            if future.status == "finished":
+                yield Outcome(index, result, attempts=attempt)
+            else:
+                exc = result[1] if isinstance(result, tuple) and len(result) > 1 else None
+                # no exception: the task was lost with its worker or with the data it needed
+                lost = exc is None or future.status != "error" or _worker_loss(exc)
+                if lost and attempt <= self.retries:
+                    completed.add(submit(index, attempt + 1))
+                else:
+                    error = describe_error(exc) if exc is not None else f"lost with its worker {attempt} times"
+                    yield Outcome(index, error=error, attempts=attempt)
+            future.release()
+        after = set(client.scheduler_info()["workers"])
+        self.lost_workers += len(before - after)
+        for future in data.values():
+            future.release()
