@@ -40,6 +40,7 @@ class CaseSpec:
     statistics: dict = field(default_factory=dict)
     rao: str = "model"         # RAO of the spectral method
     files: dict = field(default_factory=dict)   # shipping.pack of the scenario's files
+    fitted: bool = True        # the vessel has a fitted memory model (else a null one, spectral only)
 
 
 def decay_skip(setup) -> float:
@@ -50,9 +51,13 @@ def decay_skip(setup) -> float:
     return setup.T_ramp + 5.0 * tau
 
 
-def statistics_window(setup, skip) -> tuple[float, float]:
-    """(skip, window) in s: the start and the length of the analysed part of the record."""
-    start = decay_skip(setup) if skip == "auto" else float(skip)
+def statistics_window(setup, skip, fitted: bool = True) -> tuple[float, float]:
+    """(skip, window) in s: the start and the length of the analysed part of the record. Without
+    a fitted memory model the model's eigenvalues mean nothing: ``auto`` is then the ramp."""
+    if skip == "auto":
+        start = decay_skip(setup) if fitted else setup.T_ramp
+    else:
+        start = float(skip)
     duration = setup.n_steps * setup.h
     if start >= duration:
         raise Hydro2VesselError(f"the statistics skip {start:.1f} s (ramp and transients) is not shorter than the "
@@ -97,7 +102,7 @@ def run_case(spec: CaseSpec, vessel) -> dict:
         raw = shipping.unpack(spec.scenario, spec.files, folder)
         sc, text, _ = read_scenario(raw, ())
         setup = build_setup(sc, text, vessel)
-        start, window = statistics_window(setup, spec.statistics.get("skip", "auto"))
+        start, window = statistics_window(setup, spec.statistics.get("skip", "auto"), spec.fitted)
         out, notes = {}, []
         if "time" in spec.methods:
             out["time"], window = _time_domain(setup, start)

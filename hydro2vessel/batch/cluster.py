@@ -54,7 +54,7 @@ class DaskExecutor:
                 n = self.n_workers or os.cpu_count() or 1
                 with dask.config.set({"distributed.scheduler.allowed-failures": self.retries}):
                     self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                dashboard_address=None, silence_logs=logging.ERROR)
+                                                dashboard_address=":0", silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
         return self
 
@@ -100,7 +100,9 @@ class DaskExecutor:
         owner = {}
         before = set(client.scheduler_info()["workers"])
         self.started_with = len(before)
-        completed = as_completed([submit(i, 1) for i in range(len(items))], with_results=True, raise_errors=False)
+        # the loop of this client: with several clients in one process the default one may be another
+        completed = as_completed([submit(i, 1) for i in range(len(items))], loop=client.loop, with_results=True,
+                                 raise_errors=False)
         for future, result in completed:
             index, attempt = owner.pop(future.key)
             if future.status == "finished":

@@ -32,7 +32,8 @@ RESERVED = ("weights", "statistics")
 # [statistics] key -> (default, description)
 STATISTICS = {
     "skip": ("auto", "s discarded at the start of each record; auto: the ramp plus five times the longest "
-                     "decay time 1/|Re lambda| of the model's oscillatory modes"),
+                     "decay time 1/|Re lambda| of the model's oscillatory modes (the ramp alone "
+                     "without a fitted memory model)"),
     "spectral_rao": ("auto", "RAO of the spectral method: model (the identified model the simulator "
                              "integrates), data (the dataset's A(w), B(w)); auto: model when the dataset has a "
                              "fitted memory model, else data"),

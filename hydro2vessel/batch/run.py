@@ -39,11 +39,12 @@ def _scenario(scenario, overrides):
 
 
 def _without_memory(ds):
-    """The dataset with an empty memory model (K_hat = 0): the spectral data RAO needs none."""
+    """The dataset with a null memory model (one decoupled state, K_hat = 0): the spectral data
+    RAO needs no fit, the simulator's model builder needs a memory model."""
     from ..fitting import store_state_space
 
     n, speeds = ds.sizes[INFLUENCED], ds.sizes[SPEED]
-    empty = (np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)))
+    empty = (-np.eye(1), np.zeros((1, n)), np.zeros((n, 1)))
     return store_state_space(ds, [empty] * speeds, "none (spectral method with the data RAO)")
 
 
@@ -60,7 +61,7 @@ def _vessels(grid, raw, vessel, methods, rao_option):
         if not path:
             raise Hydro2VesselError("no vessel: give [vessel] file in the scenario, --vessel, or sweep vessel.file")
         sources = {"vessel": path}
-    datasets, raos = {}, {}
+    datasets, raos, fits = {}, {}, {}
     for key, source in sources.items():
         ds = source if isinstance(source, xr.Dataset) else load(source)
         fitted = "radiation_model_A" in ds
@@ -72,18 +73,21 @@ def _vessels(grid, raw, vessel, methods, rao_option):
         if raos[key] == "model" and not fitted:
             raise Hydro2VesselError(f"spectral_rao = 'model' needs a fitted memory model ({key})")
         datasets[key] = ds if fitted else _without_memory(ds)
+        fits[key] = fitted
     labels = {tuple(str(d) for d in ds[INFLUENCED].values) for ds in datasets.values()}
     if len(labels) > 1:
         raise Hydro2VesselError(f"the vessels of one batch need the same DOFs; found {sorted(labels)}")
-    return datasets, raos, list(labels.pop())
+    return datasets, raos, fits, list(labels.pop())
 
 
 def describe_point(point) -> str:
     return ", ".join(f"{section}.{key} = {value}" for (section, key), value in point) or "the scenario"
 
 
-def case_specs(grid, raw, methods, raos) -> list:
-    """One :class:`CaseSpec` per grid point, each scenario validated here (errors name the point)."""
+def case_specs(grid, raw, methods, raos, fitted=None) -> list:
+    """One :class:`CaseSpec` per grid point, each scenario validated here (errors name the point);
+    ``raos``/``fitted``: per vessel key, the spectral RAO and whether the vessel has a memory fit."""
+    fitted = fitted or {key: True for key in raos}
     base = {k: v for k, v in raw.items() if k not in BATCH_SECTIONS}
     specs = []
     for index, point in enumerate(grid.points()):
@@ -100,7 +104,7 @@ def case_specs(grid, raw, methods, raos) -> list:
         except Hydro2VesselError as exc:
             raise Hydro2VesselError(str(exc)) from None
         specs.append(CaseSpec(index, point, seed, vessel_key, scenario, tuple(methods), dict(grid.statistics),
-                              raos[vessel_key], shipping.pack(scenario)))
+                              raos[vessel_key], shipping.pack(scenario), fitted[vessel_key]))
     return specs
 
 
@@ -120,10 +124,10 @@ def run_batch(scenario, grid, *, vessel=None, overrides=(), method: str = "time"
     methods = METHOD_CHOICES[method]
     raw, text = _scenario(scenario, overrides)
     grid = load_grid(grid)
-    vessels, raos, dofs = _vessels(grid, raw, vessel, methods, grid.statistics["spectral_rao"])
+    vessels, raos, fitted, dofs = _vessels(grid, raw, vessel, methods, grid.statistics["spectral_rao"])
     criteria = parse_criteria(raw.get("criteria"), dofs, "scenario" if not isinstance(scenario, (str, os.PathLike))
                               else os.fspath(scenario))
-    specs = case_specs(grid, raw, methods, raos)
+    specs = case_specs(grid, raw, methods, raos, fitted)
     start = time.monotonic()
     own = executor is None
     executor = make_executor() if own else executor

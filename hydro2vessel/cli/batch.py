@@ -183,7 +183,7 @@ def fit_many(inputs, outdir, summary_path, fit_options, scheduler, workers, seri
 
     INPUTS: glob patterns ('converted/*.nc'), netCDF files, or folders of them.
     """
-    from ..batch.files import FileCase, find_inputs, fit_task, fitting_function, output_names, run_files
+    from ..batch.files import find_inputs, fit_task, fitting_function, run_files
 
     function = fitting_function()
     cases = fit_cases(find_inputs(inputs, "dataset"), function, parse_options(fit_options))
