@@ -23,11 +23,11 @@ def logged_case(spec, vessel, *, log, victim=None, flag=None):
     return run_case(spec, vessel)
 
 
-def decoupled_box(omega_max: float = 3.0):
+def decoupled_box(omega_max: float = 3.0, speeds=(0.0,)):
     """A synthetic 6-DOF vessel whose DOFs are decoupled and whose coefficients do not depend on
     the frequency: A(w) = A_inf, B(w) = 0, B_v diagonal, F(w, beta) constant in w (heave F0,
     roll F0r sin beta, pitch F0p cos beta, surge/sway cos/sin beta), mean drift constant in w
-    (surge d0 cos beta, sway d0 sin beta), an empty memory model. Its response to any spectrum
+    (surge d0 cos beta, sway d0 sin beta), a null memory model, the same at every forward speed of ``speeds``. Its response to any spectrum
     has a closed-form integrand |F_i|^2 S(w) / |C_ii - w^2 (M_ii + A_ii) + i w B_ii|^2.
     Returns (dataset, parameters)."""
     import numpy as np
@@ -44,27 +44,29 @@ def decoupled_box(omega_max: float = 3.0):
     zeta = np.array([0.0, 0.0, 0.15, 0.05, 0.2, 0.0])
     Bv = np.diag(2 * zeta * wn * np.diag(M + A) + np.array([2e5, 2e5, 0, 0, 0, 4e9]))
     F0 = np.array([3e5, 3e5, 2e6, 1e7, 3e8, 0.0])
-    F = np.zeros((1, omega.size, beta.size, 6), complex)
+    ns = len(speeds)
+    F = np.zeros((ns, omega.size, beta.size, 6), complex)
     F[..., 0] = F0[0] * np.cos(beta)
     F[..., 1] = F0[1] * np.sin(beta)
     F[..., 2] = F0[2]
     F[..., 3] = F0[3] * np.sin(beta) * 1j
     F[..., 4] = F0[4] * np.cos(beta)
     d0 = 5e4
-    D = np.zeros((1, omega.size, beta.size, 6))
+    D = np.zeros((ns, omega.size, beta.size, 6))
     D[..., 0] = d0 * np.cos(beta)
     D[..., 1] = d0 * np.sin(beta)
     n = omega.size
     ds = dsm.build_dataset(
-        omega=omega, wave_direction=beta, forward_speed=[0.0], dofs=dsm.dof_labels(),
-        data={"inertia_matrix": M, "added_mass": np.broadcast_to(A, (1, n, 6, 6)).copy(),
-              "radiation_damping": np.zeros((1, n, 6, 6)), "added_mass_infinite_frequency": A[None],
+        omega=omega, wave_direction=beta, forward_speed=list(speeds), dofs=dsm.dof_labels(),
+        data={"inertia_matrix": M, "added_mass": np.broadcast_to(A, (ns, n, 6, 6)).copy(),
+              "radiation_damping": np.zeros((ns, n, 6, 6)),
+              "added_mass_infinite_frequency": np.broadcast_to(A, (ns, 6, 6)).copy(),
               "hydrostatic_stiffness": C, "viscous_damping": Bv, "excitation_force": F, "mean_drift_force": D,
               "reference_point": np.zeros(3), "phase_reference_point": np.zeros(3), "rho": 1025.0, "g": 9.80665,
               "water_depth": np.inf},
         attrs={"source_code": "synthetic decoupled box (tests)"})
     empty = (-np.eye(1), np.zeros((1, 6)), np.zeros((6, 1)))  # one decoupled state: K_hat = 0
-    ds = store_state_space(ds, [empty], "none (decoupled box)")
+    ds = store_state_space(ds, [empty] * ns, "none (decoupled box)")
     return ds, {"M": M, "A": A, "C": C, "Bv": Bv, "F0": F0, "d0": d0}
 
 

@@ -159,6 +159,83 @@ def test_spectral_statistics_equal_the_closed_form_integrals(direction_deg):
         assert np.abs(mean[2:]).max() < 1e-12
 
 
+def test_spectral_statistics_at_forward_speed_use_the_encounter_frequency():
+    """U = 4 m/s in head and following seas: sigma^2 = int |H(omega_e)|^2 S(omega) d omega and
+    m2 = int omega_e^2 |H(omega_e)|^2 S d omega with omega_e = omega - omega^2 U cos(beta) / g (deep
+    water), closed form by quadrature; the time-domain zero-crossing period of heave follows."""
+    ds, p = decoupled_box(speeds=(0.0, 4.0))
+    U, g = 4.0, 9.80665
+    K, mass, damping = p["C"][2, 2], p["M"][2, 2] + p["A"][2, 2], p["Bv"][2, 2]
+    S = make_spectrum("jonswap", Hs=2.0, Tp=9.0, normalise="exact")
+    for direction in (180.0, 0.0):
+        sc = box_scenario(direction)
+        sc["vessel"] = {"forward_speed_index": 1}
+        sc["simulation"]["duration"] = 4 * 3600.0
+        r = run_batch(sc, {"waves": {"Tp": [9.0]}, "statistics": {"skip": 300.0}}, vessel=ds, method="both",
+                      executor=SERIAL)
+        heave = r.isel(Tp=0).sel(dof="Heave")
+        we = lambda w: w - w**2 * U * np.cos(np.radians(direction)) / g  # noqa: E731
+        H2 = lambda w: p["F0"][2] ** 2 / ((K - we(w) ** 2 * mass) ** 2 + (we(w) * damping) ** 2)  # noqa: E731
+        m0 = scipy.integrate.quad(lambda w: H2(w) * S(w), *BAND, limit=400)[0]
+        m2 = scipy.integrate.quad(lambda w: we(w) ** 2 * H2(w) * S(w), *BAND, limit=400)[0]
+        spectral = heave.sel({"method": "spectral"})
+        assert float(spectral["std"]) == pytest.approx(np.sqrt(m0), rel=2e-4), direction
+        assert float(spectral["zero_crossing_period"]) == pytest.approx(2 * np.pi * np.sqrt(m0 / m2), rel=2e-4)
+        time = heave.sel({"method": "time"})
+        assert float(time["zero_crossing_period"]) == pytest.approx(2 * np.pi * np.sqrt(m0 / m2), rel=0.03)
+        assert float(time["std"]) == pytest.approx(np.sqrt(m0), rel=0.05)
+    assert 2 * np.pi * np.sqrt(m0 / m2) > 9.0  # following seas: encounter periods longer than the waves'
+
+
+def test_spectral_statistics_in_regular_waves_and_short_crested_seas():
+    """Regular wave: sigma = a |H| / sqrt 2, max = MPM = a |H|, T_z = 2 pi / omega. Spreading:
+    the box's heave force does not depend on the direction, so its sigma is the long-crested one;
+    its roll force ~ sin(beta) gives sigma^2 = int D(delta) sin^2(chi + delta) d delta times the
+    long-crested beam-sea value (the force table interpolates linearly between its 10-degree
+    headings: 1 % tolerance)."""
+    ds, p = decoupled_box()
+    K, mass, damping = p["C"][2, 2], p["M"][2, 2] + p["A"][2, 2], p["Bv"][2, 2]
+    sc = box_scenario(180.0)
+    sc["waves"] = {"spectrum": "regular", "amplitude": 1.5, "omega": 0.8, "direction_deg": 180.0}
+    r = run_batch(sc, {"waves": {"amplitude": [1.5]}, "statistics": {"skip": 600.0}}, vessel=ds, method="spectral",
+                  executor=SERIAL).isel(amplitude=0).sel({"method": "spectral"}).sel(dof="Heave")
+    H = p["F0"][2] / abs(K - 0.8**2 * mass + 1j * 0.8 * damping)
+    assert float(r["std"]) == pytest.approx(1.5 * H / np.sqrt(2), rel=1e-12)
+    assert float(r["max"]) == float(r["most_probable_maximum"]) == pytest.approx(1.5 * H, rel=1e-12)
+    assert float(r["zero_crossing_period"]) == pytest.approx(2 * np.pi / 0.8, rel=1e-12)
+    long = run_batch(box_scenario(120.0), {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
+    beam = run_batch(box_scenario(90.0), {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
+    spread = run_batch(box_scenario(120.0, spreading="cos2s", spreading_parameter=4.0, n_directions=9),
+                       {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
+    pick = lambda r, dof: float(r["std"].isel(Tp=0).sel({"method": "spectral"}).sel(dof=dof))  # noqa: E731
+    assert pick(spread, "Heave") == pytest.approx(pick(long, "Heave"), rel=1e-9)
+    s = 4.0
+    D = lambda d: np.cos(d / 2) ** (2 * s)  # noqa: E731
+    share = scipy.integrate.quad(lambda d: D(d) * np.sin(np.radians(120.0) + d) ** 2, -np.pi, np.pi)[0] / \
+        scipy.integrate.quad(D, -np.pi, np.pi)[0]
+    assert pick(spread, "Roll") == pytest.approx(pick(beam, "Roll") * np.sqrt(share), rel=0.01)
+    assert abs(pick(spread, "Roll") / pick(long, "Roll") - 1) > 0.02  # spreading does change it
+
+
+def test_a_grid_over_vessel_files(tmp_path):
+    """vessel.file swept: each vessel read once in the client, shipped, and its cases run on it;
+    relative paths are taken from the grid file's folder."""
+    stiff, p = decoupled_box()
+    soft = stiff.copy(deep=True)
+    soft["hydrostatic_stiffness"] = stiff["hydrostatic_stiffness"] * 0.5
+    h2v.save(stiff, tmp_path / "stiff.nc")
+    h2v.save(soft, tmp_path / "soft.nc")
+    (tmp_path / "grid.toml").write_text('vessel.file = ["stiff.nc", "soft.nc"]\nwaves.Tp = [8.0, 12.0]\n')
+    r = run_batch(box_scenario(180.0), tmp_path / "grid.toml", method="spectral", executor=SERIAL)
+    assert r["vessel"].values.tolist() == [str(tmp_path / "stiff.nc"), str(tmp_path / "soft.nc")]
+    heave = r["std"].sel(dof="Heave").sel({"method": "spectral"})
+    alone = run_batch(box_scenario(180.0), {"waves": {"Tp": [8.0, 12.0]}}, vessel=soft, method="spectral",
+                      executor=SERIAL)["std"].sel(dof="Heave").sel({"method": "spectral"})
+    assert np.array_equal(heave.isel(vessel=1).values, alone.values)
+    assert not np.allclose(heave.isel(vessel=0).values, alone.values)
+    assert len(json.loads(r.attrs["vessel_dataset_sha256"])) == 2
+
+
 def test_spectral_time_domain_mean_drift_offset_on_the_box():
     """The time-domain mean of the moored box equals the spectral mean offset (discrete sum vs
     integral of the same drift coefficients: within the discretisation, 1 %)."""

@@ -74,17 +74,21 @@ def test_time_domain_agrees_with_spectral_on_a_6x6x4_grid(clusters):
     * the exact discretisation's first-order hold of the loads lowers each amplitude by
       (omega h)^2 / 12: at h = 0.25 s below 0.4 % at the Tp = 6 s peak.
 
-    Measured over 16 seeds at the worst cases (beam and bow-quartering seas near the roll period):
-    the scatter of sigma_time / sigma_spectral is 0.3 % (heave, pitch) and 0.5 % (roll), so the
-    largest of the ~430 comparisons stays near 2 %, well below 5 %. Compared: every DOF whose
-    spectral sigma / Hs is at least 5 % of its largest over the grid (no roll in head seas).
+    Measured before choosing these settings, over 16 seeds at bad cases (beam and bow-quartering
+    seas near the roll period): the scatter of sigma_time / sigma_spectral is 0.3 % (heave, pitch)
+    and 0.5 % (roll). On this grid (351 comparisons): rms 0.5 % (heave, pitch) and 0.75 % (roll),
+    largest 2.0 % (heave, pitch) and 3.6 % (roll, quartering following seas near the roll period,
+    where the scatter over the six Hs realisations is 1.3 %); the zero-crossing periods agree within
+    1.8 %. The seeds follow from the grid points, so the run is reproducible bit for bit. Compared:
+    every DOF whose spectral sigma / Hs is at least 5 % of its largest over the grid (no roll in
+    head seas).
     """
     scenario = {"waves": {"spectrum": "jonswap", "Hs": 1.0, "Tp": 10.0, "normalise": "exact", "n_frequencies": 500,
                           "omega_range": [0.25, 1.8], "drift": "none"},
                 "simulation": {"duration": 5 * 3600.0 + 300.0, "time_step": 0.25, "output_interval": 0.5}}
     grid = {"waves": {"Hs": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "Tp": [6.0, 8.0, 10.0, 12.0, 14.0, 16.0],
                       "direction_deg": [180.0, 135.0, 90.0, 45.0]},
-            "statistics": {"skip": 300.0}}
+            "statistics": {"skip": 300.0, "spectral_frequencies": 2001}}  # 60 points per roll half-power width
     r = run_batch(scenario, grid, vessel=fitted_tanker(), method="both", executor=clusters[2])
     assert r.attrs["cases"] == 144 and r.attrs["failed_cases"] == 0
     assert r.sizes["Hs"] == 6 and r.sizes["Tp"] == 6 and r.sizes["direction_deg"] == 4
@@ -103,6 +107,12 @@ def test_time_domain_agrees_with_spectral_on_a_6x6x4_grid(clusters):
     assert compared >= 300
     assert not failures, "; ".join(failures)
     assert max(worst.values()) < 0.05, worst
+    tz = r["zero_crossing_period"]
+    for dof in ("Heave", "Roll", "Pitch"):
+        s = spectral.sel(dof=dof)
+        significant = (s / r["Hs"]) >= 0.05 * float((s / r["Hs"]).max())
+        error = np.abs(tz.sel({"method": "time"}).sel(dof=dof) / tz.sel({"method": "spectral"}).sel(dof=dof) - 1)
+        assert float(error.where(significant).max()) < 0.03, dof
 
 
 @pytest.mark.parametrize("workers", [1, 2])

@@ -20,7 +20,6 @@ from __future__ import annotations
 import itertools
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -262,11 +261,7 @@ def load_grid(source) -> Grid:
             text = handle.read()
     except FileNotFoundError:
         raise Hydro2VesselError(f"{origin}: no such grid file") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise Hydro2VesselError(f"{origin}: not valid TOML ({exc})") from None
-    return parse_grid(data, origin, text, os.path.dirname(os.path.abspath(origin)))
+    return parse_grid(scn.loads(text, origin), origin, text, os.path.dirname(os.path.abspath(origin)))
 
 
 def alternative_spellings(section: str, key: str) -> list:

@@ -42,6 +42,14 @@ def executor_options(func):
     return func
 
 
+def output_folder_options(func):
+    """-o OUTDIR and --summary of the commands that write one output per input."""
+    func = click.option("--summary", "summary_path", type=click.Path(dir_okay=False), default=None,
+                        help="Summary CSV file. [default: OUTDIR/summary.csv]")(func)
+    return click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False),
+                        help="Output folder: one <case>.nc per input, and summary.csv.")(func)
+
+
 def _executor(scheduler, workers, serial, retries):
     from ..batch import make_executor
 
@@ -145,10 +153,7 @@ def _write_summary(rows, outdir, summary_path):
 
 @batch.command("convert")
 @click.argument("inputs", nargs=-1, required=True)
-@click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False),
-              help="Output folder: one <case>.nc per input, and summary.csv.")
-@click.option("--summary", "summary_path", type=click.Path(dir_okay=False), default=None,
-              help="Summary CSV file. [default: OUTDIR/summary.csv]")
+@output_folder_options
 @convert_options
 @executor_options
 @report_errors
@@ -170,10 +175,7 @@ def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retri
 
 @batch.command("fit")
 @click.argument("inputs", nargs=-1, required=True)
-@click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False),
-              help="Output folder: one <case>.nc per input, and summary.csv.")
-@click.option("--summary", "summary_path", type=click.Path(dir_okay=False), default=None,
-              help="Summary CSV file. [default: OUTDIR/summary.csv]")
+@output_folder_options
 @click.option("-O", "--option", "fit_options", multiple=True, metavar="KEY=VALUE",
               help="Option of hydro2vessel.fitting.fit (repeatable).")
 @executor_options
