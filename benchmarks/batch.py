@@ -2,7 +2,8 @@
 
 The same grid of time-domain tanker cases (JONSWAP, 200 components, 3 h at dt = 0.1 s each,
 exact discretisation) on a LocalCluster of one worker and on one of two workers, timed in one run
-after a warm-up batch on each cluster (worker start-up and imports excluded); prints the
+after a warm-up batch on each cluster (worker start-up and imports excluded), and serially in this
+process for reference; prints the
 throughput (cases per second) and the speed-up, with the load average of the machine before and
 after (other users of the cores lower the speed-up). The results of the two runs are checked to
 be identical.
@@ -28,6 +29,7 @@ from simhelpers import fitted_tanker  # noqa: E402  (the tanker with its memory 
 
 from hydro2vessel.batch import run_batch  # noqa: E402
 from hydro2vessel.batch.cluster import DaskExecutor  # noqa: E402
+from hydro2vessel.batch.serial import SerialExecutor  # noqa: E402
 
 
 def scenario(hours):
@@ -41,7 +43,7 @@ def grid(cases):
 
 
 def timed(workers, cases, hours, ds):
-    with DaskExecutor(workers=workers) as executor:
+    with (DaskExecutor(workers=workers) if workers else SerialExecutor()) as executor:
         run_batch(scenario(0.1), grid(2 * workers), vessel=ds, executor=executor, progress=False)  # warm-up
         start = time.perf_counter()
         results = run_batch(scenario(hours), grid(cases), vessel=ds, executor=executor, progress=False)
@@ -57,12 +59,15 @@ def main():
     load_before = os.getloadavg()
     one, r1 = timed(1, args.cases, args.hours, ds)
     two, r2 = timed(2, args.cases, args.hours, ds)
+    serial, r0 = timed(0, args.cases, args.hours, ds)
     load_after = os.getloadavg()
     n = r1.attrs["cases"]
-    same = all(r1[v].values.tobytes() == r2[v].values.tobytes() for v in ("mean", "std", "max", "case_seed"))
+    same = all(r0[v].values.tobytes() == r1[v].values.tobytes() == r2[v].values.tobytes()
+               for v in ("mean", "std", "max", "case_seed"))
     print(f"{n} time-domain cases of the tanker ({args.hours:g} h, dt = 0.1 s, 200 wave components), {os.cpu_count()} CPUs")
     print(f"load average before: {load_before[0]:.2f} {load_before[1]:.2f} {load_before[2]:.2f}; "
           f"after: {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f}")
+    print(f"serial, in this process: {serial:7.2f} s  {n / serial:6.2f} cases/s")
     print(f"LocalCluster, 1 worker : {one:7.2f} s  {n / one:6.2f} cases/s")
     print(f"LocalCluster, 2 workers: {two:7.2f} s  {n / two:6.2f} cases/s")
     print(f"speed-up 2 vs 1 worker: {one / two:.2f}x (results identical: {same})")

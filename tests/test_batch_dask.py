@@ -164,3 +164,13 @@ def test_batch_fit_on_the_cluster_ships_each_dataset_and_reports_failures(cluste
         one, two = h2v.load(tmp_path / "dask" / f"{name}.nc"), h2v.load(tmp_path / "serial" / f"{name}.nc")
         assert int(one["radiation_model_states"].values[0]) == 3
         assert one["radiation_model_C"].equals(two["radiation_model_C"])
+
+
+def test_any_cluster_by_scheduler_address(clusters, serial_small):
+    """--scheduler ADDRESS: a client of a running cluster (here the module's two-worker one)."""
+    address = clusters[2].cluster.scheduler_address
+    with DaskExecutor(scheduler=address) as executor:
+        r = run_batch(SMALL_SCENARIO, SMALL_GRID, vessel=fitted_tanker(), method="both", executor=executor)
+    assert r.attrs["executor"] == f"dask.distributed, scheduler {address}, 2 worker(s)"
+    assert_identical(serial_small, r)
+    assert clusters[2].client.status == "running"  # the cluster outlives the client that joined it

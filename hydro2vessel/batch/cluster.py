@@ -5,7 +5,8 @@
   any running cluster instead. Workers need hydro2vessel importable, nothing else: the vessel
   datasets are scattered to every worker once (:meth:`map`'s ``shared``), never read from paths.
 * BLAS: dask's nanny starts local workers with OPENBLAS/OMP/MKL_NUM_THREADS=1, and every case runs
-  inside :func:`~hydro2vessel.simulation._blas.single_threaded_blas` as well.
+  inside :func:`~hydro2vessel.simulation._blas.single_threaded_blas` as well. Our LocalCluster does
+  not set dask's MALLOC_TRIM_THRESHOLD_ (it slows the simulator's large temporaries, see below).
 * Faults: results are fetched as soon as each case finishes, so a worker that dies holds at most
   the case it was running. The scheduler re-runs that case on another worker (a LocalCluster
   allows ``retries`` worker deaths per case); a case whose worker died more often, or whose
@@ -22,12 +23,12 @@ import uuid
 
 from .executor import Outcome, describe_error
 
+# exceptions that mean "the worker (or the data the task needed) went away", not "the case failed"
 LOST = ("KilledWorker", "CancelledError", "FutureCancelledError", "CommClosedError", "FutureLost")
 
 
 def _worker_loss(exc) -> bool:
-    text = f"{type(exc).__name__} {exc}"
-    return any(name in text for name in LOST) or "lost" in str(exc).lower()
+    return any(cls.__name__ in LOST for cls in type(exc).__mro__)
 
 
 class DaskExecutor:
@@ -52,7 +53,12 @@ class DaskExecutor:
                 self.client = Client(self.address)
             else:
                 n = self.n_workers or os.cpu_count() or 1
-                with dask.config.set({"distributed.scheduler.allowed-failures": self.retries}):
+                settings = {"distributed.scheduler.allowed-failures": self.retries,
+                            # dask starts workers with MALLOC_TRIM_THRESHOLD_=65536; an explicit threshold
+                            # turns off glibc's dynamic mmap threshold, so every large numpy temporary is
+                            # mapped and unmapped again: a case ran 35 % slower. None leaves it unset.
+                            "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+                with dask.config.set(settings):
                     self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                 dashboard_address=":0", silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
