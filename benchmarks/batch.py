@@ -63,7 +63,7 @@ def main():
     load_after = os.getloadavg()
     n = r1.attrs["cases"]
     same = all(r0[v].values.tobytes() == r1[v].values.tobytes() == r2[v].values.tobytes()
-               for v in ("mean", "std", "max", "case_seed"))
+               for v in ("eta_mean", "eta_std", "eta_max", "case_seed"))
     print(f"{n} time-domain cases of the tanker ({args.hours:g} h, dt = 0.1 s, 200 wave components), {os.cpu_count()} CPUs")
     print(f"load average before: {load_before[0]:.2f} {load_before[1]:.2f} {load_before[2]:.2f}; "
           f"after: {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f}")

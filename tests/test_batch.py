@@ -144,16 +144,16 @@ def test_spectral_statistics_equal_the_closed_form_integrals(direction_deg):
             m2 = scipy.integrate.quad(lambda w: w**2 * H2(w) * S(w), *BAND, limit=400)[0]
             for kind, r in results.items():
                 case = r.sel(Tp=Tp, dof=r["dof"].values[i]).sel({"method": "spectral"})
-                assert float(case["std"]) == pytest.approx(np.sqrt(m0), rel=2e-4), (kind, Tp, i)
+                assert float(case["eta_std"]) == pytest.approx(np.sqrt(m0), rel=2e-4), (kind, Tp, i)
                 tz = 2 * np.pi * np.sqrt(m0 / m2)
-                assert float(case["zero_crossing_period"]) == pytest.approx(tz, rel=2e-4)
+                assert float(case["eta_tz"]) == pytest.approx(tz, rel=2e-4)
                 window = 3600.0 - 600.0
-                assert float(case["most_probable_maximum"]) == pytest.approx(
+                assert float(case["eta_mpm"]) == pytest.approx(
                     np.sqrt(m0) * np.sqrt(2 * np.log(window / tz)), rel=3e-4)
-                assert np.isnan(float(case["max"]))
+                assert np.isnan(float(case["eta_max"]))
         # mean offset: 2 int S D dw / k for the moored surge and sway; nothing else is loaded
         drift = 2 * p["d0"] * scipy.integrate.quad(S, *BAND)[0]
-        mean = results["model"]["mean"].sel(Tp=Tp).sel({"method": "spectral"}).values
+        mean = results["model"]["eta_mean"].sel(Tp=Tp).sel({"method": "spectral"}).values
         assert mean[0] == pytest.approx(drift * np.cos(beta) / 2e5, rel=1e-4, abs=1e-12)
         assert mean[1] == pytest.approx(drift * np.sin(beta) / 2e5, rel=1e-4, abs=1e-12)
         assert np.abs(mean[2:]).max() < 1e-12
@@ -179,11 +179,11 @@ def test_spectral_statistics_at_forward_speed_use_the_encounter_frequency():
         m0 = scipy.integrate.quad(lambda w: H2(w) * S(w), *BAND, limit=400)[0]
         m2 = scipy.integrate.quad(lambda w: we(w) ** 2 * H2(w) * S(w), *BAND, limit=400)[0]
         spectral = heave.sel({"method": "spectral"})
-        assert float(spectral["std"]) == pytest.approx(np.sqrt(m0), rel=2e-4), direction
-        assert float(spectral["zero_crossing_period"]) == pytest.approx(2 * np.pi * np.sqrt(m0 / m2), rel=2e-4)
+        assert float(spectral["eta_std"]) == pytest.approx(np.sqrt(m0), rel=2e-4), direction
+        assert float(spectral["eta_tz"]) == pytest.approx(2 * np.pi * np.sqrt(m0 / m2), rel=2e-4)
         time = heave.sel({"method": "time"})
-        assert float(time["zero_crossing_period"]) == pytest.approx(2 * np.pi * np.sqrt(m0 / m2), rel=0.03)
-        assert float(time["std"]) == pytest.approx(np.sqrt(m0), rel=0.05)
+        assert float(time["eta_tz"]) == pytest.approx(2 * np.pi * np.sqrt(m0 / m2), rel=0.03)
+        assert float(time["eta_std"]) == pytest.approx(np.sqrt(m0), rel=0.05)
     assert 2 * np.pi * np.sqrt(m0 / m2) > 9.0  # following seas: encounter periods longer than the waves'
 
 
@@ -200,14 +200,14 @@ def test_spectral_statistics_in_regular_waves_and_short_crested_seas():
     r = run_batch(sc, {"waves": {"amplitude": [1.5]}, "statistics": {"skip": 600.0}}, vessel=ds, method="spectral",
                   executor=SERIAL).isel(amplitude=0).sel({"method": "spectral"}).sel(dof="Heave")
     H = p["F0"][2] / abs(K - 0.8**2 * mass + 1j * 0.8 * damping)
-    assert float(r["std"]) == pytest.approx(1.5 * H / np.sqrt(2), rel=1e-12)
-    assert float(r["max"]) == float(r["most_probable_maximum"]) == pytest.approx(1.5 * H, rel=1e-12)
-    assert float(r["zero_crossing_period"]) == pytest.approx(2 * np.pi / 0.8, rel=1e-12)
+    assert float(r["eta_std"]) == pytest.approx(1.5 * H / np.sqrt(2), rel=1e-12)
+    assert float(r["eta_max"]) == float(r["eta_mpm"]) == pytest.approx(1.5 * H, rel=1e-12)
+    assert float(r["eta_tz"]) == pytest.approx(2 * np.pi / 0.8, rel=1e-12)
     long = run_batch(box_scenario(120.0), {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
     beam = run_batch(box_scenario(90.0), {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
     spread = run_batch(box_scenario(120.0, spreading="cos2s", spreading_parameter=4.0, n_directions=9),
                        {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
-    pick = lambda r, dof: float(r["std"].isel(Tp=0).sel({"method": "spectral"}).sel(dof=dof))  # noqa: E731
+    pick = lambda r, dof: float(r["eta_std"].isel(Tp=0).sel({"method": "spectral"}).sel(dof=dof))  # noqa: E731
     assert pick(spread, "Heave") == pytest.approx(pick(long, "Heave"), rel=1e-9)
     s = 4.0
     D = lambda d: np.cos(d / 2) ** (2 * s)  # noqa: E731
@@ -228,9 +228,9 @@ def test_a_grid_over_vessel_files(tmp_path):
     (tmp_path / "grid.toml").write_text('vessel.file = ["stiff.nc", "soft.nc"]\nwaves.Tp = [8.0, 12.0]\n')
     r = run_batch(box_scenario(180.0), tmp_path / "grid.toml", method="spectral", executor=SERIAL)
     assert r["vessel"].values.tolist() == [str(tmp_path / "stiff.nc"), str(tmp_path / "soft.nc")]
-    heave = r["std"].sel(dof="Heave").sel({"method": "spectral"})
+    heave = r["eta_std"].sel(dof="Heave").sel({"method": "spectral"})
     alone = run_batch(box_scenario(180.0), {"waves": {"Tp": [8.0, 12.0]}}, vessel=soft, method="spectral",
-                      executor=SERIAL)["std"].sel(dof="Heave").sel({"method": "spectral"})
+                      executor=SERIAL)["eta_std"].sel(dof="Heave").sel({"method": "spectral"})
     assert np.array_equal(heave.isel(vessel=1).values, alone.values)
     assert not np.allclose(heave.isel(vessel=0).values, alone.values)
     assert len(json.loads(r.attrs["vessel_dataset_sha256"])) == 2
@@ -242,7 +242,7 @@ def test_spectral_time_domain_mean_drift_offset_on_the_box():
     ds, _ = decoupled_box()
     r = run_batch(box_scenario(150.0, drift="mean"), {"waves": {"Tp": [9.0]}}, vessel=ds, method="both",
                   executor=SERIAL)
-    mean = r["mean"].isel(Tp=0)
+    mean = r["eta_mean"].isel(Tp=0)
     for dof in ("Surge", "Sway"):
         time, spectral = (float(mean.sel(dof=dof).sel({"method": m})) for m in ("time", "spectral"))
         assert time == pytest.approx(spectral, rel=0.01), dof
@@ -283,7 +283,7 @@ def test_spectral_method_refuses_what_is_not_linear():
     r = run_batch(sc, {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
     assert r["case_status"].values.tolist() == ["failed"]
     assert "controller" in json.loads(r["case_notes"].values[0])[0]
-    assert np.isnan(r["std"].values).all()
+    assert np.isnan(r["eta_std"].values).all()
 
 
 def test_spectral_method_needs_no_memory_model():
@@ -293,7 +293,7 @@ def test_spectral_method_needs_no_memory_model():
           "simulation": {"duration": 3600.0}}
     r = run_batch(sc, {"waves": {"Hs": [1.0, 2.0]}}, vessel=converted, method="spectral", executor=SERIAL)
     assert json.loads(r.attrs["spectral_rao"]) == {"vessel": "data"}
-    std = r["std"].sel({"method": "spectral"})
+    std = r["eta_std"].sel({"method": "spectral"})
     assert np.allclose(std.sel(Hs=2.0), 2 * std.sel(Hs=1.0), rtol=1e-12)  # linear in Hs
     with pytest.raises(Hydro2VesselError, match="no fitted memory model"):
         run_batch(sc, {"waves": {"Hs": [1.0]}}, vessel=converted, method="time", executor=SERIAL)
@@ -303,8 +303,7 @@ def test_spectral_method_needs_no_memory_model():
 def test_criteria_schema():
     dofs = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
     c = parse_criteria({"roll_std_deg": 2, "heave_mpm": 1.5, "surge_mean": 3.0}, dofs)
-    assert [(x.dof, x.statistic) for x in c] == [("Roll", "std"), ("Heave", "most_probable_maximum"),
-                                                 ("Surge", "mean")]
+    assert [(x.dof, x.statistic) for x in c] == [("Roll", "eta_std"), ("Heave", "eta_mpm"), ("Surge", "eta_mean")]
     assert c[0].limit == pytest.approx(np.radians(2)) and c[0].describe() == "Roll std <= 2 deg"
     for bad, message in [({"heave_std_deg": 1}, "rotations only"), ({"roll_var": 1}, "use DOF_STATISTIC"),
                          ({"bow_std": 1}, "no DOF 'bow'"), ({"roll_std": -1}, "positive number"),
@@ -320,8 +319,8 @@ def test_operability_table_and_weighted_percentage():
     grid = {"waves": {"Hs": [1.0, 2.0, 3.0], "Tp": [7.0, 11.0], "direction_deg": [180.0, 90.0]},
             "weights": {"dims": ["Hs", "Tp"], "values": [[4, 3], [2, 2], [1, 0]]}, "statistics": {"skip": 600.0}}
     r = run_batch(sc, grid, vessel=ds, method="spectral", executor=SERIAL)
-    heave = r["std"].sel(dof="Heave").sel({"method": "spectral"})
-    roll = r["std"].sel(dof="Roll").sel({"method": "spectral"})
+    heave = r["eta_std"].sel(dof="Heave").sel({"method": "spectral"})
+    roll = r["eta_std"].sel(dof="Roll").sel({"method": "spectral"})
     assert r["criterion"].values.tolist() == ["heave_std", "roll_std_deg", "pitch_max_deg"]
     passed = r["criterion_pass"].sel({"method": "spectral"})
     assert (passed.sel(criterion="heave_std") == (heave <= 0.25)).all()
@@ -348,11 +347,11 @@ def test_a_failing_case_is_reported_and_the_batch_goes_on(tmp_path):
     status = r["case_status"].values[:, 0].tolist()
     assert status == ["ok", "failed"]
     assert "not a multiple of the time step" in json.loads(r["case_notes"].values[1, 0])[0]
-    assert np.isfinite(r["std"].values[0]).all() and np.isnan(r["std"].values[1]).all()
+    assert np.isfinite(r["eta_std"].values[0]).all() and np.isnan(r["eta_std"].values[1]).all()
     assert r.attrs["failed_cases"] == 1
     h2v.save(r, tmp_path / "r.nc")
     back = h2v.load(tmp_path / "r.nc")
-    assert back["std"].equals(r["std"]) and back["case_status"].values.tolist() == r["case_status"].values.tolist()
+    assert back["eta_std"].equals(r["eta_std"]) and back["case_status"].values.tolist() == r["case_status"].values.tolist()
 
 
 def test_bad_grid_values_fail_before_anything_runs():

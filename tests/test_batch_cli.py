@@ -88,7 +88,7 @@ def test_batch_run_writes_results_and_reports_operability(case_folder):
     assert "4 cases (2 Hs x 2 Tp), methods time spectral, 0 failed" in result.output
     assert "operability (%, weighted over Hs Tp):" in result.output
     r = h2v.load(out)
-    assert r["std"].dims == ("Hs", "Tp", "method", "dof")
+    assert r["eta_std"].dims == ("Hs", "Tp", "method", "dof")
     expected = 100 * (np.array([[2, 1], [1, 0]]) * (r["operable"].sel({"method": "time"}).values == 1)).sum() / 4
     assert float(r["operability"].sel({"method": "time"})) == pytest.approx(expected)
     assert f"time: {expected:.1f}" in result.output
@@ -136,10 +136,10 @@ def test_batch_run_on_two_workers_is_quiet_when_piped_and_shows_progress_on_a_te
     assert terminal.returncode == 0, terminal.stderr
     assert "batch [" in terminal.stderr and "4/4" in terminal.stderr
     one, two = h2v.load(case_folder / "piped.nc"), h2v.load(case_folder / "terminal.nc")
-    for name in ("mean", "std", "max", "most_probable_maximum", "zero_crossing_period", "case_seed"):
+    for name in ("eta_mean", "eta_std", "eta_max", "eta_mpm", "eta_tz", "case_seed"):
         assert one[name].values.tobytes() == two[name].values.tobytes(), name
     if serial is not None:
-        assert serial["std"].sel({"method": "time"}).values.tobytes() == one["std"].sel({"method": "time"}).values.tobytes()
+        assert serial["eta_std"].sel({"method": "time"}).values.tobytes() == one["eta_std"].sel({"method": "time"}).values.tobytes()
 
 
 @pytest.fixture(scope="module")

@@ -93,7 +93,7 @@ def test_time_domain_agrees_with_spectral_on_a_6x6x4_grid(clusters):
     assert r.attrs["cases"] == 144 and r.attrs["failed_cases"] == 0
     assert r.sizes["Hs"] == 6 and r.sizes["Tp"] == 6 and r.sizes["direction_deg"] == 4
     assert float(r["statistics_window"].min()) >= 5 * 3600.0
-    std = r["std"]
+    std = r["eta_std"]
     time, spectral = std.sel({"method": "time"}), std.sel({"method": "spectral"})
     failures, compared, worst = [], 0, {}
     for dof in ("Heave", "Roll", "Pitch"):
@@ -107,7 +107,7 @@ def test_time_domain_agrees_with_spectral_on_a_6x6x4_grid(clusters):
     assert compared >= 300
     assert not failures, "; ".join(failures)
     assert max(worst.values()) < 0.05, worst
-    tz = r["zero_crossing_period"]
+    tz = r["eta_tz"]
     for dof in ("Heave", "Roll", "Pitch"):
         s = spectral.sel(dof=dof)
         significant = (s / r["Hs"]) >= 0.05 * float((s / r["Hs"]).max())

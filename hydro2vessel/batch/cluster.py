@@ -21,6 +21,7 @@ import logging
 import os
 import uuid
 
+from ..errors import Hydro2VesselError
 from .executor import Outcome, describe_error
 
 # exceptions that mean "the worker (or the data the task needed) went away", not "the case failed"
@@ -50,7 +51,10 @@ class DaskExecutor:
 
         if self.client is None:
             if self.address:
-                self.client = Client(self.address)
+                try:
+                    self.client = Client(self.address)
+                except (OSError, TimeoutError) as exc:
+                    raise Hydro2VesselError(f"cannot reach the dask scheduler at {self.address}: {exc}") from None
             else:
                 n = self.n_workers or os.cpu_count() or 1
                 settings = {"distributed.scheduler.allowed-failures": self.retries,
@@ -124,6 +128,6 @@ class DaskExecutor:
                     yield Outcome(index, error=error, attempts=attempt)
             future.release()
         after = set(client.scheduler_info()["workers"])
-        self.lost_workers += len(before - after)
+        self.lost_workers = len(before - after)  # workers of this map that went away (restarted or not)
         for future in data.values():
             future.release()

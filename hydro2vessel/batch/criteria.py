@@ -25,21 +25,21 @@ from ..errors import Hydro2VesselError
 MODES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 ROTATIONS = ("roll", "pitch", "yaw")
 # criterion statistic -> result variable
-STATISTICS = {"mean": "mean", "std": "std", "max": "max", "mpm": "most_probable_maximum"}
+STATISTICS = {"mean": "eta_mean", "std": "eta_std", "max": "eta_max", "mpm": "eta_mpm"}
+LABELS = {"eta_mean": "|mean|", "eta_std": "std", "eta_max": "max", "eta_mpm": "most probable maximum"}
 
 
 @dataclass(frozen=True)
 class Criterion:
     name: str          # the key as written
     dof: str           # DOF label of the dataset (e.g. Roll, body__Roll)
-    statistic: str     # result variable
+    statistic: str     # results variable (eta_std, ...)
     limit: float       # SI (m, rad)
     given: float       # as written (deg when the key ends in _deg)
     units: str         # units of ``given``
 
     def describe(self) -> str:
-        what = "|mean|" if self.statistic == "mean" else self.statistic.replace("_", " ")
-        return f"{self.dof} {what} <= {self.given:g} {self.units}"
+        return f"{self.dof} {LABELS[self.statistic]} <= {self.given:g} {self.units}"
 
 
 def parse_criteria(section, dofs, origin: str = "scenario") -> list:

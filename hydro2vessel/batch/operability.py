@@ -28,7 +28,7 @@ def criteria_table(results: xr.Dataset, criteria) -> xr.Dataset:
     values = []
     for c in criteria:
         value = results[c.statistic].sel(dof=c.dof, drop=True)
-        values.append(np.abs(value) if c.statistic == "mean" else value)
+        values.append(np.abs(value) if c.statistic == "eta_mean" else value)
     value = xr.concat(values, dim=xr.DataArray(names, dims="criterion", name="criterion"))
     limit = xr.DataArray([c.limit for c in criteria], dims="criterion", coords={"criterion": names})
     passed = xr.where(value.isnull(), -1, (value <= limit).astype(np.int8)).astype(np.int8)
@@ -38,7 +38,7 @@ def criteria_table(results: xr.Dataset, criteria) -> xr.Dataset:
     operable = xr.where(any_fail, 0, xr.where(any_unknown, -1, 1)).astype(np.int8)
     operable.attrs = {"long_name": "every criterion holds (1), one is exceeded (0), or one cannot be "
                                    "evaluated and none is exceeded (-1)", **FLAGS}
-    out = results.assign(criterion_pass=passed.transpose(*results["std"].dims[:-1], "criterion"),
+    out = results.assign(criterion_pass=passed.transpose(*results["eta_std"].dims[:-1], "criterion"),
                          operable=operable)
     out["criterion_limit"] = limit.assign_attrs(long_name="limit of the criterion (|mean|, std, max or mpm <= limit)",
                                                 units="m (translations), rad (rotations)")

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import xarray as xr
 
-from .statistics import LONG_NAMES, MOTION_UNITS, NAMES, UNITS
+from .statistics import LONG_NAMES, MOTION_UNITS, NAMES, UNITS, VARIABLES
 
 
 def _coordinate(dim):
@@ -58,7 +58,7 @@ def assemble(grid, specs, outcomes: dict, methods, dofs) -> xr.Dataset:
     coords["dof"] = ("dof", np.asarray([str(d) for d in dofs], dtype=object))
     data = {}
     for name in NAMES:
-        data[name] = (gdims + ("method", "dof"), stats[name],
+        data[VARIABLES[name]] = (gdims + ("method", "dof"), stats[name],
                       {"long_name": LONG_NAMES[name], "units": UNITS.get(name, MOTION_UNITS)})
     data["case_seed"] = (gdims, seed, {"long_name": "seed of the case's wave realisation (hydro2vessel.batch.seeding)"})
     data["statistics_skip"] = (gdims, skip, {"long_name": "start of the statistics window (ramp and transients "

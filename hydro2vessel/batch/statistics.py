@@ -1,6 +1,7 @@
 """Per-DOF statistics of a motion record and the most probable maximum (simulation.md §8, §9.3).
 
-The same five numbers come from a time series (:func:`record_statistics`) or from the spectral
+The same five numbers (results variables ``eta_mean``, ``eta_std``, ``eta_max``, ``eta_mpm``,
+``eta_tz``) come from a time series (:func:`record_statistics`) or from the spectral
 moments (:mod:`.spectral`):
 
 * ``mean``;
@@ -18,6 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 NAMES = ("mean", "std", "max", "most_probable_maximum", "zero_crossing_period")
+# the results variables of the motion statistics (eta_*: room for other quantities later)
+VARIABLES = {"mean": "eta_mean", "std": "eta_std", "max": "eta_max", "most_probable_maximum": "eta_mpm",
+             "zero_crossing_period": "eta_tz"}
 LONG_NAMES = {
     "mean": "mean of the motion over the statistics window",
     "std": "standard deviation of the motion",

@@ -91,7 +91,8 @@ def run(scenario, grid_path, output, method, vessel, settings, scheduler, worker
     waves.direction_deg = [...], vessel.forward_speed_index = [...], vessel.file = [...]); their
     product is the set of cases. Each case gets a seed derived from its grid point alone, so a
     point gives the same realisation in any grid. The results hold, per grid point, method and
-    DOF: mean, std, max, most_probable_maximum and zero_crossing_period of the motion; with a
+    DOF: eta_mean, eta_std, eta_max, eta_mpm (most probable maximum) and eta_tz (zero-crossing
+    period) of the motion; with a
     [criteria] section in the scenario (roll_std_deg = 2, heave_std = 1.0, ...) the pass/fail
     table and, when the grid gives [weights], the operability in per cent.
     """
@@ -101,7 +102,7 @@ def run(scenario, grid_path, output, method, vessel, settings, scheduler, worker
     results = run_batch(scenario, grid_path, vessel=vessel, overrides=list(settings), method=method,
                         executor=_executor(scheduler, workers, serial, retries))
     save(results, output)
-    dims = [d for d in results["std"].dims if d not in ("method", "dof")]
+    dims = [d for d in results["eta_std"].dims if d not in ("method", "dof")]
     shape = " x ".join(f"{results.sizes[d]} {d}" for d in dims) or "1 case"
     click.echo(f"wrote {output}: {results.attrs['cases']} cases ({shape}), methods {results.attrs['methods']}, "
                f"{results.attrs['failed_cases']} failed, {results.attrs['elapsed_seconds']:.1f} s on "
