@@ -280,10 +280,17 @@ def test_spectral_method_refuses_what_is_not_linear():
     ds = fitted_tanker()
     sc = {"waves": {"spectrum": "jonswap", "Hs": 3.0, "Tp": 10.0}, "simulation": {"duration": 600.0},
           "controller": {"type": "dp"}}
-    r = run_batch(sc, {"waves": {"Tp": [9.0]}}, vessel=ds, method="spectral", executor=SERIAL)
-    assert r["case_status"].values.tolist() == ["failed"]
-    assert "controller" in json.loads(r["case_notes"].values[0])[0]
-    assert np.isnan(r["eta_std"].values).all()
+    with pytest.raises(Hydro2VesselError, match=r"grid point waves.Tp = 9.0: the spectral method .* a controller"):
+        run_batch(sc, {"waves": {"Tp": [9.0]}}, vessel=ds, method="both", executor=SERIAL)
+    # what only the built setup shows (loads from the particulars file; here mooring lines put into
+    # the case after the client's check) fails that case in the worker
+    del sc["controller"]
+    spec = case_specs(parse_grid({"waves": {"Tp": [9.0]}}), sc, ("spectral",), {"vessel": "model"})[0]
+    spec.scenario["mooring"] = {"line": [{"fairlead": [40.0, 8.0, -2.0], "anchor": [600.0, 400.0],
+                                          "distance": [650.0, 700.0, 720.0, 730.0],
+                                          "tension": [2e5, 5e5, 1e6, 2e6]}]}
+    with pytest.raises(Hydro2VesselError, match="moor loads"):
+        run_case(spec, ds)
 
 
 def test_spectral_method_needs_no_memory_model():

@@ -20,7 +20,7 @@ from .executor import collect, make_executor
 from .grid import apply_point, load_grid
 from .operability import criteria_table, operability
 from .results import assemble
-from .spectral import resolve_rao
+from .spectral import resolve_rao, scenario_problems
 
 METHOD_CHOICES = {"time": ("time",), "spectral": ("spectral",), "both": METHODS}
 BATCH_SECTIONS = ("criteria",)
@@ -99,10 +99,12 @@ def case_specs(grid, raw, methods, raos, fitted=None) -> list:
         sim = scenario.setdefault("simulation", {})
         seed = seeding.case_seed(sim.get("seed", 1), point)
         sim["seed"] = seed
-        try:
-            scn.validate(scenario, f"grid point {describe_point(point)}")
-        except Hydro2VesselError as exc:
-            raise Hydro2VesselError(str(exc)) from None
+        where = f"grid point {describe_point(point)}"
+        resolved = scn.validate(scenario, where)
+        problems = scenario_problems(resolved) if "spectral" in methods else []
+        if problems:
+            raise Hydro2VesselError(f"{where}: the spectral method covers the linear model with known loads only; "
+                                    f"the scenario has {', '.join(problems)} (use --method time)")
         specs.append(CaseSpec(index, point, seed, vessel_key, scenario, tuple(methods), dict(grid.statistics),
                               raos[vessel_key], shipping.pack(scenario), fitted[vessel_key]))
     return specs

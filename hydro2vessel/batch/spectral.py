@@ -48,6 +48,28 @@ def check_linear(setup) -> None:
                                 f"has {', '.join(problems)} (use --method time)")
 
 
+def scenario_problems(sc) -> list:
+    """What a validated scenario asks for that the spectral method cannot represent (checked in
+    the client before a batch runs; :func:`check_linear` checks the built setup, particulars
+    included)."""
+    problems = []
+    if sc["simulation"]["kinematics"] != "linear":
+        problems.append("nonlinear kinematics")
+    if sc["controller"]["type"] != "none":
+        problems.append("a controller")
+    if sc["wind"]["speed"]:
+        problems.append("wind loads")
+    if sc["current"]["speed"] and sc["current"]["coefficients"] not in ("none", None):
+        problems.append("current coefficients")
+    if sc["mooring"]["line"]:
+        problems.append("mooring lines")
+    if sc["nonlinear_damping"]["enabled"]:
+        problems.append("nonlinear damping")
+    if sc["external_force"]["tau"] is not None and sc["external_force"]["frame"] == "ned":
+        problems.append("an external force fixed in NED")
+    return problems
+
+
 def _directions(setup, n_fine: int):
     w = setup.scenario["waves"]
     if w["spreading"] == "none" or w["n_directions"] == 1:
