@@ -3,7 +3,8 @@
 * ``DaskExecutor(workers=N)`` starts a LocalCluster of N worker processes with one thread each
   (the simulator is single-threaded numpy; processes avoid the GIL); ``scheduler=ADDRESS`` joins
   any running cluster instead. Workers need hydro2vessel importable, nothing else: the vessel
-  datasets are scattered to every worker once (:meth:`map`'s ``shared``), never read from paths.
+  datasets (:meth:`map`'s ``shared``) are scattered from the client — up to four are copied to every
+  worker, more are placed once and copied where needed — never read from paths by the workers.
 * BLAS: dask's nanny starts local workers with OPENBLAS/OMP/MKL_NUM_THREADS=1, and every case runs
   inside :func:`~hydro2vessel.simulation._blas.single_threaded_blas` as well. Our LocalCluster does
   not set dask's MALLOC_TRIM_THRESHOLD_ (it slows the simulator's large temporaries, see below).
@@ -23,6 +24,8 @@ import uuid
 
 from ..errors import Hydro2VesselError
 from .executor import Outcome, describe_error
+
+BROADCAST = 4  # shared datasets up to which each is copied to every worker
 
 # exceptions that mean "the worker (or the data the task needed) went away", not "the case failed"
 LOST = ("KilledWorker", "CancelledError", "FutureCancelledError", "CommClosedError", "FutureLost")
@@ -97,7 +100,9 @@ class DaskExecutor:
             if future is None or future.status != "finished":
                 if not client.scheduler_info()["workers"]:
                     client.wait_for_workers(1)  # a nanny is restarting the last worker
-                data[name] = future = client.scatter(shared[name], broadcast=True, hash=False)
+                # a few vessels go to every worker (a case finds its vessel where it runs, and one dead
+                # worker loses no data); many are placed once and copied where they are needed
+                data[name] = future = client.scatter(shared[name], broadcast=len(shared) <= BROADCAST, hash=False)
             return future
 
         def submit(index, attempt):
