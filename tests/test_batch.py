@@ -393,3 +393,21 @@ def test_run_case_is_deterministic_and_blas_single_threaded():
     for method in ("time", "spectral"):
         for name, value in first["statistics"][method].items():
             assert np.array_equal(value, second["statistics"][method][name], equal_nan=True)
+
+
+def test_files_the_scenario_names_are_shipped_with_the_case(tmp_path):
+    """A particulars file (here: a soft mooring) is read in the client and travels with the case:
+    the case runs where the file is not (deleted before the run) and still sees the mooring."""
+    ds, _ = decoupled_box()
+    (tmp_path / "moor.toml").write_text("[mooring]\nstiffness = [2e5, 2e5, 0.0, 0.0, 0.0, 4e8]\n")
+    sc = box_scenario(150.0)
+    del sc["mooring"]
+    sc["vessel"] = {"particulars": str(tmp_path / "moor.toml")}
+    spec = case_specs(parse_grid({"waves": {"Tp": [9.0]}}), sc, ("spectral",), {"vessel": "model"})[0]
+    assert list(spec.files) == [("vessel", "particulars")]
+    (tmp_path / "moor.toml").unlink()
+    moored = run_case(spec, ds)["statistics"]["spectral"]["mean"]
+    free = run_batch(box_scenario(150.0, drift="mean") | {"mooring": {}}, {"waves": {"Tp": [9.0]}}, vessel=ds,
+                     method="spectral", executor=SERIAL)["eta_mean"].values.ravel()
+    assert np.isfinite(moored[0]) and moored[0] < 0  # surge offset (waves towards 150 deg) against the mooring
+    assert np.isnan(free[0])  # without it the drift force has nothing to push against
