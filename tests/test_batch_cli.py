@@ -18,7 +18,7 @@ import hydro2vessel as h2v
 from hydro2vessel import fitting
 from hydro2vessel.batch.grid import STATISTICS, parse_grid
 from hydro2vessel.cli import main
-from batchhelpers import decoupled_box, fake_fit
+from batchhelpers import decoupled_box
 from conftest import ROOT, sample
 from simhelpers import fitted_tanker
 
@@ -177,25 +177,25 @@ def test_batch_convert_many_cases_one_output_each_and_a_summary(wamit_cases):
     assert sorted(p.name for p in (root / "out2").iterdir()) == ["a.nc", "b.nc", "summary.csv"]
 
 
-def test_batch_fit_needs_the_fit_and_runs_with_it(tmp_path, monkeypatch):
-    ds, _ = decoupled_box()
-    plain = ds.drop_vars([v for v in ds.data_vars if v.startswith("radiation_model")])
-    for name in ("one", "two"):
-        h2v.save(plain, tmp_path / f"{name}.nc")
+def test_batch_fit_runs_the_fit_on_every_input_and_reports_failures(tmp_path):
+    """`batch fit` over a glob: one fitted file per input, identical to fitting.fit of that input;
+    an unreadable input is reported (exit code 1) without stopping the others."""
+    tanker = h2v.read(sample("mss-tanker-wamit", "tanker.out"),
+                      particulars=sample("mss-tanker-wamit", "particulars.toml"))
+    cylinder = h2v.read(sample("capytaine-cylinder", "cylinder.nc"))
+    h2v.save(tanker, tmp_path / "one.nc")
+    h2v.save(cylinder, tmp_path / "two.nc")
     (tmp_path / "broken.nc").write_text("not netCDF")
-    if not hasattr(fitting, "fit"):
-        missing = CliRunner().invoke(main, ["batch", "fit", str(tmp_path / "*.nc"), "-o", str(tmp_path / "fits"),
-                                            "--serial"])
-        assert missing.exit_code == 2 and "hydro2vessel.fitting.fit is not available" in missing.output
-    monkeypatch.setattr(fitting, "fit", fake_fit, raising=False)
     result = CliRunner().invoke(main, ["batch", "fit", str(tmp_path / "*.nc"), "-o", str(tmp_path / "fits"),
-                                       "--serial", "-O", "states=4"])
+                                       "--serial"])
     assert result.exit_code == 1, result.output
     assert sorted(p.name for p in (tmp_path / "fits").iterdir()) == ["one.nc", "summary.csv", "two.nc"]
-    assert "memory states per speed: [4]" in result.output
     assert "broken" in result.output and "not a readable netCDF file" in result.output
-    fitted = h2v.load(tmp_path / "fits" / "one.nc")
-    assert int(fitted["radiation_model_states"].values[0]) == 4
+    for name, ds in (("one", tanker), ("two", cylinder)):
+        fitted = h2v.load(tmp_path / "fits" / f"{name}.nc")
+        direct = fitting.fit(h2v.load(tmp_path / f"{name}.nc"))
+        np.testing.assert_array_equal(fitted["radiation_model_C"].values, direct["radiation_model_C"].values)
+        np.testing.assert_array_equal(fitted["radiation_model_A"].values, direct["radiation_model_A"].values)
 
 
 def test_tanker_scenario_template_runs_as_a_batch_scenario(tmp_path):

@@ -3,8 +3,7 @@ two workers, bit for bit; time-domain vs spectral statistics over a 6 x 6 x 4 gr
 a worker killed in the middle of a batch costs only its own case.
 
 One LocalCluster of two workers and one of one worker serve the whole module (start-up costs
-seconds). The fitted tanker is tests/simhelpers.fitted_tanker() (MSS's memory model until
-hydro2vessel.fitting.fit is merged).
+seconds). The fitted tanker is tests/simhelpers.fitted_tanker() (hydro2vessel's own fit).
 """
 
 from __future__ import annotations
@@ -29,8 +28,12 @@ SMALL_SCENARIO = {
     "simulation": {"duration": 900.0, "time_step": 0.1, "output_interval": 0.5},
     "criteria": {"roll_std_deg": 1.0, "heave_std": 0.4, "pitch_max_deg": 1.0},
 }
+# skip set explicitly: the automatic transient allowance follows the model's slowest eigenvalue,
+# and the fit's high-order surge-heave entry has lightly damped poles (zeta ~ 0.01) that would ask
+# for more than the 900 s these identity tests run
 SMALL_GRID = {"waves": {"Hs": [2.0, 4.0], "Tp": [8.0, 12.0], "direction_deg": [180.0, 120.0]},
-              "weights": {"dims": ["Hs", "Tp"], "values": [[3.0, 1.0], [1.0, 1.0]]}}
+              "weights": {"dims": ["Hs", "Tp"], "values": [[3.0, 1.0], [1.0, 1.0]]},
+              "statistics": {"skip": 300.0}}
 
 
 @pytest.fixture(scope="module")
@@ -113,6 +116,16 @@ def test_time_domain_agrees_with_spectral_on_a_6x6x4_grid(clusters):
         significant = (s / r["Hs"]) >= 0.05 * float((s / r["Hs"]).max())
         error = np.abs(tz.sel({"method": "time"}).sel(dof=dof) / tz.sel({"method": "spectral"}).sel(dof=dof) - 1)
         assert float(error.where(significant).max()) < 0.03, dof
+    # and the spectral statistics with the data's RAO (physics.solve_motion_rao's equation, the
+    # simulator's damping) instead of the identified model's: within 5 % too, so the time domain
+    # follows the hydrodynamic data, not only its own model
+    data_grid = {**grid, "statistics": {**grid["statistics"], "spectral_rao": "data"}}
+    data = run_batch(scenario, data_grid, vessel=fitted_tanker(), method="spectral", executor=clusters[2])
+    for dof in ("Heave", "Roll", "Pitch"):
+        s = data["eta_std"].sel({"method": "spectral"}).sel(dof=dof)
+        significant = (s / r["Hs"]) >= 0.05 * float((s / r["Hs"]).max())
+        error = np.abs(time.sel(dof=dof) / s - 1).where(significant)
+        assert float(error.max()) < 0.05, (dof, float(error.max()))
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -144,9 +157,10 @@ def test_a_killed_worker_costs_only_its_own_case(clusters, serial_small, tmp_pat
 
 
 def test_batch_fit_on_the_cluster_ships_each_dataset_and_reports_failures(clusters, tmp_path):
-    """batch fit machinery with a stand-in for hydro2vessel.fitting.fit (tests/batchhelpers.fake_fit,
-    until the fit is merged): one output per input, written by the client; a case whose fit fails
-    is reported and the others are written; the same outputs serially."""
+    """batch fit machinery on the cluster with a stand-in fit that can be told to fail
+    (tests/batchhelpers.fake_fit; the real fit runs in test_batch_cli): one output per input,
+    written by the client; a case whose fit fails is reported and the others are written; the same
+    outputs serially."""
     ds, _ = decoupled_box()
     bad = ds.copy()
     bad.attrs = {**ds.attrs, "bad_fit": "1"}
