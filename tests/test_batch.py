@@ -411,3 +411,19 @@ def test_files_the_scenario_names_are_shipped_with_the_case(tmp_path):
                      method="spectral", executor=SERIAL)["eta_mean"].values.ravel()
     assert np.isfinite(moored[0]) and moored[0] < 0  # surge offset (waves towards 150 deg) against the mooring
     assert np.isnan(free[0])  # without it the drift force has nothing to push against
+
+
+def test_automatic_skip_follows_the_restoring_modes_not_every_memory_pole():
+    """simulation.md §9.2: ramp + 5/(zeta omega_n) of the slowest restoring mode. For the fitted
+    tanker that is roll (omega_n 0.50 rad/s, zeta about 0.07 with the .frc roll damping): about
+    200 s — not the ~1300 s the lightly damped poles of its order-17 surge-heave entry would give."""
+    from hydro2vessel.batch.case import decay_skip
+    from hydro2vessel.simulation import runner, scenario
+
+    sc = scenario.validate({"waves": {"spectrum": "jonswap", "Hs": 3.0, "Tp": 10.0}, "simulation": {"duration": 600.0}})
+    setup = runner.build_setup(sc, "", fitted_tanker())
+    skip = decay_skip(setup)
+    lam = setup.model.eigenvalues()
+    slowest_pole = float(np.max(-1.0 / lam[(np.abs(lam.imag) > 1e-6) & (lam.real < 0)].real))
+    assert setup.T_ramp + 100.0 < skip < setup.T_ramp + 300.0
+    assert setup.T_ramp + 5 * slowest_pole > 2 * skip

@@ -28,12 +28,8 @@ SMALL_SCENARIO = {
     "simulation": {"duration": 900.0, "time_step": 0.1, "output_interval": 0.5},
     "criteria": {"roll_std_deg": 1.0, "heave_std": 0.4, "pitch_max_deg": 1.0},
 }
-# skip set explicitly: the automatic transient allowance follows the model's slowest eigenvalue,
-# and the fit's high-order surge-heave entry has lightly damped poles (zeta ~ 0.01) that would ask
-# for more than the 900 s these identity tests run
 SMALL_GRID = {"waves": {"Hs": [2.0, 4.0], "Tp": [8.0, 12.0], "direction_deg": [180.0, 120.0]},
-              "weights": {"dims": ["Hs", "Tp"], "values": [[3.0, 1.0], [1.0, 1.0]]},
-              "statistics": {"skip": 300.0}}
+              "weights": {"dims": ["Hs", "Tp"], "values": [[3.0, 1.0], [1.0, 1.0]]}}
 
 
 @pytest.fixture(scope="module")

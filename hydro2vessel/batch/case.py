@@ -44,11 +44,31 @@ class CaseSpec:
 
 
 def decay_skip(setup) -> float:
-    """Ramp plus five times the longest decay time 1/|Re lambda| of the oscillatory modes (s)."""
-    lam = setup.model.eigenvalues()
-    osc = lam[(np.abs(lam.imag) > 1e-6) & (lam.real < 0)]
-    tau = float(np.max(-1.0 / osc.real)) if osc.size else 0.0
-    return setup.T_ramp + 5.0 * tau
+    """Ramp plus five decay times 1/(zeta omega_n) of the slowest restoring mode (s).
+
+    simulation.md §9.2: the transient allowance comes from the natural modes of the restoring
+    DOFs (heave, roll, pitch, and any moored DOF), omega_n^2 = C_ii / (M_ii + A_hat_ii(omega_n)),
+    zeta = (Re K_hat_ii(omega_n) + B_lin,ii) / (2 omega_n (M_ii + A_hat_ii)) — not from every
+    eigenvalue of the state matrix, where lightly damped poles of off-diagonal memory entries
+    (zeta ~ 0.01, hardly excited) would ask for records hours long.
+    """
+    model = setup.model
+    C = np.diag(model.stiffness)
+    M = np.diag(model.mass + model.extra_mass)
+    decay = 0.0
+    for i in np.nonzero(C > 0)[0]:
+        w = np.sqrt(C[i] / (M[i] + model.added_mass[i, i]))
+        for _ in range(50):
+            w_new = np.sqrt(C[i] / (M[i] + float(model.added_mass_at(w)[i, i])))
+            if abs(w_new - w) < 1e-10 * w:
+                break
+            w = w_new
+        inertia = M[i] + float(model.added_mass_at(w)[i, i])
+        damping = float(model.memory_kernel([w])[0][i, i].real) + model.damping[i, i]
+        zeta = damping / (2.0 * w * inertia)
+        if zeta > 0:
+            decay = max(decay, 1.0 / (zeta * w))
+    return setup.T_ramp + 5.0 * decay
 
 
 def statistics_window(setup, skip, fitted: bool = True) -> tuple[float, float]:
