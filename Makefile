@@ -55,6 +55,9 @@ test: $(VENV)/.installed-test system-deps
 bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/parse_wamit.py
 	$(BIN)/python benchmarks/parse_veres.py
+	$(BIN)/python benchmarks/fit.py
+	$(BIN)/python benchmarks/simulate.py
+	$(BIN)/python benchmarks/batch.py
 
 clean:
 	rm -rf $(VENV) build
