@@ -97,6 +97,16 @@ def atomic_paths(paths):
                 os.remove(tmp)
 
 
+def read_text(path, what: str) -> str:
+    """The text of a small input file (scenario, grid, ...); a missing file is a user error."""
+    origin = os.fspath(path)
+    try:
+        with open(origin, encoding="utf-8") as handle:
+            return handle.read()
+    except FileNotFoundError:
+        raise Hydro2VesselError(f"{origin}: no such {what}") from None
+
+
 def write_text_atomic(path, text: str) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as handle:

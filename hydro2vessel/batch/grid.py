@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Hydro2VesselError
+from ..io import read_text
 from ..simulation import scenario as scn
 
 RESERVED = ("weights", "statistics")
@@ -256,11 +257,7 @@ def load_grid(source) -> Grid:
     if isinstance(source, dict):
         return parse_grid(source)
     origin = os.fspath(source)
-    try:
-        with open(origin, encoding="utf-8") as handle:
-            text = handle.read()
-    except FileNotFoundError:
-        raise Hydro2VesselError(f"{origin}: no such grid file") from None
+    text = read_text(origin, "grid file")
     return parse_grid(scn.loads(text, origin), origin, text, os.path.dirname(os.path.abspath(origin)))
 
 

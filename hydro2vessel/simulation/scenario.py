@@ -17,6 +17,7 @@ import os
 import tomllib
 
 from ..errors import Hydro2VesselError
+from ..io import read_text
 
 AUTO = "auto"
 NUM = (int, float)
@@ -215,11 +216,7 @@ def load(path) -> tuple[dict, str]:
     """(raw mapping, text) of a scenario file; relative vessel/particulars paths are resolved
     against the scenario's folder."""
     origin = os.fspath(path)
-    try:
-        with open(origin, encoding="utf-8") as handle:
-            text = handle.read()
-    except FileNotFoundError:
-        raise Hydro2VesselError(f"{origin}: no such scenario file") from None
+    text = read_text(origin, "scenario file")
     data = loads(text, origin)
     base = os.path.dirname(os.path.abspath(origin))
     for section, key in (("vessel", "file"), ("vessel", "particulars"), ("current", "coefficients"),
