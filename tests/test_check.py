@@ -149,6 +149,7 @@ def test_rm3_kramers_kronig_failure_is_in_the_source_file():
     surge = {float(t[0]): float(t[3]) for t in rows if t[1] == "7" and t[2] == "7"}
     a_inf = surge[0.0]
     shortest = min(p for p in surge if p > 0)
+    assert surge[shortest] - a_inf > 5.0           # non-dimensional (/rho): +8.37
     # dimensional damping / rho = Bbar * omega; above 3 rad/s it is a few percent of its peak
     damping = {2 * np.pi / float(t[0]): float(t[4]) * 2 * np.pi / float(t[0])
                for t in rows if len(t) == 5 and t[1] == "7" and t[2] == "7"}

@@ -244,7 +244,7 @@ def test_wamit_exponents_follow_wamit_md_8(tmp_path, cyl, tanker, wamit_cases):
         assert three[i] == pytest.approx(X[i - 1] / (rho * g * L**m), rel=1e-6)
     # RAOs: rotations Xi_bar = Xi L (rad/m -> per unit length scale), translations unchanged
     wamit_export.write(tanker, tmp_path / "tanker", length_scale=L)
-    wt, rho_t, g_t = float(tanker["omega"][5]), float(tanker["rho"]), float(tanker["g"])
+    wt = float(tanker["omega"][5])
     pt = 2 * np.pi / wt
     beta_can = float(tanker["wave_direction"][3])                    # 30 deg canonical = WAMIT 330 deg
     four = {int(r[2]): complex(r[5], r[6]) for r in _lines(tmp_path / "tanker.4")

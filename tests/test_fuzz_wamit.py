@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import shutil
 
-import pytest
-
 import hydro2vessel as h2v
 
 from conftest import sample

@@ -398,7 +398,7 @@ def prepare_speed(ds, s: int, settings: Settings, pairs, requested, scale) -> "P
 def _speed(ds, s, settings, pairs, requested, estimated_data, scale, bar):
     prep = prepare_speed(ds, s, settings, pairs, requested, scale)
     data, dofs, at_rest, asym, omega = prep.data, prep.dofs, prep.at_rest, prep.asym, prep.omega
-    A_all, B_all, ainf_known, A0, sig = prep.A, prep.B, prep.ainf_known, prep.A0, prep.significance
+    B_all, ainf_known, A0, sig = prep.B, prep.ainf_known, prep.A0, prep.significance
     results, to_fit, fit_labels, cleaning = prep.results, prep.to_fit, prep.labels, prep.cleaning
     n_band = cleaning.omega.size
     bar.total = (bar.total or 0) + len(to_fit)
@@ -734,7 +734,6 @@ def store(ds: xr.Dataset, all_results: list, models: list, rep: dict, settings: 
     for s, res in enumerate(all_results):
         for c, pair in enumerate(pairs):
             r = res[pair]
-            rec = r.record
             src = res[(pair[1], pair[0])] if r.status.startswith("copied") else r
             srec = src.record
             status[s, c] = r.status

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import TextIO
 
 import numpy as np
+import xarray as xr
 
 from .. import dataset as dsm
 from .. import transforms
@@ -833,7 +834,7 @@ def _check_periods(omega_case: np.ndarray, omega_file: np.ndarray, name: str, re
 def read(path, *, rho: float | None = None, g: float | None = None, length_scale: float | None = None,
          source_code: str = "wamit", iperout: int | None = None, co_in_source=(0.0, 0.0, 0.0),
          drift_method: str = "auto", x_forward: bool = True,
-         water_depth: float | None = None) -> "xr.Dataset":
+         water_depth: float | None = None) -> xr.Dataset:
     """Read a WAMIT case into a canonical vessel dataset.
 
     Parameters
@@ -855,8 +856,6 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     water_depth: m (``inf`` for deep water) when neither ``.out`` nor ``.pot`` gives it (HAMS
         output, exported numeric files); default then deep water, recorded in the history.
     """
-    import xarray as xr  # noqa: F401  (type only)
-
     source_code = source_code.lower()
     if source_code not in SOURCE_CODES:
         raise FormatError(f"source_code must be one of {', '.join(SOURCE_CODES)}, not {source_code!r}")

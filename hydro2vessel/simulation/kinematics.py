@@ -114,7 +114,7 @@ def coriolis_load(setup, nu, nu_r):
     sim = setup.scenario["simulation"]
     for b in range(setup.n_bodies):
         i = 6 * b
-        v, w = nu[i:i + 3], nu[i + 3:i + 6]
+        w = nu[i + 3:i + 6]
         if sim["coriolis"]:
             M = model.mass[i:i + 6, i:i + 6]
             m, M12, M21, Io = M[0, 0], M[:3, 3:], M[3:, :3], M[3:, 3:]

@@ -107,7 +107,7 @@ class CumminsModel:
         """
         if memory_input not in ("nu_r", "nu"):
             raise Hydro2VesselError(f"memory_input must be 'nu_r' or 'nu', not {memory_input!r}")
-        n, nr = self.n, self.n_memory
+        n = self.n
         Minv = np.linalg.inv(self.total_mass)
         F = np.zeros((self.n_states, self.n_states))
         F[:n, n:2 * n] = np.eye(n)

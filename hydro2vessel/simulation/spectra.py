@@ -154,8 +154,7 @@ class Spectrum:
     def peak_frequency(self) -> float:
         if self.Tp:
             return 2 * np.pi / self.Tp
-        A, B = self.params["A"], self.params["B"]
-        return float((0.8 * B) ** 0.25)  # dS/dw = 0 of A w^-5 exp(-B w^-4)
+        return float((0.8 * self.params["B"]) ** 0.25)  # dS/dw = 0 of A w^-5 exp(-B w^-4)
 
     @property
     def m0(self) -> float:
