@@ -44,31 +44,12 @@ class CaseSpec:
 
 
 def decay_skip(setup) -> float:
-    """Ramp plus five decay times 1/(zeta omega_n) of the slowest restoring mode (s).
-
-    simulation.md §9.2: the transient allowance comes from the natural modes of the restoring
-    DOFs (heave, roll, pitch, and any moored DOF), omega_n^2 = C_ii / (M_ii + A_hat_ii(omega_n)),
-    zeta = (Re K_hat_ii(omega_n) + B_lin,ii) / (2 omega_n (M_ii + A_hat_ii)) — not from every
-    eigenvalue of the state matrix, where lightly damped poles of off-diagonal memory entries
-    (zeta ~ 0.01, hardly excited) would ask for records hours long.
-    """
-    model = setup.model
-    C = np.diag(model.stiffness)
-    M = np.diag(model.mass + model.extra_mass)
-    decay = 0.0
-    for i in np.nonzero(C > 0)[0]:
-        w = np.sqrt(C[i] / (M[i] + model.added_mass[i, i]))
-        for _ in range(50):
-            w_new = np.sqrt(C[i] / (M[i] + float(model.added_mass_at(w)[i, i])))
-            if abs(w_new - w) < 1e-10 * w:
-                break
-            w = w_new
-        inertia = M[i] + float(model.added_mass_at(w)[i, i])
-        damping = float(model.memory_kernel([w])[0][i, i].real) + model.damping[i, i]
-        zeta = damping / (2.0 * w * inertia)
-        if zeta > 0:
-            decay = max(decay, 1.0 / (zeta * w))
-    return setup.T_ramp + 5.0 * decay
+    """Ramp plus five decay times 1/(zeta omega_n) of the slowest restoring mode (s), from
+    :meth:`CumminsModel.restoring_modes` (simulation.md §9.2) — not from every eigenvalue of the
+    state matrix, where lightly damped poles of off-diagonal memory entries (zeta ~ 0.01, hardly
+    excited) would ask for records hours long."""
+    times = [1.0 / (zeta * w) for _, w, zeta in setup.model.restoring_modes() if zeta > 0]
+    return setup.T_ramp + 5.0 * max(times, default=0.0)
 
 
 def statistics_window(setup, skip, fitted: bool = True) -> tuple[float, float]:

@@ -53,13 +53,14 @@ def rk4_step(f, t: float, x: np.ndarray, h: float, sample: int | None = None) ->
 
 
 def step_guidance(h: float, *, eigenvalues, omega_max_encounter: float | None, method: str,
-                  verification: bool = False) -> dict:
+                  verification: bool = False, natural_frequencies=None) -> dict:
     """The step-size rules of simulation.md §7.1 and which one binds.
 
     1. accuracy in waves: omega_max,e h <= 0.2 (verification) or 0.5 (production); for the exact
        method this bounds the first-order-hold sampling of the loads (amplitude error ~(w h)^2/12);
     2. RK4 stability: h |lambda|max <= 2.5 (not a limit for the exact method);
-    3. natural periods: h <= T_n,min / 50 (RK4 only; the exact method is exact at any step).
+    3. natural periods: h <= T_n,min / 50 (RK4 only; the exact method is exact at any step), with
+       the vessel's ``natural_frequencies`` (rad/s) when given, else the oscillatory eigenvalues.
     """
     lam = np.asarray(eigenvalues)
     rules = {}
@@ -71,7 +72,8 @@ def step_guidance(h: float, *, eigenvalues, omega_max_encounter: float | None, m
         lam_max = float(np.abs(lam).max()) if lam.size else 0.0
         if lam_max > 0:
             rules["stability"] = {"limit": 2.5 / lam_max, "value": h * lam_max, "rule": "h |lambda|max <= 2.5"}
-        osc = np.abs(lam[np.abs(lam.imag) > 1e-6])
+        osc = (np.asarray(natural_frequencies, float) if natural_frequencies is not None
+               else np.abs(lam[np.abs(lam.imag) > 1e-6]))
         if osc.size:
             Tmin = 2 * np.pi / osc.max()
             rules["natural_periods"] = {"limit": Tmin / 50, "value": h / Tmin, "rule": "h <= T_n,min / 50"}

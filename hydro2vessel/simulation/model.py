@@ -126,6 +126,42 @@ class CumminsModel:
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.system_matrices()[0])
 
+    def restoring_modes(self) -> list:
+        """(dof label, omega_n rad/s, zeta) of every DOF with restoring (C_ii > 0), from the model's
+        own frequency response (simulation.md §9.1, decoupled estimate):
+        omega_n^2 = C_ii / (M_ii + A_hat_ii(omega_n)) by fixed point, A_hat = A_inf + Im K_hat / omega,
+        zeta = (Re K_hat_ii(omega_n) + B_lin,ii) / (2 omega_n (M_ii + A_hat_ii(omega_n))).
+
+        These are the vessel's natural modes; the state matrix also has eigenvalues of memory states
+        that the motions hardly excite (lightly damped poles of off-diagonal entries), which must not
+        set transient allowances or resolution warnings."""
+        C = np.diag(self.stiffness)
+        M = np.diag(self.mass + self.extra_mass)
+        kernel_diagonal = self._kernel_diagonal()
+        modes = []
+        for i in np.nonzero(C > 0)[0]:
+            w = np.sqrt(C[i] / (M[i] + self.added_mass[i, i]))
+            for _ in range(50):
+                w_new = np.sqrt(C[i] / (M[i] + self.added_mass[i, i] + kernel_diagonal(w)[i].imag / w))
+                if abs(w_new - w) < 1e-10 * w:
+                    break
+                w = w_new
+            K = kernel_diagonal(w)[i]
+            inertia = M[i] + self.added_mass[i, i] + K.imag / w
+            modes.append((self.dofs[i], float(w), float((K.real + self.damping[i, i]) / (2.0 * w * inertia))))
+        return modes
+
+    def _kernel_diagonal(self):
+        """w -> diag K_hat(i w) (n,), from one eigendecomposition of A_r (the fixed points of
+        :meth:`restoring_modes` evaluate it dozens of times)."""
+        if self.n_memory == 0:
+            return lambda w: np.zeros(self.n, complex)
+        lam, V = np.linalg.eig(self.memory_A)
+        if np.linalg.cond(V) >= 1e10:
+            return lambda w: np.diag(self.memory_kernel([w])[0])
+        residues = (self.memory_C @ V) * np.linalg.solve(V, self.memory_B).T  # (n, n_r)
+        return lambda w: residues @ (1.0 / (1j * w - lam))
+
     def memory_kernel(self, omega) -> np.ndarray:
         """K_hat(i omega) (n_omega, n, n) of the memory model."""
         return frequency_response(self.memory_A, self.memory_B, self.memory_C, omega)

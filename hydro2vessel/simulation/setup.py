@@ -396,7 +396,8 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
                   psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
                   memory_hash=digest, equilibrium=equilibrium)
     setup.guidance = step_guidance(h, eigenvalues=model.eigenvalues(), omega_max_encounter=wl.omega_max_encounter,
-                                   method=integrator, verification=sim["verification"])
+                                   method=integrator, verification=sim["verification"],
+                                   natural_frequencies=[w for _, w, _ in model.restoring_modes()])
     if not setup.guidance["ok"]:
         rule = setup.guidance["rules"][setup.guidance["binding"]]
         warnings.warn(f"time step {h} s exceeds the step guidance ({rule['rule']}: h <= {rule['limit']:.4g} s)",
@@ -405,15 +406,14 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
 
 
 def check_resolution(model: CumminsModel, components: WaveComponents, notes: list) -> None:
-    """Warn when a lightly damped resonance of the linear model falls between too sparse wave
-    frequencies: the variance needs d_omega <= zeta omega_n there (simulation.md §3.3)."""
+    """Warn when a lightly damped natural mode of the vessel (:meth:`CumminsModel.restoring_modes`)
+    falls between too sparse wave frequencies: the variance needs d_omega <= zeta omega_n there
+    (simulation.md §3.3)."""
     if components.size < 2 or components.attrs.get("frequency_method") in ("regular", "none"):
         return
     w = np.unique(components.omega)
-    lam = model.eigenvalues()
-    lam = lam[lam.imag > 1e-6]
-    for wn, zeta in zip(np.abs(lam), -lam.real / np.abs(lam)):
-        if zeta >= 0.2 or not w[0] < wn < w[-1]:
+    for _, wn, zeta in model.restoring_modes():
+        if zeta <= 0 or zeta >= 0.2 or not w[0] < wn < w[-1]:
             continue
         if components.attrs.get("frequency_method") == "equal-energy":
             i = int(np.clip(np.searchsorted(w, wn), 1, w.size - 1))
