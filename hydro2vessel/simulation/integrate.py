@@ -83,64 +83,100 @@ def step_guidance(h: float, *, eigenvalues, omega_max_encounter: float | None, m
 
 
 class LinearRecursion:
-    """x_{k+1} = Phi x_k + w_k over a block of steps, with matrix products instead of a Python
-    loop per step.
+    """x_{k+1} = Phi x_k + B0 u_k + B1 u_{k+1} + c over a block of steps (the exact discretisation
+    with first-order hold of low-dimensional inputs u, e.g. the 6 N_bodies wave loads), with
+    matrix products instead of a Python loop per step.
 
-    Steps are grouped in super-steps of ``p``: the super-step recursion
-    x_{(j+1)p} = Phi^p x_{jp} + sum_i Phi^(p-1-i) w_{jp+i} runs in Python (one product per p
-    steps); when every step is wanted (``fill``), the states inside all super-steps are then filled
-    p-1 times with one matrix product each, vectorised over the super-steps. Independent
-    subsystems of Phi (exact zero coupling, e.g. the symmetric and antisymmetric DOF sets of a
-    port/starboard-symmetric hull) are advanced separately, which halves the work.
+    Steps are grouped in super-steps of ``p``: x_{(j+1)p} = Phi^p x_{jp} + [u_{jp} .. u_{jp+p}] M + c_p
+    runs in Python (one small product per p steps). When every step is wanted (``fill``) the steps
+    inside all super-steps follow, vectorised over the super-steps: with ``outputs`` O only
+    y = O x is formed, as one product of the super-step starts and one of the inputs with the
+    precomputed impulse responses O Phi^k, O Phi^k B (far fewer operations than the states when
+    O has few rows, as the motions and memory forces do); without, the states are filled p-1 times
+    with one product each. Independent subsystems of Phi (exact zero coupling, e.g. the symmetric
+    and antisymmetric DOF sets of a port/starboard-symmetric hull) are advanced separately.
     """
 
-    def __init__(self, Phi: np.ndarray, p: int = 32, fill: bool = True):
+    def __init__(self, Phi: np.ndarray, B0: np.ndarray, B1: np.ndarray, constant: np.ndarray,
+                 p: int = 32, fill: bool = True, outputs: np.ndarray | None = None):
         from scipy.sparse.csgraph import connected_components
 
         self.p, self.fill = int(p), bool(fill)
-        n = Phi.shape[0]
+        self.n, self.r = Phi.shape[0], B0.shape[1]
+        self.outputs = None if outputs is None or not self.fill else np.asarray(outputs, float)
+        p, r = self.p, self.r
         pattern = (Phi != 0) | (Phi.T != 0)
         count, labels = connected_components(pattern, directed=False)
         self.blocks = []
-        for c in range(count):
-            idx = np.flatnonzero(labels == c)
+        o = 0 if self.outputs is None else self.outputs.shape[0]
+        self.input_response = np.zeros(((p + 1) * r, p * o))  # Gu, summed over the blocks
+        self.constant_response = np.zeros(p * o)
+        for component in range(count):
+            idx = np.flatnonzero(labels == component)
             sub = Phi[np.ix_(idx, idx)]
             powers = [np.eye(idx.size)]
-            for _ in range(self.p):
+            for _ in range(p):
                 powers.append(powers[-1] @ sub)
-            self.blocks.append((idx, np.ascontiguousarray(sub.T), np.ascontiguousarray(powers[self.p].T),
-                                np.ascontiguousarray(np.concatenate([powers[self.p - 1 - i].T
-                                                                     for i in range(self.p)]))))
-        self.n = n
+            b0, b1, c = B0[idx], B1[idx], constant[idx]
+            # x_{jp+k} - Phi^k x_{jp} = sum_i Phi^(k-1-i) (B0 u_{jp+i} + B1 u_{jp+i+1} + c), i < k
+            def impulse(k, left):
+                """(p+1) r x rows: the response at sub-step k to u_{jp} .. u_{jp+p}, times left."""
+                M = np.zeros(((p + 1) * r, left.shape[0]))
+                for i in range(k):
+                    M[i * r:(i + 1) * r] += (left @ powers[k - 1 - i] @ b0).T
+                    M[(i + 1) * r:(i + 2) * r] += (left @ powers[k - 1 - i] @ b1).T
+                return M
+            eye = np.eye(idx.size)
+            block = {"idx": idx, "PhipT": np.ascontiguousarray(powers[p].T),
+                     "super_input": impulse(p, eye), "super_constant": sum(powers[p - 1 - i] @ c for i in range(p))}
+            if self.fill and self.outputs is None:
+                block["PhiT"], block["b0T"], block["b1T"], block["c"] = np.ascontiguousarray(sub.T), b0.T, b1.T, c
+            elif self.fill:
+                O = self.outputs[:, idx]
+                block["state_response"] = np.ascontiguousarray(np.concatenate([(O @ powers[k]).T for k in range(p)], axis=1))
+                for k in range(1, p):
+                    self.input_response[:, k * o:(k + 1) * o] += impulse(k, O)
+                    self.constant_response[k * o:(k + 1) * o] += O @ sum(powers[k - 1 - i] @ c for i in range(k))
+            self.blocks.append(block)
 
-    def run(self, x0: np.ndarray, W: np.ndarray):
-        """States of a block driven by W (L, n), L a multiple of p, and the state after it.
+    def run(self, x0: np.ndarray, U: np.ndarray):
+        """Response to the inputs U = u_0 .. u_L ((L+1, r), L a multiple of p) from x_0 = x0.
 
-        Returns x_0 ... x_{L-1} (L, n) with ``fill``, else x_0, x_p, x_2p, ... (L/p, n)."""
-        L, n = W.shape
-        p = self.p
-        if L % p:
-            raise ValueError(f"block length {L} is not a multiple of {p}")
+        Returns (Y, x_L): Y is x_0 .. x_{L-1} (L, n) with ``fill``, O x_0 .. O x_{L-1} (L, n_out) with
+        ``fill`` and ``outputs``, else x_0, x_p, x_2p, ... (L/p, n)."""
+        L = U.shape[0] - 1
+        p, r = self.p, self.r
+        if L % p or U.shape[1] != r:
+            raise ValueError(f"inputs of shape {U.shape}: want (L + 1, {r}) with L a multiple of {p}")
         q = L // p
-        X = np.empty((q, p, n) if self.fill else (q, n))
-        x_end = np.empty(n)
-        for idx, PhiT, PhipT, inputT in self.blocks:
-            m = idx.size
-            Wc = W[:, idx]
-            S = Wc.reshape(q, p * m) @ inputT
-            starts = np.empty((q, m))
+        # row j: u_{jp} .. u_{jp+p}, the inputs one super-step sees (its last is the next one's first)
+        windows = np.concatenate([U[:-1].reshape(q, p * r), U[p::p]], axis=1)
+        x_end = np.empty(self.n)
+        if not self.fill:
+            X = np.empty((q, self.n))
+        elif self.outputs is None:
+            X = np.empty((q, p, self.n))
+        else:
+            X = windows @ self.input_response + self.constant_response
+        for block in self.blocks:
+            idx = block["idx"]
+            S = windows @ block["super_input"] + block["super_constant"]
+            starts = np.empty((q, idx.size))
             x = x0[idx]
+            PhipT = block["PhipT"]
             for j in range(q):
                 starts[j] = x
                 x = x @ PhipT + S[j]
             x_end[idx] = x
             if not self.fill:
                 X[:, idx] = starts
-                continue
-            Wb = Wc.reshape(q, p, m)
-            Xc = np.empty((q, p, m))
-            Xc[:, 0] = starts
-            for k in range(1, p):
-                Xc[:, k] = Xc[:, k - 1] @ PhiT + Wb[:, k - 1]
-            X[:, :, idx] = Xc
-        return (X.reshape(L, n) if self.fill else X), x_end
+            elif self.outputs is not None:
+                X += starts @ block["state_response"]
+            else:
+                Wb = (U[:-1] @ block["b0T"] + U[1:] @ block["b1T"] + block["c"]).reshape(q, p, idx.size)
+                Xc = np.empty((q, p, idx.size))
+                Xc[:, 0] = starts
+                for k in range(1, p):
+                    Xc[:, k] = Xc[:, k - 1] @ block["PhiT"] + Wb[:, k - 1]
+                X[:, :, idx] = Xc
+        return X.reshape(L, -1) if self.fill else X, x_end

@@ -63,10 +63,17 @@ def run_exact(setup: Setup, bar=None) -> Record:
     every = setup.output_every
     # super-steps: the output stride when it is long enough (no fill needed), else 32 with fill
     stride = every if every >= 8 and chunk % every == 0 else 32
-    recursion = LinearRecursion(Phi, p=stride, fill=stride != every)
     A0T, A1T = np.ascontiguousarray((Gam0 - Gam1).T), np.ascontiguousarray(Gam1.T)
     nu_c = current_body(setup, None)
     current_input = nu_c @ (A0T[n:] + A1T[n:])
+    keep_memory = setup.scenario["simulation"]["save_memory_states"]
+    # what is recorded: the motions [eta, nu] and the memory force mu = C_r x_r (all states only
+    # when the memory states are kept)
+    recorded = np.zeros((3 * n, model.n_states))
+    recorded[:2 * n, :2 * n] = np.eye(2 * n)
+    recorded[2 * n:, 2 * n:] = model.memory_C
+    recursion = LinearRecursion(Phi, A0T[:n].T, A1T[:n].T, current_input, p=stride, fill=stride != every,
+                                outputs=None if keep_memory else recorded)
     Gzoh = np.ascontiguousarray(Gam0[:, :n])
     sampler = setup.waves.sampler(h, chunk)
     N = setup.n_steps
@@ -83,7 +90,6 @@ def run_exact(setup: Setup, bar=None) -> Record:
     closed = bool(setup.feedback) or ctrl is not None
     steps_out = np.arange(0, N + 1, setup.output_every)
     n_out = steps_out.size
-    keep_memory = setup.scenario["simulation"]["save_memory_states"]
     motion = np.empty((n_out, 2 * n))
     memory_force = np.empty((n_out, n))
     memory_states = np.empty((n_out, model.n_memory)) if keep_memory else None
@@ -99,12 +105,9 @@ def run_exact(setup: Setup, bar=None) -> Record:
     n_chunks = -(-(N + 1) // chunk)
     for q in range(n_chunks):
         block, next_block = next_block, sampler.block(q + 1)
-        tau = block["tau_wave1"] + block["tau_drift"] + setup.constant_load
-        tau_next = np.concatenate([tau[1:], (next_block["tau_wave1"][:1] + next_block["tau_drift"][:1]
-                                             + setup.constant_load)])
-        # first-order hold of the known inputs; the current enters as a constant input
-        W = tau @ A0T[:n] + tau_next @ A1T[:n]
-        W += current_input
+        # the known loads at the chunk's steps and the next chunk's first (first-order hold)
+        tau = np.concatenate([block["tau_wave1"] + block["tau_drift"],
+                              next_block["tau_wave1"][:1] + next_block["tau_drift"][:1]]) + setup.constant_load
         first = q * chunk
         last = min(first + chunk, N + 1)  # steps first .. last-1 of this chunk
         # output rows of this chunk (steps_out = 0, every, 2 every, ...)
@@ -116,14 +119,17 @@ def run_exact(setup: Setup, bar=None) -> Record:
                     exo_out[name] = np.empty((n_out,) + block[name].shape[1:])
                 exo_out[name][out_pos:out_pos + rows.size] = block[name][local]
         if not closed:
-            # the time loop proper: x_{k+1} = Phi x_k + w_k for the whole chunk in BLAS products
-            buffer, x = recursion.run(x, W)
+            # the time loop proper, x_{k+1} = Phi x_k + B0 tau_k + B1 tau_{k+1} + c, for the whole chunk
+            # in BLAS products
+            buffer, x = recursion.run(x, tau)
             kept = buffer[local] if recursion.fill else buffer[local // every]
             motion[out_pos:out_pos + rows.size] = kept[:, :2 * n]
-            memory_force[out_pos:out_pos + rows.size] = kept[:, 2 * n:] @ CrT
+            memory_force[out_pos:out_pos + rows.size] = (kept[:, 2 * n:] if recursion.outputs is not None
+                                                         else kept[:, 2 * n:] @ CrT)
             if keep_memory:
                 memory_states[out_pos:out_pos + rows.size] = kept[:, 2 * n:]
         else:
+            W = tau[:-1] @ A0T[:n] + tau[1:] @ A1T[:n] + current_input
             record_set = set(local.tolist())
             j = out_pos
             for m in range(last - first):
