@@ -137,22 +137,21 @@ def _unknown_dof_variables(ds: xr.Dataset) -> list[str]:
             and (INFLUENCED in ds.variables[name].dims or RADIATING in ds.variables[name].dims)]
 
 
-def _rebuild(ds: xr.Dataset, updates: dict, beta: np.ndarray | None = None, resize: bool = False) -> xr.Dataset:
-    """A new dataset in one construction: ``updates`` replace variable values; ``beta`` (optional)
-    replaces the headings, and every heading-dependent variable is put in ascending heading order.
-    With ``resize`` the heading dimension changes length: every heading-dependent variable must
-    then be in ``updates``."""
-    order = np.argsort(beta, kind="stable") if beta is not None else None
-    data_vars, coords = {}, {}
-    for name, var in ds.variables.items():
-        if resize and name != DIRECTION and DIRECTION in var.dims and name not in updates:
-            raise ValueError(f"{name}: no values for the new headings")
-        values = beta if (name == DIRECTION and beta is not None) else updates.get(name, var.values)
-        if order is not None and DIRECTION in var.dims and np.any(order != np.arange(order.size)):
-            values = np.take(np.asarray(values), order, axis=var.dims.index(DIRECTION))
-        target = coords if name in ds.coords else data_vars
-        target[name] = xr.Variable(var.dims, values, dict(var.attrs))
-    return xr.Dataset(data_vars, coords=coords, attrs=dict(ds.attrs))
+def _rebuild(ds: xr.Dataset, updates: dict, beta: np.ndarray | None = None) -> xr.Dataset:
+    """A new dataset: ``updates`` replace variable values (same shapes; not index coordinates);
+    ``beta`` (optional) replaces the headings, and every heading-dependent variable is put in
+    ascending heading order.
+
+    The values go into a shallow copy, which keeps xarray's indexes and skips the alignment of a
+    fresh construction (most of the time of a WAMIT conversion's transforms)."""
+    out = ds.copy(deep=False)
+    for name, values in updates.items():
+        out.variables[name].data = values
+    if beta is None:
+        return out
+    out = out.assign_coords({DIRECTION: xr.Variable(ds[DIRECTION].dims, beta, dict(ds[DIRECTION].attrs))})
+    order = np.argsort(beta, kind="stable")
+    return out.isel({DIRECTION: order}) if np.any(order != np.arange(order.size)) else out
 
 
 def apply_dof_maps(ds: xr.Dataset, force_map: np.ndarray, motion_map: np.ndarray) -> xr.Dataset:
@@ -589,15 +588,15 @@ def mirror_headings(ds: xr.Dataset, *, require_declared: bool = False, tol: floa
     if new_beta:
         heading_vars = [n for n in ds.data_vars if DIRECTION in ds.variables[n].dims]
         part = _dof_map_updates(_take_headings(ds, heading_vars, sources), P, P)
-        beta_all = np.concatenate([beta, new_beta])
+        # the stored headings followed by copies of the sources (positional selection, no merge),
+        # then the rule's values into the copies and the mirrored headings, sorted
+        extended = ds.drop_vars([c for c in ds.coords if c != DIRECTION and DIRECTION in ds.variables[c].dims])
+        extended = extended.isel({DIRECTION: np.concatenate([np.arange(beta.size), sources])})
         updates = {}
-        for name in heading_vars:
+        for name, extra in part.items():
             var = ds.variables[name]
-            axis = var.dims.index(DIRECTION)
-            extra = part.get(name, np.take(var.values, sources, axis=axis))
-            updates[name] = np.concatenate([var.values, extra], axis=axis)
-        out = _rebuild(ds.drop_vars([c for c in ds.coords if c != DIRECTION and DIRECTION in ds.variables[c].dims]),
-                       updates, beta_all, resize=True)
+            updates[name] = np.concatenate([var.values, extra], axis=var.dims.index(DIRECTION))
+        out = _rebuild(extended, updates, np.concatenate([beta, new_beta]))
     filled = ", ".join(f"{np.degrees(b):.6g}" for b in sorted(new_beta))
     dsm.set_attrs(out, hull_symmetry="xz", mirrored_headings=f"true: {filled} deg" if new_beta
                   else ds.attrs.get("mirrored_headings", "false"))
