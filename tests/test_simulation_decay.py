@@ -43,7 +43,12 @@ def decay(dof, h=0.02, duration=400.0):
 
 @pytest.fixture(scope="module")
 def runs():
-    return {dof: decay(dof) for dof in START}
+    # Symmetrising C (the energy balance needs it) copies half of WAMIT's C46 = -3.77e6 N m/rad
+    # into C64 while C66 = 0: the roll-yaw restoring becomes indefinite (eigenvalue -383 N m/rad)
+    # and yaw slowly diverges, e-folding time 11 h. The simulator rightly says so; 400 s decays
+    # do not feel it.
+    with pytest.warns(UserWarning, match=r"unstable: eigenvalue\(s\) \[2\.54"):
+        return {dof: decay(dof) for dof in START}
 
 
 @pytest.fixture(scope="module")
