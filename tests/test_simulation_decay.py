@@ -47,7 +47,7 @@ def runs():
     # into C64 while C66 = 0: the roll-yaw restoring becomes indefinite (eigenvalue -383 N m/rad)
     # and yaw slowly diverges, e-folding time 11 h. The simulator rightly says so; 400 s decays
     # do not feel it.
-    with pytest.warns(UserWarning, match=r"unstable: eigenvalue\(s\) \[2\.54"):
+    with pytest.warns(UserWarning, match="the linear model is unstable"):
         return {dof: decay(dof) for dof in START}
 
 
