@@ -7,7 +7,8 @@
   worker, more are placed once and copied where needed — never read from paths by the workers.
 * BLAS: dask's nanny starts local workers with OPENBLAS/OMP/MKL_NUM_THREADS=1, and every case runs
   inside :func:`~hydro2vessel.simulation._blas.single_threaded_blas` as well. Our LocalCluster does
-  not set dask's MALLOC_TRIM_THRESHOLD_ (it slows the simulator's large temporaries, see below).
+  not set dask's MALLOC_TRIM_THRESHOLD_ (it slows the simulator's large temporaries, see below)
+  and turns off the workers' statistical profiler (it competes for the GIL).
 * Faults: results are fetched as soon as each case finishes, so a worker that dies holds at most
   the case it was running. The scheduler re-runs that case on another worker (a LocalCluster
   allows ``retries`` worker deaths per case); a case whose worker died more often, or whose
@@ -64,7 +65,10 @@ class DaskExecutor:
                             # dask starts workers with MALLOC_TRIM_THRESHOLD_=65536; an explicit threshold
                             # turns off glibc's dynamic mmap threshold, so every large numpy temporary is
                             # mapped and unmapped again: a case ran 35 % slower. None leaves it unset.
-                            "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+                            "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                            # the workers' statistical profiler samples every thread's stack every
+                            # 10 ms under the GIL: a batch of cases took 1.2x (1 worker) to 1.5x (2) longer
+                            "distributed.worker.profile.enabled": False}
                 with dask.config.set(settings):
                     self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                 dashboard_address=":0", silence_logs=logging.ERROR)
