@@ -149,7 +149,10 @@ def _rebuild(ds: xr.Dataset, updates: dict, beta: np.ndarray | None = None) -> x
         out.variables[name].data = values
     if beta is None:
         return out
-    out = out.assign_coords({DIRECTION: xr.Variable(ds[DIRECTION].dims, beta, dict(ds[DIRECTION].attrs))})
+    # new heading values without a merge: drop the index, replace the values, index them again
+    out = out.drop_indexes(DIRECTION)
+    out.variables[DIRECTION].data = np.asarray(beta, float)
+    out = out.set_xindex(DIRECTION)
     order = np.argsort(beta, kind="stable")
     return out.isel({DIRECTION: order}) if np.any(order != np.arange(order.size)) else out
 
@@ -584,19 +587,23 @@ def mirror_headings(ds: xr.Dataset, *, require_declared: bool = False, tol: floa
         new_beta.append(float(mirror))
         sources.append(k)
     consistency = _mirror_consistency(ds, P)
-    out = ds.copy(deep=False)
     if new_beta:
         heading_vars = [n for n in ds.data_vars if DIRECTION in ds.variables[n].dims]
         part = _dof_map_updates(_take_headings(ds, heading_vars, sources), P, P)
-        # the stored headings followed by copies of the sources (positional selection, no merge),
-        # then the rule's values into the copies and the mirrored headings, sorted
+        # the stored headings and copies of the sources in ascending heading order (one positional
+        # selection, no merge), then the rule's values into the copies
+        beta_all = np.concatenate([beta, new_beta])
+        order = np.argsort(beta_all, kind="stable")
         extended = ds.drop_vars([c for c in ds.coords if c != DIRECTION and DIRECTION in ds.variables[c].dims])
-        extended = extended.isel({DIRECTION: np.concatenate([np.arange(beta.size), sources])})
+        extended = extended.isel({DIRECTION: np.concatenate([np.arange(beta.size), sources])[order]})
         updates = {}
         for name, extra in part.items():
             var = ds.variables[name]
-            updates[name] = np.concatenate([var.values, extra], axis=var.dims.index(DIRECTION))
-        out = _rebuild(extended, updates, np.concatenate([beta, new_beta]))
+            axis = var.dims.index(DIRECTION)
+            updates[name] = np.take(np.concatenate([var.values, extra], axis=axis), order, axis=axis)
+        out = _rebuild(extended, updates, beta_all[order])
+    else:
+        out = ds.copy(deep=False)
     filled = ", ".join(f"{np.degrees(b):.6g}" for b in sorted(new_beta))
     dsm.set_attrs(out, hull_symmetry="xz", mirrored_headings=f"true: {filled} deg" if new_beta
                   else ds.attrs.get("mirrored_headings", "false"))
