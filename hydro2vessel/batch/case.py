@@ -45,10 +45,10 @@ class CaseSpec:
 
 def decay_skip(setup) -> float:
     """Ramp plus five decay times 1/(zeta omega_n) of the slowest restoring mode (s), from
-    :meth:`CumminsModel.restoring_modes` (simulation.md §9.2) — not from every eigenvalue of the
+    the setup's :meth:`CumminsModel.restoring_modes` (simulation.md §9.2) — not from every eigenvalue of the
     state matrix, where lightly damped poles of off-diagonal memory entries (zeta ~ 0.01, hardly
     excited) would ask for records hours long."""
-    times = [1.0 / (zeta * w) for _, w, zeta in setup.model.restoring_modes() if zeta > 0]
+    times = [1.0 / (zeta * w) for _, w, zeta in setup.restoring_modes if zeta > 0]
     return setup.T_ramp + 5.0 * max(times, default=0.0)
 
 

@@ -83,17 +83,25 @@ def assemble_mimo(blocks: dict, ndof: int):
     return A_r, B_r, C_r
 
 
+def modal_form(A_r, B_r, C_r):
+    """(lambda, C_r V, V^-1 B_r) with A_r = V diag(lambda) V^-1, so that
+    K(i w) = (C_r V) diag(1 / (i w - lambda)) (V^-1 B_r); None when A_r is not safely
+    diagonalisable (cond V >= 1e10)."""
+    lam, V = np.linalg.eig(A_r)
+    if np.linalg.cond(V) >= 1e10:
+        return None
+    return lam, C_r @ V, np.linalg.solve(V, B_r)
+
+
 def frequency_response(A_r, B_r, C_r, omega) -> np.ndarray:
     """K(i omega) = C_r (i omega I - A_r)^-1 B_r for each omega: array (n_omega, ndof, ndof)."""
     omega = np.atleast_1d(np.asarray(omega, float))
     n = A_r.shape[0]
     if n == 0:
         return np.zeros((omega.size, C_r.shape[0], B_r.shape[1]), complex)
-    # Diagonalise once when possible: K = C V (i w - L)^-1 V^-1 B.
-    lam, V = np.linalg.eig(A_r)
-    if np.linalg.cond(V) < 1e10:
-        left = C_r @ V
-        right = np.linalg.solve(V, B_r)
+    modal = modal_form(A_r, B_r, C_r)
+    if modal is not None:
+        lam, left, right = modal
         return np.einsum("in,wn,nk->wik", left, 1.0 / (1j * omega[:, None] - lam[None, :]), right)
     eye = np.eye(n)
     return np.stack([C_r @ np.linalg.solve(1j * w * eye - A_r, B_r) for w in omega])

@@ -118,25 +118,32 @@ class LinearRecursion:
             for _ in range(p):
                 powers.append(powers[-1] @ sub)
             b0, b1, c = B0[idx], B1[idx], constant[idx]
-            # x_{jp+k} - Phi^k x_{jp} = sum_i Phi^(k-1-i) (B0 u_{jp+i} + B1 u_{jp+i+1} + c), i < k
-            def impulse(k, left):
-                """(p+1) r x rows: the response at sub-step k to u_{jp} .. u_{jp+p}, times left."""
-                M = np.zeros(((p + 1) * r, left.shape[0]))
+            # x_{jp+k} - Phi^k x_{jp} = sum_{i<k} Phi^(k-1-i) (B0 u_{jp+i} + B1 u_{jp+i+1} + c): the
+            # response to an input depends only on the lag d = k-1-i, so Phi^d B0, Phi^d B1 and the
+            # partial sums of Phi^d c are formed once per lag
+            lag_b0 = [P @ b0 for P in powers[:p]]
+            lag_b1 = [P @ b1 for P in powers[:p]]
+            constant_sums = np.cumsum([np.zeros(idx.size)] + [P @ c for P in powers[:p]], axis=0)
+
+            def impulse(k, seen0, seen1):
+                """((p+1) r, rows): the response at sub-step k to u_{jp} .. u_{jp+p}, from the lag
+                responses as seen (the states, or the outputs O Phi^d B)."""
+                M = np.zeros(((p + 1) * r, seen0[0].shape[0]))
                 for i in range(k):
-                    M[i * r:(i + 1) * r] += (left @ powers[k - 1 - i] @ b0).T
-                    M[(i + 1) * r:(i + 2) * r] += (left @ powers[k - 1 - i] @ b1).T
+                    M[i * r:(i + 1) * r] += seen0[k - 1 - i].T
+                    M[(i + 1) * r:(i + 2) * r] += seen1[k - 1 - i].T
                 return M
-            eye = np.eye(idx.size)
             block = {"idx": idx, "PhipT": np.ascontiguousarray(powers[p].T),
-                     "super_input": impulse(p, eye), "super_constant": sum(powers[p - 1 - i] @ c for i in range(p))}
+                     "super_input": impulse(p, lag_b0, lag_b1), "super_constant": constant_sums[p]}
             if self.fill and self.outputs is None:
                 block["PhiT"], block["b0T"], block["b1T"], block["c"] = np.ascontiguousarray(sub.T), b0.T, b1.T, c
             elif self.fill:
                 O = self.outputs[:, idx]
                 block["state_response"] = np.ascontiguousarray(np.concatenate([(O @ powers[k]).T for k in range(p)], axis=1))
+                seen0, seen1 = [O @ g for g in lag_b0], [O @ g for g in lag_b1]
                 for k in range(1, p):
-                    self.input_response[:, k * o:(k + 1) * o] += impulse(k, O)
-                    self.constant_response[k * o:(k + 1) * o] += O @ sum(powers[k - 1 - i] @ c for i in range(k))
+                    self.input_response[:, k * o:(k + 1) * o] += impulse(k, seen0, seen1)
+                    self.constant_response[k * o:(k + 1) * o] += O @ constant_sums[k]
             self.blocks.append(block)
 
     def run(self, x0: np.ndarray, U: np.ndarray):

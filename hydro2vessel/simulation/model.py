@@ -22,6 +22,7 @@ from .. import dataset as dsm
 from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
 from ..errors import Hydro2VesselError
 from ..fitting import frequency_response, radiation_state_space
+from ..fitting.statespace import modal_form
 
 # MSS-like viscous defaults (explicit option only): time constants of surge, sway, yaw (s)
 DEFAULT_TIME_CONSTANTS = {"Surge": 50.0, "Sway": 100.0, "Yaw": 20.0}
@@ -156,10 +157,11 @@ class CumminsModel:
         :meth:`restoring_modes` evaluate it dozens of times)."""
         if self.n_memory == 0:
             return lambda w: np.zeros(self.n, complex)
-        lam, V = np.linalg.eig(self.memory_A)
-        if np.linalg.cond(V) >= 1e10:
+        modal = modal_form(self.memory_A, self.memory_B, self.memory_C)
+        if modal is None:
             return lambda w: np.diag(self.memory_kernel([w])[0])
-        residues = (self.memory_C @ V) * np.linalg.solve(V, self.memory_B).T  # (n, n_r)
+        lam, left, right = modal
+        residues = left * right.T  # (n, n_r): the diagonal terms only
         return lambda w: residues @ (1.0 / (1j * w - lam))
 
     def memory_kernel(self, omega) -> np.ndarray:
@@ -379,9 +381,10 @@ def modal_summary(model: CumminsModel) -> dict:
             "natural_frequencies": wn[order].tolist(), "damping_ratios": zeta[order].tolist()}
 
 
-def check_stable(model: CumminsModel) -> None:
-    """Warn when the linear model has an eigenvalue with a clearly positive real part."""
-    lam = model.eigenvalues()
+def check_stable(eigenvalues) -> None:
+    """Warn when the linear model (its state matrix's ``eigenvalues``, :meth:`CumminsModel.eigenvalues`)
+    has an eigenvalue with a clearly positive real part."""
+    lam = np.asarray(eigenvalues)
     scale = max(np.abs(lam).max(), 1e-12)
     bad = lam[lam.real > 1e-8 * scale]
     if bad.size:

@@ -55,6 +55,7 @@ class Setup:
     guidance: dict = field(default_factory=dict)
     memory_hash: str = ""
     equilibrium: np.ndarray | None = None  # NED poses of the equilibrium (nonlinear kinematics)
+    restoring_modes: list = field(default_factory=list)  # CumminsModel.restoring_modes() of model
 
     @property
     def n(self):
@@ -368,8 +369,11 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
         include_additional=vessel["include_additional"],
         mooring_stiffness=_mooring_stiffness(_merged("mooring", sc, parts), ds.sizes["influenced_dof"]))
     notes += model.notes
-    check_stable(model)
-    check_resolution(model, components, notes)
+    # the state matrix's eigenvalues and the vessel's natural modes, for the checks, the step
+    # guidance and the batch's transient allowance
+    eigenvalues, modes = model.eigenvalues(), model.restoring_modes()
+    check_stable(eigenvalues)
+    check_resolution(modes, components, notes)
     U = model.forward_speed
     kinematics = sim["kinematics"]
     integrator = _integrator(sim)
@@ -394,10 +398,10 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
                                      for m in (model.memory_A, model.memory_B, model.memory_C))).hexdigest()
     setup = Setup(sc, text, ds, model, components, spectrum, wl, h, n_steps, output_every, integrator, kinematics,
                   psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
-                  memory_hash=digest, equilibrium=equilibrium)
-    setup.guidance = step_guidance(h, eigenvalues=model.eigenvalues(), omega_max_encounter=wl.omega_max_encounter,
+                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes)
+    setup.guidance = step_guidance(h, eigenvalues=eigenvalues, omega_max_encounter=wl.omega_max_encounter,
                                    method=integrator, verification=sim["verification"],
-                                   natural_frequencies=[w for _, w, _ in model.restoring_modes()])
+                                   natural_frequencies=[w for _, w, _ in modes])
     if not setup.guidance["ok"]:
         rule = setup.guidance["rules"][setup.guidance["binding"]]
         warnings.warn(f"time step {h} s exceeds the step guidance ({rule['rule']}: h <= {rule['limit']:.4g} s)",
@@ -405,14 +409,14 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     return setup
 
 
-def check_resolution(model: CumminsModel, components: WaveComponents, notes: list) -> None:
-    """Warn when a lightly damped natural mode of the vessel (:meth:`CumminsModel.restoring_modes`)
-    falls between too sparse wave frequencies: the variance needs d_omega <= zeta omega_n there
+def check_resolution(modes: list, components: WaveComponents, notes: list) -> None:
+    """Warn when a lightly damped natural mode of the vessel (``modes`` of
+    :meth:`CumminsModel.restoring_modes`) falls between too sparse wave frequencies: the variance needs d_omega <= zeta omega_n there
     (simulation.md §3.3)."""
     if components.size < 2 or components.attrs.get("frequency_method") in ("regular", "none"):
         return
     w = np.unique(components.omega)
-    for _, wn, zeta in model.restoring_modes():
+    for _, wn, zeta in modes:
         if zeta <= 0 or zeta >= 0.2 or not w[0] < wn < w[-1]:
             continue
         if components.attrs.get("frequency_method") == "equal-energy":
