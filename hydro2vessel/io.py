@@ -32,18 +32,45 @@ def _temporary_next_to(path: str, suffix: str) -> str:
     return tmp
 
 
+def fsync_file(path: str) -> None:
+    """Flush a written file's data to the disk (before it is renamed over its target)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def fsync_directory(path: str) -> None:
+    """Make a rename in ``path``'s folder durable (POSIX; folders cannot be opened on Windows)."""
+    try:
+        fd = os.open(os.path.dirname(os.path.abspath(path)) or ".", os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass  # some file systems refuse fsync on a folder; the data themselves were synced
+    finally:
+        os.close(fd)
+
+
 @contextlib.contextmanager
 def atomic_path(path, suffix: str | None = None):
     """Yield a temporary path next to ``path``; rename it over ``path`` only on success.
 
     An exception (or an interrupt) inside the block removes the temporary file, so a failed
-    write never leaves a partial or corrupt output behind.
+    write never leaves a partial or corrupt output behind. The file is fsynced before the rename
+    and its folder after it, so that a power loss leaves the old file or the new one, never an
+    empty one.
     """
     path = os.fspath(path)
     tmp = _temporary_next_to(path, suffix or ".tmp")
     try:
         yield tmp
+        fsync_file(tmp)
         os.replace(tmp, path)
+        fsync_directory(path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.remove(tmp)
@@ -64,6 +91,8 @@ def atomic_paths(paths):
         for target in targets:
             temporaries.append(_temporary_next_to(target, ".tmp"))
         yield list(temporaries)
+        for tmp in temporaries:
+            fsync_file(tmp)
         backups, done = {}, []
         try:
             for target in targets:
@@ -88,6 +117,8 @@ def atomic_paths(paths):
                 with contextlib.suppress(OSError):
                     os.replace(backup, target)
             raise
+        for folder in {os.path.dirname(t) for t in targets}:
+            fsync_directory(os.path.join(folder, "x"))
         for backup in backups.values():
             with contextlib.suppress(OSError):
                 os.remove(backup)

@@ -1,11 +1,11 @@
 """Run the time loop with single-threaded BLAS.
 
-The loop is made of many small matrix products (tens of states); a multi-threaded OpenBLAS
-spends more on waking and synchronising its threads than on the products, and on a shared
-machine it was measured 10x slower (24 ms instead of 2 ms per 2048-step block). This is what
-``threadpoolctl`` does for OpenBLAS, without the dependency: find the loaded OpenBLAS libraries
-(Linux: /proc/self/maps) and call their ``*openblas_set_num_threads*``. Elsewhere, or when the
-symbols are missing, it does nothing.
+The loop is made of many small matrix products (tens of states); a multi-threaded BLAS spends more
+on waking and synchronising its threads than on the products, and on a shared machine it was
+measured 10x slower (24 ms instead of 2 ms per 2048-step block). ``threadpoolctl`` limits every
+BLAS it finds loaded (OpenBLAS, MKL, FlexiBLAS, BLIS; Linux, macOS, Windows). Should it be missing
+or fail, a fallback finds OpenBLAS through ``/proc/self/maps`` (Linux only) and calls its
+``*openblas_set_num_threads*``.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import os
 
 
 def _openblas_handles():
+    """(get, set) thread-count functions of the OpenBLAS libraries mapped into this process."""
     handles = []
     try:
         with open("/proc/self/maps", encoding="utf-8", errors="replace") as maps:
@@ -42,12 +43,9 @@ def _openblas_handles():
 
 
 @contextlib.contextmanager
-def single_threaded_blas():
-    """Limit OpenBLAS to one thread inside the block (unless HYDRO2VESSEL_BLAS_THREADS says otherwise)."""
-    wanted = int(os.environ.get("HYDRO2VESSEL_BLAS_THREADS", "1"))
-    handles = _openblas_handles() if wanted > 0 else []
+def _fallback_limits(wanted: int):
     previous = []
-    for get, set_ in handles:
+    for get, set_ in _openblas_handles():
         previous.append((set_, get()))
         set_(wanted)
     try:
@@ -55,3 +53,28 @@ def single_threaded_blas():
     finally:
         for set_, count in previous:
             set_(count)
+
+
+def _threadpool_limits(wanted: int):
+    """threadpoolctl's context manager for the BLAS libraries, or None when it is unavailable."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return None
+    try:
+        return threadpool_limits(limits=wanted, user_api="blas")
+    except Exception:  # noqa: BLE001 - a library threadpoolctl cannot drive: use the fallback
+        return None
+
+
+@contextlib.contextmanager
+def single_threaded_blas():
+    """Limit BLAS to one thread inside the block (HYDRO2VESSEL_BLAS_THREADS=N for N threads,
+    0 to leave BLAS alone)."""
+    wanted = int(os.environ.get("HYDRO2VESSEL_BLAS_THREADS", "1"))
+    if wanted <= 0:
+        yield
+        return
+    limits = _threadpool_limits(wanted)
+    with limits if limits is not None else _fallback_limits(wanted):
+        yield

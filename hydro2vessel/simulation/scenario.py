@@ -11,7 +11,6 @@ scenario back as TOML text for the output's attributes.
 from __future__ import annotations
 
 import copy
-import json
 import math
 import os
 import tomllib
@@ -254,33 +253,24 @@ def apply_overrides(data: dict, overrides) -> dict:
     return out
 
 
-def _toml_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        if isinstance(value, float) and not math.isfinite(value):
-            return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+def _plain(value):
+    """A value tomli-w can write: None dropped (TOML has no null), tuples as lists, numpy scalars
+    as Python numbers."""
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
-    raise Hydro2VesselError(f"cannot write {value!r} to TOML")
+        return {str(k): _plain(v) for k, v in value.items() if v is not None}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value if v is not None]
+    if hasattr(value, "item") and callable(value.item) and not isinstance(value, (str, bytes)):
+        return value.item()
+    return value
 
 
 def dumps(data: dict) -> str:
-    """TOML text of a scenario mapping (sections of scalars, lists and inline tables)."""
-    lines = []
-    for section, values in data.items():
-        if not isinstance(values, dict):
-            lines.append(f"{section} = {_toml_value(values)}")
-            continue
-        lines.append(f"[{section}]")
-        for key, value in values.items():
-            if value is None:
-                continue
-            lines.append(f"{key} = {_toml_value(value)}")
-        lines.append("")
-    return "\n".join(lines)
+    """TOML text of a scenario mapping (``tomli_w``: keys quoted where TOML needs it, so
+    ``"roll std"`` and ``"a.b"`` come back as the keys they were; None values are left out)."""
+    import tomli_w
+
+    try:
+        return tomli_w.dumps(_plain(data))
+    except TypeError as exc:
+        raise Hydro2VesselError(f"cannot write the scenario as TOML: {exc}") from None
