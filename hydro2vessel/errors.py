@@ -39,3 +39,12 @@ class ConventionError(Hydro2VesselError, ValueError):
 class ExportError(Hydro2VesselError, ValueError):
     """The dataset holds something the target format cannot represent (or an output would
     overwrite part of another case)."""
+
+
+class KindError(Hydro2VesselError, ValueError):
+    """A command was given a file of another kind (a simulation output where a vessel dataset
+    belongs, ...); the message names the kind and the command that makes the right one."""
+
+    def __init__(self, message: str, kind: str | None = None):
+        super().__init__(message)
+        self.kind = kind

@@ -115,9 +115,11 @@ def output_names(paths) -> list:
 
 def convert_task(case: FileCase):
     """Read one case (worker side); returns (dataset, seconds)."""
+    from ..kinds import refuse_own_files
     from ..parsers import read
 
     start = time.monotonic()
+    refuse_own_files(case.source, "batch convert")
     ds = read(case.source, **case.options)
     return ds, time.monotonic() - start
 

@@ -50,7 +50,7 @@ def _without_memory(ds):
 
 def _vessels(grid, raw, vessel, methods, rao_option):
     """({key: dataset}, {key: spectral RAO}) of the vessel(s) of the batch, read here once."""
-    from ..io import load
+    from ..kinds import VESSEL, open_input, require_dataset
 
     if "vessel" in grid.names:
         sources = {v: v for v in grid.dimension("vessel").values}
@@ -63,7 +63,8 @@ def _vessels(grid, raw, vessel, methods, rao_option):
         sources = {"vessel": path}
     datasets, raos, fits = {}, {}, {}
     for key, source in sources.items():
-        ds = source if isinstance(source, xr.Dataset) else load(source)
+        ds = (require_dataset(source, key, "batch", VESSEL) if isinstance(source, xr.Dataset)
+              else open_input(source, "batch", VESSEL))
         fitted = "radiation_model_A" in ds
         if "time" in methods and not fitted:
             raise Hydro2VesselError(f"{key if isinstance(source, xr.Dataset) else source}: no fitted memory model "

@@ -199,12 +199,12 @@ def fit_cases(paths, function, options):
     """FileCases of datasets read here (a file that cannot be read is a failed case)."""
     from ..batch.files import FileCase, output_names
     from ..errors import Hydro2VesselError
-    from ..io import load
+    from ..kinds import VESSEL, open_input
 
     cases = []
     for i, (path, name) in enumerate(zip(paths, output_names(paths))):
         try:
-            ds = load(path)
+            ds = open_input(path, "batch fit", VESSEL)
         except Hydro2VesselError as exc:
             ds = exc
         cases.append(FileCase(i, name, str(path), options, ds, function))

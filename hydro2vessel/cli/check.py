@@ -23,10 +23,11 @@ def check(file, as_json, width):
 
     Exit code 0 when nothing fails (warnings allowed), 1 when a check fails, 2 on bad input.
     """
-    import hydro2vessel as h2v
     from ..check import FAIL, format_table, run_checks, worst_status
 
-    results = run_checks(h2v.load(file))
+    from ..kinds import VESSEL, open_input
+
+    results = run_checks(open_input(file, "check", VESSEL))
     if as_json:
         click.echo(json.dumps({"file": file, "status": worst_status(results),
                                "checks": [r.as_dict() for r in results]}, indent=2))

@@ -106,7 +106,9 @@ def convert(inputs, output, **options):
     many cases at once.
     """
     import hydro2vessel as h2v
+    from ..kinds import refuse_own_files
 
+    refuse_own_files(list(inputs), "convert")
     ds = h2v.read(list(inputs) if len(inputs) > 1 else inputs[0], **read_options(**options))
     h2v.save(ds, output)
     click.echo(f"wrote {output}: {summary(ds)}")

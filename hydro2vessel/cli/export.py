@@ -8,15 +8,32 @@ import click
 from ._common import parse_options, report_errors
 
 
-def load_input(path: str, fmt: str | None, options) -> "xarray.Dataset":  # noqa: F821
-    """A canonical dataset from a hydro2vessel netCDF, or from any importable file (read with
-    the defaults of ``hydro2vessel convert``)."""
+def load_input(path: str, fmt: str | None, options, command: str, fitted: bool = False) -> "xarray.Dataset":  # noqa: F821
+    """A canonical dataset from a hydro2vessel vessel netCDF (``fitted``: with its memory model),
+    or from any importable file (read with the defaults of ``hydro2vessel convert``); any other
+    kind of file is refused (:mod:`hydro2vessel.kinds`)."""
     import hydro2vessel as h2v
-    from ..parsers import capytaine
+    from ..kinds import FITTED, HYDRO, VESSEL, open_input
 
-    if fmt == "netcdf" or (fmt is None and path.lower().endswith(".nc") and not capytaine.can_read(path)):
-        return h2v.load(path)
-    return h2v.read(path, format=fmt, **parse_options(options))
+    def read(p):
+        return h2v.read(p, format=fmt, **parse_options(options))
+
+    if fmt not in (None, "netcdf"):
+        return read(path)  # the format is named: its reader decides
+    accepted = (FITTED,) if fitted else ((VESSEL,) if fmt == "netcdf" else (VESSEL, HYDRO))
+    return open_input(path, command, *accepted, read=read)
+
+
+def _unfitted(ds, target: str):
+    """The hydrodynamic data of a fitted dataset (its memory model is not part of ``target``)."""
+    import warnings
+
+    from ..exporters.mss import without_memory_model
+
+    if "radiation_model_A" not in ds:
+        return ds
+    warnings.warn(f"the fitted fluid-memory model is not exported: {target} has no place for it", stacklevel=2)
+    return without_memory_model(ds)
 
 
 def _input_options(func):
@@ -49,7 +66,7 @@ def capytaine(input, output, mesh_axes, fmt, options):
     dataset's reference point), omega = 0 and infinity as capytaine 3 stores them."""
     from ..exporters import capytaine as exporter
 
-    ds = load_input(input, fmt, options)
+    ds = _unfitted(load_input(input, fmt, options, "export capytaine"), "capytaine's format")
     exporter.write(ds, output, mesh_axes=mesh_axes)
     click.echo(f"wrote {output}: {ds.sizes['omega']} frequencies, {ds.sizes['wave_direction']} headings, "
                f"{ds.sizes['influenced_dof']} DOFs (capytaine conventions, mesh axes {mesh_axes})")
@@ -70,7 +87,7 @@ def wamit(input, output, length_scale, header, fmt, options):
     .hst, .7 .8 .9, .mmx) in WAMIT's frame and non-dimensionalisation, about CO."""
     from ..exporters import wamit as exporter
 
-    ds = load_input(input, fmt, options)
+    ds = _unfitted(load_input(input, fmt, options, "export wamit"), "WAMIT's format")
     paths = exporter.write(ds, output, length_scale=length_scale, header=header)
     click.echo(f"wrote {', '.join(p.name for p in paths)} in {paths[0].parent} (ULEN = {length_scale:g})")
 
@@ -105,7 +122,7 @@ def mss(input, output, abc_output, name, viscous, ainf_slot, a0_slot, speed_inde
     """
     from ..exporters.mss import export_mss
 
-    ds = load_input(input, fmt, options)
+    ds = load_input(input, fmt, options, "export mss --abc" if abc_output else "export mss", fitted=bool(abc_output))
     options = {"name": name, "viscous": viscous, "ainf_slot": ainf_slot, "a0_slot": a0_slot, "mss_compat": mss_compat}
     log = export_mss(ds, output, abc_output, speed_index=speed_index,
                      **{k: v for k, v in options.items() if v is not None})

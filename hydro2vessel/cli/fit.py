@@ -58,8 +58,9 @@ def fit(input_file, output, method, max_order, r2, omega_range, couplings, repor
     from ..fitting import fit as fit_dataset
     from ..fitting.report import dumps, load_report, table
     from ..io import write_text_atomic
+    from ..kinds import VESSEL, open_input
 
-    ds = h2v.load(input_file)
+    ds = open_input(input_file, "fit", VESSEL)
     out = fit_dataset(ds, method, max_order=max_order, r2=_r2(r2), omega_range=_omega_range(omega_range),
                       couplings=couplings)
     h2v.save(out, output)

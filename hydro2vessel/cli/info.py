@@ -9,18 +9,6 @@ import click
 from ._common import report_errors
 
 
-NETCDF_MAGIC = (b"CDF\x01", b"CDF\x02", b"CDF\x05", b"\x89HDF")
-
-
-def _is_netcdf(path) -> bool:
-    import os
-
-    if os.path.isdir(path):
-        return False
-    with open(path, "rb") as handle:
-        return handle.read(4) in NETCDF_MAGIC
-
-
 @click.command()
 @click.argument("file", type=click.Path(exists=True))
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
@@ -32,7 +20,8 @@ def info(file, as_json):
     FILE is a vessel netCDF, or the output of a hydrodynamic code (a file of the case or its
     folder; any format 'convert' reads), which is then read with convert's defaults."""
     import hydro2vessel as h2v
+    from ..kinds import HYDRO, VESSEL, open_input
     from ..summary import format_summary, summarise
 
-    summary = summarise(h2v.load(file) if _is_netcdf(file) else h2v.read(file))
+    summary = summarise(open_input(file, "info", VESSEL, HYDRO, read=h2v.read))
     click.echo(json.dumps(summary, indent=2) if as_json else format_summary(summary, file))

@@ -39,11 +39,12 @@ def plot(kind, file, output, dofs, headings, speed, quantity, dpi):
     timeseries    simulated wave elevation and motions
     spectrum      simulated spectra against the input wave spectrum
     """
-    import hydro2vessel as h2v
     from .. import plotting
     from ..errors import Hydro2VesselError
+    from ..kinds import FITTED, SIMULATION, VESSEL, open_input
 
-    ds = h2v.load(file)
+    accepted = {"timeseries": SIMULATION, "spectrum": SIMULATION, "fit": FITTED}.get(kind, VESSEL)
+    ds = open_input(file, f"plot {kind}", accepted)
     dof_list = _split(dofs) or None
     try:
         heading_list = [float(h) for h in _split(headings)] or None

@@ -19,8 +19,8 @@ def report(file, output, title, as_svg, dpi):
     """Write one HTML page with the particulars, the table of physical checks and the main figures
     (coefficients, RAOs, drift, fit and K(t) where the data have them). The page loads nothing
     from outside itself: figures are embedded."""
-    import hydro2vessel as h2v
+    from ..kinds import VESSEL, open_input
     from ..report import write_report
 
-    page = write_report(h2v.load(file), output, title=title, image_format="svg" if as_svg else "png", dpi=dpi)
+    page = write_report(open_input(file, "report", VESSEL), output, title=title, image_format="svg" if as_svg else "png", dpi=dpi)
     click.echo(f"wrote {output} ({len(page) / 1e6:.2f} MB)")

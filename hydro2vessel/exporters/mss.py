@@ -470,7 +470,7 @@ def _drift_struct(D: np.ndarray, omega: np.ndarray, style: str) -> dict:
     return {key: parts[key] for key in _DRIFT_ORDER[style]}
 
 
-def _without_model(ds: xr.Dataset) -> xr.Dataset:
+def without_memory_model(ds: xr.Dataset) -> xr.Dataset:
     """The dataset without its fitted radiation model (the transforms refuse fitted data)."""
     names = [v for v in ds.data_vars if str(v).startswith("radiation_model")]
     out = ds.drop_vars(names)
@@ -496,7 +496,7 @@ def _rao_point_dataset(ds_co: xr.Dataset, point: np.ndarray, log: list) -> xr.Da
     phase referred to its horizontal position."""
     log.append(f"RAOs and drift left at the VERES motion reference point {np.round(point, 6).tolist()} m from CO "
                "(MSS, D2, mss_compat)")
-    return transforms.move_reference_point(_without_model(ds_co), point)
+    return transforms.move_reference_point(without_memory_model(ds_co), point)
 
 
 def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool = False,

@@ -92,8 +92,8 @@ def load_vessel(sc, vessel):
     if not path:
         raise Hydro2VesselError("no vessel: give [vessel] file in the scenario (a dataset with a fitted "
                                 "memory model, 'hydro2vessel fit')")
-    from ..io import load
-    return load(path)
+    from ..kinds import FITTED, open_input
+    return open_input(path, "simulate", FITTED)
 
 
 def _sea_state(sc):
