@@ -14,7 +14,7 @@ import os
 import click
 import numpy as np
 
-from ._common import parse_options, report_errors
+from ._common import guard_outputs, output_path, parse_options, report_errors, say, shown
 from .convert import convert_options, read_options, summary
 
 
@@ -44,9 +44,9 @@ def executor_options(func):
 
 def output_folder_options(func):
     """-o OUTDIR and --summary of the commands that write one output per input."""
-    func = click.option("--summary", "summary_path", type=click.Path(dir_okay=False), default=None,
+    func = click.option("--summary", "summary_path", type=click.Path(dir_okay=False, allow_dash=True), default=None,
                         help="Summary CSV file. [default: OUTDIR/summary.csv]")(func)
-    return click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False),
+    return click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False, allow_dash=True),
                         help="Output folder: one <case>.nc per input, and summary.csv.")(func)
 
 
@@ -73,7 +73,7 @@ def batch():
 @click.argument("scenario", type=click.Path(exists=True, dir_okay=False))
 @click.option("--grid", "grid_path", required=True, type=click.Path(exists=True, dir_okay=False),
               help="TOML grid of the scenario keys to sweep ('hydro2vessel template grid').")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="Results netCDF file (written atomically).")
 @click.option("--method", type=click.Choice(["time", "spectral", "both"]), default="time", show_default=True,
               help="time: simulate each case; spectral: statistics from the RAOs and the spectrum (fast "
@@ -96,25 +96,32 @@ def run(scenario, grid_path, output, method, vessel, settings, scheduler, worker
     [criteria] section in the scenario (roll_std_deg = 2, heave_std = 1.0, ...) the pass/fail
     table and, when the grid gives [weights], the operability in per cent.
     """
-    from ..batch import run_batch
+    from ..batch import load_grid, run_batch
     from ..io import save
+    from ..simulation import scenario as scn
 
+    raw = scn.apply_overrides(scn.load(scenario)[0], list(settings))
+    grid = load_grid(grid_path)
+    swept = [str(v) for v in grid.dimension("vessel").values] if "vessel" in grid.names else []
+    guard_outputs("batch", [scenario, grid_path, vessel] + scn.referenced_files(raw) + swept, {"-o": output},
+                  stdout={"-o": None})
     results = run_batch(scenario, grid_path, vessel=vessel, overrides=list(settings), method=method,
                         executor=_executor(scheduler, workers, serial, retries))
-    save(results, output)
+    with output_path(output, ".nc") as target:
+        save(results, target)
     dims = [d for d in results["eta_std"].dims if d not in ("method", "dof")]
     shape = " x ".join(f"{results.sizes[d]} {d}" for d in dims) or "1 case"
-    click.echo(f"wrote {output}: {results.attrs['cases']} cases ({shape}), methods {results.attrs['methods']}, "
+    say(f"wrote {shown(output)}: {results.attrs['cases']} cases ({shape}), methods {results.attrs['methods']}, "
                f"{results.attrs['failed_cases']} failed, {results.attrs['elapsed_seconds']:.1f} s on "
                f"{results.attrs['executor']}")
     if results.attrs.get("workers_lost"):
-        click.echo(f"note: {results.attrs['workers_lost']} worker(s) were lost during the batch; their cases ran again")
+        say(f"note: {results.attrs['workers_lost']} worker(s) were lost during the batch; their cases ran again")
     if "operability" in results:
-        click.echo(_operability_text(results))
+        say(_operability_text(results))
     elif "operable" in results:
         share = (results["operable"] == 1).mean(dims)
         for m in results["method"].values:
-            click.echo(f"operable ({m}): {100 * float(share.sel({'method': m})):.1f} % of the grid points (unweighted)")
+            say(f"operable ({m}): {100 * float(share.sel({'method': m})):.1f} % of the grid points (unweighted)")
     failures = json.loads(results.attrs["failures"])
     for line in failures[:10]:
         click.echo(f"failed: {line}", err=True)
@@ -137,6 +144,15 @@ def _operability_text(results) -> str:
             label = ", ".join(f"{d} = {sub[d].values[i]}" for d, i in zip(other, index))
             lines.append(f"  {m}: {label}: {float(sub.values[index]):.1f}")
     return "\n".join(lines)
+
+
+def _guard_cases(command, cases, outdir, summary_path, extra_inputs=()):
+    """No case output (OUTDIR/<case>.nc) nor the summary over an input of the batch."""
+    outputs = {"-o": "-" if outdir == "-" else [os.path.join(outdir, c.name + ".nc") for c in cases],
+               "--summary": summary_path or os.path.join(outdir, "summary.csv")}
+    refused = "a batch writes one file per case into a folder"
+    guard_outputs(command, [c.source for c in cases] + list(extra_inputs), outputs,
+                  stdout={"-o": refused, "--summary": "the summary goes next to the outputs"})
 
 
 def _write_summary(rows, outdir, summary_path):
@@ -169,6 +185,7 @@ def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retri
     paths = find_inputs(inputs, "hydro")
     kwargs = read_options(**options)
     cases = [FileCase(i, name, str(p), kwargs) for i, (p, name) in enumerate(zip(paths, output_names(paths)))]
+    _guard_cases("batch convert", cases, outdir, summary_path, [options.get("particulars")])
     with _executor(scheduler, workers, serial, retries) as executor:
         rows = run_files(cases, convert_task, executor, outdir, summary, label="convert")
     _write_summary(rows, outdir, summary_path)
@@ -190,6 +207,7 @@ def fit_many(inputs, outdir, summary_path, fit_options, scheduler, workers, seri
 
     function = fitting_function()
     cases = fit_cases(find_inputs(inputs, "dataset"), function, parse_options(fit_options))
+    _guard_cases("batch fit", cases, outdir, summary_path)
     with _executor(scheduler, workers, serial, retries) as executor:
         rows = run_files(cases, fit_task, executor, outdir, _fit_summary, label="fit")
     _write_summary(rows, outdir, summary_path)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import click
 
 from ..completion import SURGE_METHODS
-from ._common import parse_options, parse_point, report_errors
+from ._common import guard_outputs, output_path, parse_options, parse_point, report_errors, say, shown
 
 _OPTIONS = [
     click.option("--format", "fmt", default=None,
@@ -87,8 +87,9 @@ def strip_theory_note(ds) -> str | None:
 
 @click.command()
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output netCDF file (written atomically).")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
+              help="Output netCDF file (written atomically; '-' for standard output, not a terminal). "
+                   "Never one of the case's input files.")
 @convert_options
 @report_errors
 def convert(inputs, output, **options):
@@ -109,12 +110,14 @@ def convert(inputs, output, **options):
     from ..kinds import refuse_own_files
 
     refuse_own_files(list(inputs), "convert")
+    guard_outputs("convert", list(inputs) + [options.get("particulars")], {"-o": output}, stdout={"-o": None})
     ds = h2v.read(list(inputs) if len(inputs) > 1 else inputs[0], **read_options(**options))
-    h2v.save(ds, output)
-    click.echo(f"wrote {output}: {summary(ds)}")
+    with output_path(output, ".nc") as target:
+        h2v.save(ds, target)
+    say(f"wrote {shown(output)}: {summary(ds)}")
     note = strip_theory_note(ds)
     if note:
-        click.echo(f"note: {note}")
+        say(f"note: {note}")
 
 
 def _triple(text, dofs, option) -> dict:

@@ -3,9 +3,11 @@ target format; more formats add a subcommand here)."""
 
 from __future__ import annotations
 
+import os
+
 import click
 
-from ._common import parse_options, report_errors
+from ._common import guard_outputs, output_path, parse_options, report_errors, say, shown
 
 
 def load_input(path: str, fmt: str | None, options, command: str, fitted: bool = False) -> "xarray.Dataset":  # noqa: F821
@@ -53,7 +55,7 @@ def export():
 
 @export.command("capytaine")
 @click.argument("input", type=click.Path(exists=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="Output netCDF file (written atomically).")
 @click.option("--mesh-axes", type=click.Choice(["x-forward", "x-aft"]), default="x-forward", show_default=True,
               help="Mesh axes of the capytaine file: x-forward (x bow, y port, z up) or x-aft (x stern, "
@@ -66,15 +68,17 @@ def capytaine(input, output, mesh_axes, fmt, options):
     dataset's reference point), omega = 0 and infinity as capytaine 3 stores them."""
     from ..exporters import capytaine as exporter
 
+    guard_outputs("export capytaine", [input], {"-o": output}, stdout={"-o": None})
     ds = _unfitted(load_input(input, fmt, options, "export capytaine"), "capytaine's format")
-    exporter.write(ds, output, mesh_axes=mesh_axes)
-    click.echo(f"wrote {output}: {ds.sizes['omega']} frequencies, {ds.sizes['wave_direction']} headings, "
+    with output_path(output, ".nc") as target:
+        exporter.write(ds, target, mesh_axes=mesh_axes)
+    say(f"wrote {shown(output)}: {ds.sizes['omega']} frequencies, {ds.sizes['wave_direction']} headings, "
                f"{ds.sizes['influenced_dof']} DOFs (capytaine conventions, mesh axes {mesh_axes})")
 
 
 @export.command("wamit")
 @click.argument("input", type=click.Path(exists=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="Output path without extension (STEM: writes STEM.1, STEM.3, ...).")
 @click.option("--ulen", "length_scale", type=float, default=1.0, show_default=True,
               help="WAMIT length scale ULEN (m) of the non-dimensionalisation.")
@@ -87,16 +91,21 @@ def wamit(input, output, length_scale, header, fmt, options):
     .hst, .7 .8 .9, .mmx) in WAMIT's frame and non-dimensionalisation, about CO."""
     from ..exporters import wamit as exporter
 
+    stem = output[: -len(os.path.splitext(output)[1])] if os.path.splitext(output)[1].lower() in exporter.EXTENSIONS \
+        else output
+    targets = [stem + ext for ext in exporter.EXTENSIONS]
+    guard_outputs("export wamit", [input], {"-o": output if output == "-" else targets},
+                  stdout={"-o": "WAMIT's format is a set of files (STEM.1, STEM.3, ...)"})
     ds = _unfitted(load_input(input, fmt, options, "export wamit"), "WAMIT's format")
     paths = exporter.write(ds, output, length_scale=length_scale, header=header)
-    click.echo(f"wrote {', '.join(p.name for p in paths)} in {paths[0].parent} (ULEN = {length_scale:g})")
+    say(f"wrote {', '.join(p.name for p in paths)} in {paths[0].parent} (ULEN = {length_scale:g})")
 
 
 @export.command("mss")
 @click.argument("input", type=click.Path(exists=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="The MSS vessel file, e.g. tanker.mat (written atomically).")
-@click.option("--abc", "abc_output", type=click.Path(dir_okay=False), default=None,
+@click.option("--abc", "abc_output", type=click.Path(dir_okay=False, allow_dash=True), default=None,
               help="Also write the vesselABC file (MSS calls it <name>ABC.mat); needs a fitted dataset.")
 @click.option("--name", default=None, help="vessel.main.name [default: the output file name without .mat].")
 @click.option("--viscous", type=click.Choice(["dataset", "mss"]), default=None,
@@ -122,10 +131,14 @@ def mss(input, output, abc_output, name, viscous, ainf_slot, a0_slot, speed_inde
     """
     from ..exporters.mss import export_mss
 
+    guard_outputs("export mss", [input], {"-o": output, "--abc": abc_output}, stdout={"-o": None, "--abc": None})
     ds = load_input(input, fmt, options, "export mss --abc" if abc_output else "export mss", fitted=bool(abc_output))
+    if name is None and output == "-":
+        name = "vessel"
     options = {"name": name, "viscous": viscous, "ainf_slot": ainf_slot, "a0_slot": a0_slot, "mss_compat": mss_compat}
-    log = export_mss(ds, output, abc_output, speed_index=speed_index,
-                     **{k: v for k, v in options.items() if v is not None})
+    with output_path(output, ".mat") as target, output_path(abc_output, "ABC.mat") as abc_target:
+        log = export_mss(ds, target, abc_target, speed_index=speed_index,
+                         **{k: v for k, v in options.items() if v is not None})
     for line in log:
-        click.echo(f"  {line}")
-    click.echo(f"wrote {output}" + (f" and {abc_output}" if abc_output else ""))
+        say(f"  {line}")
+    say(f"wrote {shown(output)}" + (f" and {shown(abc_output)}" if abc_output else ""))

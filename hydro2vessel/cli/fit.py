@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import report_errors
+from ._common import guard_outputs, output_path, report_errors, say, shown
 
 
 def _omega_range(text: str):
@@ -29,7 +29,7 @@ def _r2(text: str):
 
 @click.command()
 @click.argument("input_file", metavar="IN.nc", type=click.Path(exists=True, dir_okay=False))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="Output netCDF file: the dataset with the fitted models (written atomically).")
 @click.option("--method", type=click.Choice(["fdi", "hankel"]), default="fdi", show_default=True,
               help="fdi: frequency-domain identification (stable, passive); hankel: impulse response + "
@@ -43,7 +43,7 @@ def _r2(text: str):
 @click.option("--couplings", default="auto", show_default=True,
               help="auto (negligible couplings skipped), all, or a list such as 3-3,3-5,5-5 "
                    "(1-based DOF numbers) or Heave-Pitch.")
-@click.option("--report", "report_file", type=click.Path(dir_okay=False), default=None,
+@click.option("--report", "report_file", type=click.Path(dir_okay=False, allow_dash=True), default=None,
               help="Also write the full quality report as JSON.")
 @click.option("--all", "show_all", is_flag=True, help="List every coupling in the table (copies, skipped).")
 @report_errors
@@ -60,18 +60,21 @@ def fit(input_file, output, method, max_order, r2, omega_range, couplings, repor
     from ..io import write_text_atomic
     from ..kinds import VESSEL, open_input
 
+    guard_outputs("fit", [input_file], {"-o": output, "--report": report_file}, stdout={"-o": None, "--report": None})
     ds = open_input(input_file, "fit", VESSEL)
     out = fit_dataset(ds, method, max_order=max_order, r2=_r2(r2), omega_range=_omega_range(omega_range),
                       couplings=couplings)
-    h2v.save(out, output)
+    with output_path(output, ".nc") as target:
+        h2v.save(out, target)
     rep = load_report(out)
     if report_file:
-        write_text_atomic(report_file, dumps(rep, indent=2) + "\n")
-    click.echo(table(rep, all_couplings=show_all))
+        with output_path(report_file, ".json") as target:
+            write_text_atomic(target, dumps(rep, indent=2) + "\n")
+    say(table(rep, all_couplings=show_all))
     for speed in rep["speeds"]:
         for rec in speed["couplings"]:
             for text in rec.get("warnings", []) or []:
                 click.echo(f"warning: {rec['pair_label']}: {text}", err=True)
         for text in speed.get("warnings", []):
             click.echo(f"warning: {text}", err=True)
-    click.echo(f"wrote {output}" + (f" and {report_file}" if report_file else ""))
+    say(f"wrote {shown(output)}" + (f" and {shown(report_file)}" if report_file else ""))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import report_errors
+from ._common import guard_outputs, output_path, report_errors, say, shown
 
 KINDS = ("coefficients", "rao", "drift", "fit", "irf", "timeseries", "spectrum")
 
@@ -16,8 +16,8 @@ def _split(values) -> list[str]:
 @click.command()
 @click.argument("kind", type=click.Choice(KINDS))
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output image: .png, .pdf or .svg (written atomically).")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
+              help="Output image: .png, .pdf or .svg (written atomically; '-': PNG to standard output).")
 @click.option("--dof", "dofs", multiple=True, metavar="NAMES",
               help="DOFs to show, comma-separated or repeated (Surge..Yaw; body__Heave for one body).")
 @click.option("--heading", "headings", multiple=True, metavar="DEG",
@@ -43,6 +43,7 @@ def plot(kind, file, output, dofs, headings, speed, quantity, dpi):
     from ..errors import Hydro2VesselError
     from ..kinds import FITTED, SIMULATION, VESSEL, open_input
 
+    guard_outputs(f"plot {kind}", [file], {"-o": output}, stdout={"-o": None})
     accepted = {"timeseries": SIMULATION, "spectrum": SIMULATION, "fit": FITTED}.get(kind, VESSEL)
     ds = open_input(file, f"plot {kind}", accepted)
     dof_list = _split(dofs) or None
@@ -61,5 +62,6 @@ def plot(kind, file, output, dofs, headings, speed, quantity, dpi):
         options["kind"] = quantity or ("motion" if "motion_rao" in ds else "force")
     function, _ = plotting.PLOTS[kind]
     fig = function(ds, dof_list, **options)
-    plotting.save_figure(fig, output, dpi=dpi)
-    click.echo(f"wrote {output}")
+    with output_path(output, ".png") as target:
+        plotting.save_figure(fig, target, dpi=dpi)
+    say(f"wrote {shown(output)}")

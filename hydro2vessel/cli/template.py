@@ -6,7 +6,7 @@ from importlib import resources
 
 import click
 
-from ._common import report_errors
+from ._common import guard_outputs, report_errors
 
 
 def template_names() -> list[str]:
@@ -16,7 +16,7 @@ def template_names() -> list[str]:
 
 @click.command()
 @click.argument("kind")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+@click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True), default=None,
               help="File to write (default: print to standard output).")
 @report_errors
 def template(kind, output):
@@ -31,7 +31,8 @@ def template(kind, output):
     if kind not in names:
         raise Hydro2VesselError(f"no template {kind!r}; available: {', '.join(names)}")
     text = resources.files("hydro2vessel.templates").joinpath(f"{kind}.toml").read_text(encoding="utf-8")
-    if output:
+    if output and output != "-":
+        guard_outputs("template", [], {"-o": output})
         write_text_atomic(output, text)
         click.echo(f"wrote {output}")
     else:

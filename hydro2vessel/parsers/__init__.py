@@ -55,6 +55,21 @@ def detect_format(path) -> str:
     return matches[0]
 
 
+def case_paths(path, format: str | None = None) -> list[Path]:
+    """Every file the reader of ``path``'s case consumes (so that an output is never written over
+    one of them): a module's ``case_paths`` or ``case_files``, else the file itself."""
+    if isinstance(path, (list, tuple)):
+        return [p for item in path for p in case_paths(item, format)]
+    module = format_module(format or detect_format(path))
+    if hasattr(module, "case_paths"):
+        found = list(module.case_paths(path))
+    elif hasattr(module, "case_files"):
+        found = list(module.case_files(path).values())
+    else:
+        found = []
+    return found + ([Path(path)] if Path(path).is_file() else [])
+
+
 def _check_options(name: str, reader, options: dict) -> None:
     """Unknown reader options are a user error (named), not an internal one."""
     parameters = inspect.signature(reader).parameters

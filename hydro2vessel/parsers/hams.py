@@ -30,6 +30,9 @@ _KEYS = {"water_depth": r"Waterdepth", "output_frequency_type": r"Output_frequen
          "length_scale": r"Reference_body_length"}
 
 
+END_MARK = "END HAMS CONTROL FILE"
+
+
 def hams_case_root(path) -> Path | None:
     """The HAMS case folder when ``path`` is (a file in) its ``Output/Wamit_format`` folder."""
     path = Path(path)
@@ -44,12 +47,33 @@ def can_read(path) -> bool:
     return hams_case_root(path) is not None and wamit.can_read(path)
 
 
+def control_file(path) -> Path | None:
+    """The case's ``Input/ControlFile.in``, when ``path`` is in a HAMS case that has one."""
+    root = hams_case_root(path)
+    if root is None or not (root / "Input").is_dir():
+        return None
+    return next((p for p in (root / "Input").iterdir() if p.name.lower() == "controlfile.in"), None)
+
+
+def case_paths(path) -> list[Path]:
+    """The WAMIT-format files of the case and its control file."""
+    control = control_file(path)
+    return list(wamit.case_files(path).values()) + ([control] if control else [])
+
+
 def parse_control(stream: TextIO) -> dict:
     """The keys of ``ControlFile.in`` this reader uses: ``water_depth`` (inf when negative),
-    ``output_frequency_type``, ``length_scale``; absent keys are left out."""
+    ``output_frequency_type``, ``length_scale``; absent keys are left out. Reading stops at the
+    ``----End HAMS Control file----`` line, as HAMS's own reader does (HAMS's example and
+    certification cases explain the frequency-type options in free text after it); ``#`` lines
+    are section marks."""
     reader = Lines.from_stream(stream)
     out = {}
     for number, line in enumerate(reader.lines, start=1):
+        if END_MARK in line.upper():
+            break  # HAMS stops here; its example files explain the options after this line
+        if line.lstrip().startswith("#"):
+            continue
         for key, label in _KEYS.items():
             if m := re.match(r"^\s*" + label + r"\b[\s:=]*(\S+)", line, re.IGNORECASE):
                 try:
@@ -72,26 +96,22 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
     ``length_scale`` default to ``Input/ControlFile.in`` when it exists, else deep water and 1.
     Further options go to :func:`hydro2vessel.parsers.wamit.read`.
     """
-    root = hams_case_root(path)
-    control_file = None
     control = {}
-    if root is not None:
-        control_file = next((p for p in (root / "Input").glob("*") if p.name.lower() == "controlfile.in"), None) \
-            if (root / "Input").is_dir() else None
-    if control_file is not None:
-        with open_text(control_file) as handle:
+    control_path = control_file(path)
+    if control_path is not None:
+        with open_text(control_path) as handle:
             control = parse_control(handle)
         kind = control.get("output_frequency_type")
         if kind is not None and int(kind) != PERIOD_OUTPUT:
-            raise FormatError(f"{control_file}: Output_frequency_type = {int(kind)}; only period output (4) has "
+            raise FormatError(f"{control_path}: Output_frequency_type = {int(kind)}; only period output (4) has "
                               "an unambiguous meaning of the limit lines: rerun HAMS with period output")
     depth = water_depth if water_depth is not None else control.get("water_depth")
     scale = length_scale if length_scale is not None else control.get("length_scale")
     ds = wamit.read(path, rho=rho, g=g, length_scale=scale, water_depth=depth, source_code="hams", **options)
-    if control_file is not None:
+    if control_path is not None:
         records = dsm.get_json_attr(ds, "source_files", [])
-        dsm.set_attrs(ds, source_files=records + [dsm.file_record(control_file)])
-        dsm.add_history(ds, f"HAMS {control_file.name}: " + ", ".join(f"{k} = {v:g}" for k, v in control.items()))
+        dsm.set_attrs(ds, source_files=records + [dsm.file_record(control_path)])
+        dsm.add_history(ds, f"HAMS {control_path.name}: " + ", ".join(f"{k} = {v:g}" for k, v in control.items()))
     else:
         dsm.add_history(ds, "HAMS: no Input/ControlFile.in; output taken as periods (the only accepted type)")
     return ds

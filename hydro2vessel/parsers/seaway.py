@@ -61,6 +61,11 @@ def can_read(path) -> bool:
     return "swy" in files
 
 
+def case_paths(path) -> list[Path]:
+    """The .swy (and .hyd) files the reader consumes."""
+    return list(veres.case_files(path, KINDS).values())
+
+
 def read(path, *, motion_reference=None, water_depth: float = np.inf):
     """Read a ShipX ``.swy`` export into a canonical dataset at its motion reference point.
 

@@ -211,6 +211,10 @@ def loads(text: str, origin: str = "scenario") -> dict:
     return data
 
 
+FILE_KEYS = (("vessel", "file"), ("vessel", "particulars"), ("current", "coefficients"), ("wind", "coefficients"))
+_NOT_FILES = ("none", "default", "blendermann", "particulars")
+
+
 def load(path) -> tuple[dict, str]:
     """(raw mapping, text) of a scenario file; relative vessel/particulars paths are resolved
     against the scenario's folder."""
@@ -218,13 +222,21 @@ def load(path) -> tuple[dict, str]:
     text = read_text(origin, "scenario file")
     data = loads(text, origin)
     base = os.path.dirname(os.path.abspath(origin))
-    for section, key in (("vessel", "file"), ("vessel", "particulars"), ("current", "coefficients"),
-                         ("wind", "coefficients")):
+    for section, key in FILE_KEYS:
         value = data.get(section, {}).get(key)
-        if isinstance(value, str) and value not in ("none", "default", "blendermann", "particulars") \
-                and not os.path.isabs(value):
+        if isinstance(value, str) and value not in _NOT_FILES and not os.path.isabs(value):
             data[section][key] = os.path.join(base, value)
     return data, text
+
+
+def referenced_files(data: dict) -> list[str]:
+    """The files a (raw, loaded) scenario names: the vessel, particulars and coefficient tables."""
+    out = []
+    for section, key in FILE_KEYS:
+        value = data.get(section, {}).get(key) if isinstance(data.get(section), dict) else None
+        if isinstance(value, str) and value not in _NOT_FILES:
+            out.append(value)
+    return out
 
 
 def _parse_value(text: str):
