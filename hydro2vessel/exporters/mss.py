@@ -367,6 +367,13 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
         log.append("k44, k55, k66 from M_RB about the VERES motion reference point (MSS, mss_compat)")
     for k, label in ((3, "k44"), (4, "k55"), (5, "k66")):
         main[label] = np.sqrt(M_k[k, k] / m)  # about CO (mss-export.md §2.1)
+    if str(ds.attrs.get("wamit_frc_alternative", "")) == "1":
+        # wamit2vessel writes k46 for a .frc alternative 1 (the XPRDCT(1,3) radius, M46 = m k46|k46|);
+        # here signed in MSS's axes and about CO like k44..k66; MSS copies the WAMIT-axes number
+        main["k46"] = float(np.sign(M_k[3, 5]) * np.sqrt(abs(M_k[3, 5]) / m))
+        if mss_compat:
+            main["k46"] = -main["k46"]
+            log.append("k46 in WAMIT's axes, as wamit2vessel copies it from the .frc (mss_compat)")
     main["CG"] = _row([cg[0], cg[1], T - cg[2]])
     if _finite(ds, "center_of_buoyancy"):
         cb = np.asarray(ds["center_of_buoyancy"].values, float)

@@ -605,16 +605,45 @@ def _stem(path: Path) -> str:
     return path.stem if path.suffix else path.name
 
 
+EXPECTED_TITLES = {".re1": "MOTION TRANSFER FUNCTIONS", ".re2": "ADDED RESISTANCE", ".re7": "HYDRODYNAMIC COEFFICIENTS",
+                   ".re8": "WAVE EXCITATION FORCE TRANSFER FUNCTIONS", ".re9": "MOTION IMPULSE RESPONSE FUNCTIONS",
+                   ".hyd": HYD_MARK}
+
+
+def _untitled(path: Path) -> ParseError:
+    """The error for a file named like a VERES export whose title line is missing or damaged: it
+    would otherwise be left out of the run without a word."""
+    try:
+        with open(path, "rb") as handle:
+            first = handle.readline(200).decode("latin-1").strip()
+    except OSError:
+        first = ""
+    title = EXPECTED_TITLES[path.suffix.lower()]
+    return ParseError(path, 1, f"the title line {title!r} (VERES files are recognised by it; name the other "
+                               "files of the run explicitly to leave this one out)",
+                      repr(first[:60]) if first else "an empty line")
+
+
+def _check_titled(path: Path, kinds) -> str | None:
+    """The kind of ``path``; a ParseError when it is named like a VERES file of ``kinds`` but has
+    no title line."""
+    kind = identify(path)
+    if kind is None and path.suffix.lower() in EXPECTED_TITLES and path.suffix.lower().lstrip(".") in kinds:
+        raise _untitled(path)
+    return kind
+
+
 def case_files(path, kinds=VERES_KINDS) -> dict[str, Path]:
     """kind -> path for the run ``path`` names: a folder (one run in it), one file (the files with
-    the same stem next to it), or a list of files (exactly those)."""
+    the same stem next to it), or a list of files (exactly those). A file with a VERES extension
+    but no title line is an error at its line 1, never silently left out."""
     if isinstance(path, (list, tuple)):
         found: dict[str, Path] = {}
         for item in path:
             item = Path(item)
             if item.is_dir():
                 raise FormatError(f"{item}: give files or one folder, not both")
-            kind = identify(item)
+            kind = _check_titled(item, kinds)
             if kind not in kinds:
                 raise FormatError(f"{item}: not a {'/'.join(kinds)} file (identified by its title line)")
             if kind in found:
@@ -624,11 +653,17 @@ def case_files(path, kinds=VERES_KINDS) -> dict[str, Path]:
     path = Path(path)
     if path.is_dir():
         by_stem: dict[str, dict[str, Path]] = {}
+        untitled: dict[str, list[Path]] = {}
         for item in sorted(path.iterdir()):
             if item.is_file():
                 kind = identify(item)
                 if kind in kinds:
                     by_stem.setdefault(_stem(item), {})[kind] = item
+                elif kind is None and item.suffix.lower().lstrip(".") in kinds:
+                    untitled.setdefault(_stem(item), []).append(item)
+        for stem, items in untitled.items():
+            if stem in by_stem or not by_stem:
+                raise _untitled(items[0])
         if not by_stem:
             raise FormatError(f"{path}: no {'/'.join(kinds)} files (by title line) in this folder")
         if len(by_stem) > 1:
@@ -636,13 +671,13 @@ def case_files(path, kinds=VERES_KINDS) -> dict[str, Path]:
         return next(iter(by_stem.values()))
     if not path.exists():
         raise FormatError(f"{path}: no such file")
-    kind = identify(path)
+    kind = _check_titled(path, kinds)
     if kind not in kinds:
         raise FormatError(f"{path}: not a {'/'.join(kinds)} file (identified by its title line)")
     found = {kind: path}
     for item in sorted(path.parent.iterdir()):
         if item != path and item.is_file() and _stem(item) == _stem(path):
-            other = identify(item)
+            other = _check_titled(item, kinds)
             if other in kinds and other not in found:
                 found[other] = item
     return found
@@ -652,6 +687,8 @@ def can_read(path) -> bool:
     """True for a VERES export (by title) or a folder holding one VERES run."""
     try:
         files = case_files(path)
+    except ParseError:
+        return True  # a VERES file without its title: read() reports it at its line 1
     except (OSError, Hydro2VesselError, TypeError):
         return False
     return any(kind in files for kind in ("re1", "re2", "re7", "re8"))

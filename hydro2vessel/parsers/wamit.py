@@ -382,7 +382,29 @@ def parse_out(stream: TextIO) -> OutFile:
     out.bodies = [_body_block(b) for b in blocks]
     for body, name in zip(out.bodies, names):
         body.name = os.path.splitext(os.path.basename(name))[0]
+    if end < 0:
+        _warn_truncated_out(stream_name(stream), text, params, out)
     return out
+
+
+def _warn_truncated_out(name: str, text: str, params: int, out: OutFile) -> None:
+    """A ``.out`` without WAMIT's force output was cut (or trimmed by hand): say what it lacks."""
+    last = text.count("\n") + (0 if text.endswith("\n") else 1)
+    if params < 0:
+        detail = ("before its BODY PARAMETERS: no volume, centre of buoyancy, centre of gravity or restoring "
+                  "come from it (the mass properties then come from the .frc/.mmx alone, if at all)")
+    else:
+        missing = []
+        for n, body in enumerate(out.bodies or [OutBody()], start=1):
+            lacks = [what for what, value in (("volumes", body.volumes), ("centre of buoyancy", body.cb),
+                                               ("restoring", body.restoring), ("centre of gravity", body.cg))
+                     if not value]
+            if lacks:
+                missing.append(f"body {n}: no {', '.join(lacks)}")
+        detail = ("inside its BODY PARAMETERS (" + "; ".join(missing) + ")") if missing else \
+            "after its BODY PARAMETERS (they are complete)"
+    warnings.warn(f"{name}:{last}: the file ends before WAMIT's force output ('{OUT_HEADER_END}'), {detail}; "
+                  "a truncated .out?", WamitWarning, stacklevel=3)
 
 
 def parse_mmx(stream: TextIO) -> MmxFile:
@@ -1157,6 +1179,7 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         "restoring_includes_gravity": "true" if "hydrostatic_stiffness" in data else "unknown",
         "restoring_source": restoring_source or "none",
         "inertia_matrix_source": mass_source or "none",
+        "wamit_frc_alternative": frc.alternative if frc is not None else "none",
         "rho_source": rho_source,
         "length_scale": L,
         "water_depth": "inf" if not np.isfinite(depth) else depth,
