@@ -1,4 +1,4 @@
-"""Mutation fuzzing shared by the parser tests.
+"""Mutation fuzzing shared by the parser tests (the harness: test_fuzz_all.py).
 
 ``mutants(text, seed, count)`` yields (description, mutated text) pairs: truncation, deleted or
 duplicated lines, a number replaced by text or NaN, a field dropped or added. ``check_outcome``

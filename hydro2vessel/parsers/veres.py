@@ -581,7 +581,8 @@ def parse_hyd(stream: TextIO) -> HydFile:
             raise ParseError(reader.name, k + 1, f"{key} once (first on line {values[key]['line']})", "it again")
         values[key] = entry
     if not values:
-        raise ParseError(reader.name, None, "labelled data-check values (Lpp, Breadth, Draught, ..., r66)", "none")
+        raise ParseError(reader.name, len(reader.lines) + 1, "labelled data-check values (Lpp, Breadth, Draught, ..., r66)",
+                         "end of file without any")
     return HydFile(values, reader.name)
 
 
