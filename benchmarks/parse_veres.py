@@ -1,14 +1,22 @@
-"""Benchmark: reading the ShipX VERES supply run (sample_data/mss-supply-shipx).
+"""The ShipX VERES supply run (sample_data/mss-supply-shipx) read by hydro2vessel and by
+MCSimPython's VERES readers, side by side in one run.
 
-Compares, in one run, against a baseline that does the least any parser must do: read each file's
-text and convert all its tokens to floats (``np.array(text.split()[k:], float)`` after the header).
-Prints the times and the ratios (parse-only and the full canonical import against the baseline).
+MCSimPython (a peer, not a dependency: ``pip install MCSimPython`` into the benchmark's venv)
+reads .re1 and .re8 with ``utils.read_tf``, .re2 with ``utils.read_wave_drift`` and .re7 with
+``utils.read_hydrod``: numbers only, no checks, VERES axes. hydro2vessel's import of the same four
+files is complete: every layout line checked, the headers compared across files, canonical axes,
+the data moved to CO, headings mirrored to the full circle, the finishing steps of ``convert``.
+A bare float conversion of the same files (the least any parser must do) is printed as a floor.
+Best of N runs each, interleaved.
 
-    PYTHONPATH=. python benchmarks/parse_veres.py [repeats]
+    python benchmarks/parse_veres.py [--repeat N]
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import io
 import sys
 import time
 import warnings
@@ -19,15 +27,43 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hydro2vessel.completion import finish  # noqa: E402
-from hydro2vessel.parsers import veres  # noqa: E402
+import hydro2vessel as h2v  # noqa: E402
 
 RUN = ROOT / "sample_data" / "mss-supply-shipx"
-FILES = {"re1": 10, "re8": 10, "re7": 11, "re2": 9}   # numeric body starts after these header lines
+FILES = [RUN / f"input.{kind}" for kind in ("re1", "re2", "re7", "re8")]
+HEADER_LINES = {"re1": 10, "re8": 10, "re7": 11, "re2": 9}
+
+
+def floor():
+    for path in FILES:
+        lines = path.read_text().splitlines()[HEADER_LINES[path.suffix[1:]]:]
+        np.array(" ".join(lines).split(), dtype=float)
+
+
+def hydro2vessel_import():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        h2v.read([str(p) for p in FILES])
+
+
+def hydro2vessel_parse_only():
+    from hydro2vessel.parsers import veres
+
+    for path in FILES:
+        veres.parse_file(path)
+
+
+def mcsimpython_readers(utils):
+    def run():
+        with contextlib.redirect_stdout(io.StringIO()):
+            utils.read_tf(str(RUN / "input.re1"), "motion")
+            utils.read_tf(str(RUN / "input.re8"), "force")
+            utils.read_wave_drift(str(RUN / "input.re2"))
+            utils.read_hydrod(str(RUN / "input.re7"))
+    return run
 
 
 def best(func, repeats: int) -> float:
-    func()
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -36,34 +72,32 @@ def best(func, repeats: int) -> float:
     return min(times)
 
 
-def baseline():
-    for kind, skip in FILES.items():
-        text = (RUN / f"input.{kind}").read_text()
-        lines = text.splitlines()[skip:]
-        np.array(" ".join(lines).split(), dtype=float)
-
-
-def parse_only():
-    for kind in FILES:
-        veres.parse_file(RUN / f"input.{kind}", kind)
-
-
-def full_import():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        finish(veres.read(RUN))
-
-
 def main():
-    repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 5
-    t_base = best(baseline, repeats)
-    t_parse = best(parse_only, repeats)
-    t_full = best(full_import, repeats)
-    print(f"baseline (read + float conversion of .re1 .re8 .re7 .re2): {t_base * 1e3:8.1f} ms")
-    print(f"parse_* of the same files (layout checked):               {t_parse * 1e3:8.1f} ms  "
-          f"ratio {t_parse / t_base:5.2f}")
-    print(f"full import (all files, canonical, CO, mirrored):         {t_full * 1e3:8.1f} ms  "
-          f"ratio {t_full / t_base:5.2f}")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    try:
+        from MCSimPython import utils
+    except ImportError:
+        sys.exit("MCSimPython is not installed: pip install MCSimPython (benchmark only, a peer)")
+    peer = mcsimpython_readers(utils)
+    for func in (floor, hydro2vessel_import, hydro2vessel_parse_only, peer):
+        func()  # warm-up
+    t_floor, t_ours, t_parse, t_peer = [], [], [], []
+    for _ in range(3):
+        t_floor.append(best(floor, args.repeat))
+        t_ours.append(best(hydro2vessel_import, args.repeat))
+        t_parse.append(best(hydro2vessel_parse_only, args.repeat))
+        t_peer.append(best(peer, args.repeat))
+    f, ours, parse, theirs = min(t_floor), min(t_ours), min(t_parse), min(t_peer)
+    print("supply run: input.re1 input.re2 input.re7 input.re8")
+    print(f"float conversion of the numbers (floor)      : {f * 1e3:8.1f} ms")
+    print(f"MCSimPython read_tf x2, read_wave_drift, read_hydrod: {theirs * 1e3:8.1f} ms")
+    print(f"hydro2vessel complete import (checked, canonical, CO, 36 headings): {ours * 1e3:8.1f} ms")
+    print(f"hydro2vessel parse_* of the four files (checked, VERES axes): {parse * 1e3:8.1f} ms")
+    print(f"speed-up, complete import vs MCSimPython     : {theirs / ours:8.2f}x  (target >= 3)")
+    print(f"speed-up, parse_* vs MCSimPython             : {theirs / parse:8.2f}x")
+    print(f"hydro2vessel / floor                         : {ours / f:8.2f}")
 
 
 if __name__ == "__main__":
