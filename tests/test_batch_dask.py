@@ -184,3 +184,61 @@ def test_any_cluster_by_scheduler_address(clusters, serial_small):
     assert r.attrs["executor"] == f"dask.distributed, scheduler {address}, 2 worker(s)"
     assert_identical(serial_small, r)
     assert clusters[2].client.status == "running"  # the cluster outlives the client that joined it
+
+
+def test_dask_scheduler_address_setting_and_scheduler_file_are_honoured(clusters, tmp_path, monkeypatch):
+    """Issue 16: without --scheduler, DASK_SCHEDULER_ADDRESS (dask's scheduler-address setting)
+    is the cluster; --scheduler-file (dask scheduler --scheduler-file, dask-mpi) too."""
+    import dask
+
+    address = clusters[2].cluster.scheduler_address
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", address)
+    dask.config.refresh()
+    try:
+        with DaskExecutor() as executor:
+            assert executor.address == address and executor.cluster is None and executor.workers == 2
+    finally:
+        monkeypatch.delenv("DASK_SCHEDULER_ADDRESS")
+        dask.config.refresh()
+    clusters[2].client.write_scheduler_file(str(tmp_path / "scheduler.json"))
+    with DaskExecutor(scheduler_file=str(tmp_path / "scheduler.json")) as executor:
+        assert executor.address == address and executor.workers == 2
+        assert list(executor.map(abs, [-1, -2])) and executor.lost_workers == 0
+
+
+def test_default_workers_come_from_dask_cpu_count(monkeypatch):
+    """dask.system.CPU_COUNT (CPU affinity and cgroup limits), not os.cpu_count()."""
+    import dask.system
+    import distributed
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def local_cluster(n_workers, **kwargs):
+        seen["n"] = n_workers
+        raise Stop
+
+    monkeypatch.setattr(dask.system, "CPU_COUNT", 3)
+    monkeypatch.setattr(distributed, "LocalCluster", local_cluster)
+    with pytest.raises(Stop):
+        DaskExecutor().__enter__()
+    assert seen["n"] == 3
+
+
+def test_graceful_scale_down_is_not_a_lost_worker():
+    """Workers retired on purpose (adaptive scale-down, closing) are not reported as lost."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        executor = DaskExecutor(client=client)
+        outcomes = []
+        for outcome in executor.map(abs, list(range(-8, 0))):
+            outcomes.append(outcome)
+            if len(outcomes) == 1:
+                client.retire_workers(workers=[sorted(client.scheduler_info()["workers"])[0]])
+        assert len(outcomes) == 8 and all(o.ok for o in outcomes)
+        assert len(client.scheduler_info()["workers"]) == 1
+        assert executor.lost_workers == 0

@@ -20,7 +20,7 @@
 from __future__ import annotations
 
 import logging
-import os
+import time
 import uuid
 
 from ..errors import Hydro2VesselError
@@ -36,11 +36,34 @@ def _worker_loss(exc) -> bool:
     return any(cls.__name__ in LOST for cls in type(exc).__mro__)
 
 
+def _unexpected_removals(client, since: float) -> int | None:
+    """Workers the scheduler removed without expecting it (killed, out of memory, network) since
+    ``since``; the scale-down of an adaptive cluster and closing workers are expected removals
+    (the scheduler's ``remove-worker`` events say which). None when the events are unavailable."""
+    try:
+        events = client.get_events("all")
+    except Exception:  # noqa: BLE001 - an old or restricted scheduler
+        return None
+    return sum(1 for stamp, msg in events
+               if stamp >= since - 1.0 and isinstance(msg, dict) and msg.get("action") == "remove-worker"
+               and not msg.get("expected", False))
+
+
+def _allowed_failures(client) -> str:
+    try:
+        return str(client.run_on_scheduler(
+            lambda dask_scheduler: dask_scheduler.allowed_failures))
+    except Exception:  # noqa: BLE001
+        return "the scheduler's setting"
+
+
 class DaskExecutor:
     name = "dask"
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None, retries: int = 2, client=None):
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, retries: int = 2, client=None,
+                 scheduler_file: str | None = None):
         self.address = scheduler
+        self.scheduler_file = scheduler_file
         self.n_workers = workers
         self.retries = int(retries)
         self.client = client
@@ -54,13 +77,20 @@ class DaskExecutor:
         from distributed import Client, LocalCluster
 
         if self.client is None:
-            if self.address:
+            if not self.address and not self.scheduler_file:
+                # dask's own setting: DASK_SCHEDULER_ADDRESS or scheduler-address in dask's config
+                self.address = dask.config.get("scheduler-address", None) or None
+            if self.address or self.scheduler_file:
+                where = self.address or f"the scheduler file {self.scheduler_file}"
                 try:
-                    self.client = Client(self.address)
-                except (OSError, TimeoutError) as exc:
-                    raise Hydro2VesselError(f"cannot reach the dask scheduler at {self.address}: {exc}") from None
+                    self.client = (Client(self.address) if self.address else
+                                   Client(scheduler_file=self.scheduler_file, timeout="30s"))
+                except (OSError, TimeoutError, ValueError) as exc:
+                    raise Hydro2VesselError(f"cannot reach the dask scheduler at {where}: {exc}") from None
+                if self.scheduler_file:
+                    self.address = self.client.scheduler.address
             else:
-                n = self.n_workers or os.cpu_count() or 1
+                n = self.n_workers or dask.system.CPU_COUNT or 1  # cgroups and CPU affinity honoured
                 settings = {"distributed.scheduler.allowed-failures": self.retries,
                             # dask starts workers with MALLOC_TRIM_THRESHOLD_=65536; an explicit threshold
                             # turns off glibc's dynamic mmap threshold, so every large numpy temporary is
@@ -119,6 +149,7 @@ class DaskExecutor:
         owner = {}
         before = set(client.scheduler_info()["workers"])
         self.started_with = len(before)
+        since = time.time()
         # the loop of this client: with several clients in one process the default one may be another
         completed = as_completed([submit(i, 1) for i in range(len(items))], loop=client.loop, with_results=True,
                                  raise_errors=False)
@@ -128,15 +159,23 @@ class DaskExecutor:
                 yield Outcome(index, result, attempts=attempt)
             else:
                 exc = result[1] if isinstance(result, tuple) and len(result) > 1 else None
-                # no exception: the task was lost with its worker or with the data it needed
+                # no exception: the task was lost with its worker or with the data it needed.
+                # KilledWorker: the scheduler already ran it again on allowed-failures workers, each
+                # of which died: not resubmitted on top of that
+                killed = exc is not None and any(c.__name__ == "KilledWorker" for c in type(exc).__mro__)
                 lost = exc is None or future.status != "error" or _worker_loss(exc)
-                if lost and attempt <= self.retries:
+                if lost and not killed and attempt <= self.retries:
                     completed.add(submit(index, attempt + 1))
                 else:
                     error = describe_error(exc) if exc is not None else f"lost with its worker {attempt} times"
+                    if killed:
+                        error = (f"the case killed its worker each time it ran (dask's allowed-failures = "
+                                 f"{_allowed_failures(client)}): {error}")
                     yield Outcome(index, error=error, attempts=attempt)
             future.release()
-        after = set(client.scheduler_info()["workers"])
-        self.lost_workers = len(before - after)  # workers of this map that went away (restarted or not)
+        losses = _unexpected_removals(client, since)
+        if losses is None:  # no event log: workers of this map that went away, however they went
+            losses = len(before - set(client.scheduler_info()["workers"]))
+        self.lost_workers = losses
         for future in data.values():
             future.release()

@@ -43,24 +43,27 @@ def dask_available() -> bool:
 
 
 def make_executor(scheduler: str | None = None, workers: int | None = None, serial: bool = False,
-                  retries: int = 2):
+                  retries: int = 2, scheduler_file: str | None = None):
     """The serial executor (``serial``, or dask not installed) or a :class:`~.cluster.DaskExecutor`
     on the cluster at ``scheduler`` or on a new LocalCluster of ``workers`` processes."""
     from .serial import SerialExecutor
 
+    if scheduler and scheduler_file:
+        raise Hydro2VesselError("--scheduler and --scheduler-file exclude each other")
+    scheduler_given = scheduler or scheduler_file
     if serial:
-        if scheduler:
+        if scheduler_given:
             raise Hydro2VesselError("--serial and --scheduler exclude each other")
         return SerialExecutor()
     if not dask_available():
-        if scheduler:
+        if scheduler_given:
             raise Hydro2VesselError("--scheduler needs dask.distributed: pip install 'hydro2vessel[dask]'")
         warnings.warn("dask is not installed: the batch runs serially in this process "
                       "(pip install 'hydro2vessel[dask]' for a local or remote cluster)", stacklevel=2)
         return SerialExecutor()
     from .cluster import DaskExecutor
 
-    return DaskExecutor(scheduler=scheduler, workers=workers, retries=retries)
+    return DaskExecutor(scheduler=scheduler, workers=workers, retries=retries, scheduler_file=scheduler_file)
 
 
 def collect(outcomes, total: int, label: str, progress: bool | None = None) -> dict:

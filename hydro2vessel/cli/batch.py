@@ -31,12 +31,18 @@ def executor_options(func):
     for option in reversed([
         click.option("--scheduler", default=None, metavar="ADDRESS",
                      help="Address of a running dask.distributed scheduler (e.g. tcp://host:8786); the workers "
-                          "need hydro2vessel installed. [default: a LocalCluster on this machine]"),
+                          "need hydro2vessel installed. [default: DASK_SCHEDULER_ADDRESS or dask's "
+                          "scheduler-address setting, else a LocalCluster on this machine]"),
+        click.option("--scheduler-file", default=None, type=click.Path(dir_okay=False), metavar="FILE",
+                     help="The scheduler file of a running cluster ('dask scheduler --scheduler-file', dask-mpi)."),
         click.option("--workers", type=click.IntRange(min=1), default=None,
-                     help="Worker processes of the LocalCluster (one thread each). [default: the CPU count]"),
+                     help="Worker processes of the LocalCluster (one thread each). [default: the CPUs this "
+                          "process may use (dask.system.CPU_COUNT: affinity, cgroup limits)]"),
         click.option("--serial", is_flag=True, help="Run the cases one after another in this process (no dask)."),
         click.option("--retries", type=click.IntRange(min=0), default=2, show_default=True,
-                     help="How often a case may lose its worker (killed, out of memory) and be run again."),
+                     help="How often a case may lose its worker (killed, out of memory) and be run again: the "
+                          "LocalCluster's allowed-failures (a remote scheduler keeps its own); a case whose data "
+                          "were lost is resubmitted up to this often."),
     ]):
         func = option(func)
     return func
@@ -50,10 +56,11 @@ def output_folder_options(func):
                         help="Output folder: one <case>.nc per input, and summary.csv.")(func)
 
 
-def _executor(scheduler, workers, serial, retries):
+def _executor(scheduler, workers, serial, retries, scheduler_file=None):
     from ..batch import make_executor
 
-    return make_executor(scheduler=scheduler, workers=workers, serial=serial, retries=retries)
+    return make_executor(scheduler=scheduler, workers=workers, serial=serial, retries=retries,
+                         scheduler_file=scheduler_file)
 
 
 @click.group(cls=BatchGroup)
@@ -84,7 +91,7 @@ def batch():
               help="Override a scenario value for every case, e.g. --set simulation.duration=10800.")
 @executor_options
 @report_errors
-def run(scenario, grid_path, output, method, vessel, settings, scheduler, workers, serial, retries):
+def run(scenario, grid_path, output, method, vessel, settings, scheduler, scheduler_file, workers, serial, retries):
     """Run SCENARIO at every point of the grid and write the statistics of each case.
 
     The grid names scenario keys and their values (waves.Hs = [1, 2, 3], waves.Tp = [...],
@@ -106,7 +113,7 @@ def run(scenario, grid_path, output, method, vessel, settings, scheduler, worker
     guard_outputs("batch", [scenario, grid_path, vessel] + scn.referenced_files(raw) + swept, {"-o": output},
                   stdout={"-o": None})
     results = run_batch(scenario, grid_path, vessel=vessel, overrides=list(settings), method=method,
-                        executor=_executor(scheduler, workers, serial, retries))
+                        executor=_executor(scheduler, workers, serial, retries, scheduler_file))
     with output_path(output, ".nc") as target:
         save(results, target)
     dims = [d for d in results["eta_std"].dims if d not in ("method", "dof")]
@@ -174,7 +181,7 @@ def _write_summary(rows, outdir, summary_path):
 @convert_options
 @executor_options
 @report_errors
-def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retries, **options):
+def convert_many(inputs, outdir, summary_path, scheduler, scheduler_file, workers, serial, retries, **options):
     """Convert many cases, one output per case (the options of 'hydro2vessel convert' apply to all).
 
     INPUTS: glob patterns (quote them: 'cases/*/hull.out'), files, or folders of cases. A case
@@ -186,7 +193,7 @@ def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retri
     kwargs = read_options(**options)
     cases = [FileCase(i, name, str(p), kwargs) for i, (p, name) in enumerate(zip(paths, output_names(paths)))]
     _guard_cases("batch convert", cases, outdir, summary_path, [options.get("particulars")])
-    with _executor(scheduler, workers, serial, retries) as executor:
+    with _executor(scheduler, workers, serial, retries, scheduler_file) as executor:
         rows = run_files(cases, convert_task, executor, outdir, summary, label="convert")
     _write_summary(rows, outdir, summary_path)
 
@@ -198,7 +205,7 @@ def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retri
               help="Option of hydro2vessel.fitting.fit (repeatable).")
 @executor_options
 @report_errors
-def fit_many(inputs, outdir, summary_path, fit_options, scheduler, workers, serial, retries):
+def fit_many(inputs, outdir, summary_path, fit_options, scheduler, scheduler_file, workers, serial, retries):
     """Fit the fluid-memory model of many vessel datasets, one output per input.
 
     INPUTS: glob patterns ('converted/*.nc'), netCDF files, or folders of them.
@@ -208,7 +215,7 @@ def fit_many(inputs, outdir, summary_path, fit_options, scheduler, workers, seri
     function = fitting_function()
     cases = fit_cases(find_inputs(inputs, "dataset"), function, parse_options(fit_options))
     _guard_cases("batch fit", cases, outdir, summary_path)
-    with _executor(scheduler, workers, serial, retries) as executor:
+    with _executor(scheduler, workers, serial, retries, scheduler_file) as executor:
         rows = run_files(cases, fit_task, executor, outdir, _fit_summary, label="fit")
     _write_summary(rows, outdir, summary_path)
 
