@@ -17,7 +17,7 @@ from . import dataset as dsm
 from . import transforms
 from .dataset import DIRECTION
 from .errors import ConventionError
-from .particulars import load_particulars, viscous_settings
+from .particulars import check_against_data, load_particulars, viscous_settings
 
 SURGE_METHODS = ("none", "soding")
 SODING_COEFFICIENT = 2.7
@@ -30,8 +30,9 @@ def apply_particulars(ds: xr.Dataset, particulars) -> xr.Dataset:
     vessel = data.get("vessel", {}) if data else {}
     if not vessel:
         return ds
-    out = ds.copy()
     origin = data.get("_origin", "particulars")
+    check_against_data(vessel, ds, origin)
+    out = ds.copy()
     for key in ("Lpp", "beam", "draught", "displacement_volume"):
         if key not in vessel:
             continue

@@ -6,6 +6,7 @@ given as a mapping; validated here so that a typo is an error, not a silently ig
 
 from __future__ import annotations
 
+import math
 import os
 import tomllib
 from typing import Mapping
@@ -47,20 +48,47 @@ def load_particulars(source) -> dict:
         raise Hydro2VesselError(f"{origin}: unknown section(s) {unknown}; expected {list(SECTIONS)}")
     vessel = data.get("vessel", {})
     for key, value in vessel.items():
-        if key not in VESSEL_KEYS:
-            raise Hydro2VesselError(f"{origin}: [vessel] has no key {key!r}; known: {sorted(VESSEL_KEYS)}")
-        kind = VESSEL_KEYS[key]
-        if kind is float and not isinstance(value, (int, float)):
-            raise Hydro2VesselError(f"{origin}: [vessel] {key} must be a number (m), not {value!r}")
-        if kind is list and not (isinstance(value, list) and len(value) == 3
-                                 and all(isinstance(v, (int, float)) for v in value)):
-            raise Hydro2VesselError(f"{origin}: [vessel] {key} must be three numbers [x, y, z] (m)")
-        if kind is float and key != "name" and value <= 0:
-            raise Hydro2VesselError(f"{origin}: [vessel] {key} must be positive, not {value!r}")
+        check_vessel_value(key, value, origin)
     _check_viscous(data.get("viscous_damping", {}), origin)
     _check_surge_estimate(data.get("surge_estimate", {}), origin)
     data["_origin"] = origin
     return data
+
+
+UNITS = {"Lpp": "m", "beam": "m", "draught": "m", "displacement_volume": "m3"}
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_vessel_value(key: str, value, origin: str) -> None:
+    """Names, types and physical sense of one [vessel] value: lengths, the displaced volume and the
+    radii of gyration are finite and positive; the CG is three finite numbers."""
+    if key not in VESSEL_KEYS:
+        raise Hydro2VesselError(f"{origin}: [vessel] has no key {key!r}; known: {sorted(VESSEL_KEYS)}")
+    kind = VESSEL_KEYS[key]
+    if kind is str:
+        if not isinstance(value, str):
+            raise Hydro2VesselError(f"{origin}: [vessel] {key} must be a string, not {value!r}")
+    elif kind is float:
+        if not _number(value):
+            raise Hydro2VesselError(f"{origin}: [vessel] {key} must be a finite number ({UNITS[key]}), not {value!r}")
+        if value <= 0:
+            raise Hydro2VesselError(f"{origin}: [vessel] {key} must be positive ({UNITS[key]}), not {value!r}")
+    elif not (isinstance(value, list) and len(value) == 3 and all(_number(v) for v in value)):
+        raise Hydro2VesselError(f"{origin}: [vessel] {key} must be three finite numbers [x, y, z] (m), not {value!r}")
+    elif key == "radii_of_gyration" and not all(v > 0 for v in value):
+        raise Hydro2VesselError(f"{origin}: [vessel] radii_of_gyration must be positive (m): {value!r}")
+
+
+def check_against_data(vessel: dict, ds, origin: str) -> None:
+    """Particulars that contradict the hydrodynamic data: a draught not less than the water depth."""
+    if "draught" in vessel and "water_depth" in ds:
+        depth = float(ds["water_depth"].values)
+        if math.isfinite(depth) and not float(vessel["draught"]) < depth:
+            raise Hydro2VesselError(f"{origin}: [vessel] draught = {vessel['draught']} m is not less than the water "
+                                    f"depth of the data ({depth:g} m)")
 
 
 def _check_viscous(section: dict, origin: str) -> None:
@@ -102,5 +130,6 @@ def merge(particulars: dict, **overrides) -> dict:
     vessel = out.setdefault("vessel", {})
     for key, value in overrides.items():
         if value is not None:
+            check_vessel_value(key, value, f"command line (--{ {'Lpp': 'lpp', 'draught': 'draft'}.get(key, key)})")
             vessel[key] = value
     return out

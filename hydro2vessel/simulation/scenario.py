@@ -155,6 +155,36 @@ def _check_value(origin, section, key, value, kind):
     raise AssertionError(kind)
 
 
+# physical sense of numbers (checked when given): (section, key) -> (lower bound, bound included)
+POSITIVE, NON_NEGATIVE = (0.0, False), (0.0, True)
+BOUNDS = {
+    ("simulation", "output_interval"): POSITIVE, ("simulation", "ramp_time"): NON_NEGATIVE,
+    ("waves", "Hs"): POSITIVE, ("waves", "Tp"): POSITIVE, ("waves", "T1"): POSITIVE, ("waves", "Tz"): POSITIVE,
+    ("waves", "gamma"): (1.0, True), ("waves", "wind_speed"): POSITIVE, ("waves", "amplitude"): NON_NEGATIVE,
+    ("waves", "omega"): POSITIVE, ("waves", "period"): POSITIVE, ("waves", "spreading_parameter"): POSITIVE,
+    ("waves", "n_frequencies"): (1, True), ("waves", "n_directions"): (1, True),
+    ("waves", "update_heading_every"): (1, True),
+    ("current", "speed"): NON_NEGATIVE, ("current", "frontal_area"): POSITIVE, ("current", "lateral_area"): POSITIVE,
+    ("current", "length"): POSITIVE,
+    ("wind", "speed"): NON_NEGATIVE, ("wind", "height"): POSITIVE, ("wind", "frontal_area"): POSITIVE,
+    ("wind", "lateral_area"): POSITIVE, ("wind", "length_overall"): POSITIVE, ("wind", "lateral_height"): POSITIVE,
+    ("wind", "rho_air"): POSITIVE, ("wind", "gust_components"): (1, True),
+    ("nonlinear_damping", "surge_area"): NON_NEGATIVE, ("nonlinear_damping", "strips"): (1, True),
+    ("controller", "closed_loop_period"): POSITIVE, ("controller", "zeta"): POSITIVE,
+    ("controller", "bandwidth"): POSITIVE,
+}
+
+
+def _check_bounds(out: dict, origin: str) -> None:
+    for (section, key), (low, inclusive) in BOUNDS.items():
+        value = out[section][key]
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            continue
+        if not math.isfinite(value) or (value < low if inclusive else value <= low):
+            need = f"{'at least' if inclusive else 'more than'} {low:g}"
+            raise Hydro2VesselError(f"{origin}: [{section}] {key} = {value!r} must be finite and {need}")
+
+
 def validate(data: dict, origin: str = "scenario") -> dict:
     """Scenario with every key checked and defaults filled in (a new dict)."""
     out = {}
@@ -188,8 +218,9 @@ def validate(data: dict, origin: str = "scenario") -> dict:
         out[section] = resolved
     sim = out["simulation"]
     for key in ("duration", "time_step"):
-        if not sim[key] > 0:
+        if not (sim[key] > 0 and math.isfinite(sim[key])):
             raise Hydro2VesselError(f"{origin}: [simulation] {key} must be positive")
+    _check_bounds(out, origin)
     if sim["chunk"] < 32 or sim["chunk"] % 32:
         raise Hydro2VesselError(f"{origin}: [simulation] chunk must be a positive multiple of 32")
     waves = out["waves"]
