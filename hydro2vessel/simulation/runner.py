@@ -21,6 +21,7 @@ import xarray as xr
 
 from ..progress import Progress
 from ._blas import single_threaded_blas
+from .run_checks import warn_about_run
 from . import scenario as scn
 from .controller import rk4_held
 from .integrate import LinearRecursion, exact_discretisation, rk4_step
@@ -328,6 +329,7 @@ def simulate(scenario=None, vessel: xr.Dataset | None = None, *, overrides=(), c
     record = execute(setup, progress)
     _check_speed(setup, record)
     out = make_output(setup, record)
+    warn_about_run(out, ds)  # energy outside the data, large drift or yaw: on the terminal (issue 16)
     if sc["simulation"]["step_check"]:
         half = dict(raw)
         half = scn.apply_overrides(half, [("simulation.time_step", setup.h / 2),
