@@ -97,9 +97,20 @@ def _pose_rows(sim: xr.Dataset, variable: str, dofs):
     return rows
 
 
+# Below these amplitudes a record is numerical noise (a roll of +-2e-7 deg in head seas), drawn
+# as zero with a "no motion" note instead of being autoscaled into a signal. Units as plotted.
+NO_MOTION = {"m": 1e-6, "deg": 1e-5, "m/s": 1e-6, "deg/s": 1e-5}
+
+
+def no_motion_tolerance(unit: str) -> float:
+    return NO_MOTION.get(unit, 1e-6)
+
+
 def timeseries(sim: xr.Dataset, dofs=None, *, variable: str = "eta") -> "Figure":  # noqa: F821
     """The wave elevation and the pose (or ``variable="nu"``, the velocities) against time; angles
-    in degrees. dofs: which components (names such as ``Heave`` or the output's labels)."""
+    in degrees. dofs: which components (names such as ``Heave`` or the output's labels). A record
+    whose largest value stays below :data:`NO_MOTION` (1e-6 m, 1e-5 deg) is drawn as zero and
+    labelled "no motion", not autoscaled."""
     t = _check(sim)
     rows = _pose_rows(sim, variable, dofs)
     zeta, zeta_label = _elevation(sim)
@@ -120,9 +131,18 @@ def timeseries(sim: xr.Dataset, dofs=None, *, variable: str = "eta") -> "Figure"
         ax = axes[row, 0]
         ax.set_gid(f"timeseries/{variable}/{label}")
         factor = angle_factor(canonical, quantity)
-        ax.plot(t, values * factor, lw=0.8, label=label)
+        unit = vector_unit(quantity, canonical)
+        scaled = values * factor
+        tolerance = no_motion_tolerance(unit)
+        if not np.any(np.abs(scaled) >= tolerance):
+            ax.plot(t, np.zeros_like(scaled), lw=0.8, label=label)
+            ax.set_ylim(-1.0, 1.0)
+            ax.text(0.5, 0.5, f"no motion (|{label}| < {tolerance:g} {unit} throughout)", transform=ax.transAxes,
+                    ha="center", va="center", fontsize="small")
+        else:
+            ax.plot(t, scaled, lw=0.8, label=label)
         name = POSE_LABELS[RIGID_DOFS.index(canonical)] if variable == "eta" and canonical in RIGID_DOFS else label
-        ax.set_ylabel(f"{name} [{vector_unit(quantity, canonical)}]")
+        ax.set_ylabel(f"{name} [{unit}]")
         ax.set_title(f"{variable} {label}", fontsize="medium")
         row += 1
     finish_axes(axes, "t [s]")
@@ -198,6 +218,35 @@ def estimated_spectrum(t, x, *, segments: int = 8):
     return 2 * np.pi * f, S / (2 * np.pi)
 
 
+def wave_band(table) -> tuple[float, float] | None:
+    """The frequencies (rad/s) of the wave components that carry the energy (99 % of it)."""
+    omega, amplitude = np.abs(np.asarray(table[0], float)), np.asarray(table[1], float)
+    if omega.size == 0 or not np.any(amplitude):
+        return None
+    order = np.argsort(omega)
+    share = np.cumsum(amplitude[order] ** 2) / np.sum(amplitude**2)
+    lo = omega[order][np.searchsorted(share, 0.005)]
+    hi = omega[order][min(np.searchsorted(share, 0.995), omega.size - 1)]
+    return float(lo), float(hi)
+
+
+def _scale_to_wave_band(ax, w, S, band) -> None:
+    """The y axis of a response spectrum scaled to its wave-frequency part: the drift (slow
+    surge, sway, yaw) below the band would otherwise flatten it to a line. What is cut is said."""
+    lo, hi = band
+    inside = (w >= 0.8 * lo) & (w <= 1.2 * hi)
+    if not inside.any():
+        return
+    top = float(np.max(S[inside]))
+    peak = float(np.max(S))
+    if top > 0 and peak > 1.5 * top:
+        ax.set_ylim(0.0, 1.15 * top)
+        k = int(np.argmax(S))
+        ax.text(0.99, 0.95, f"low-frequency peak off scale: {peak:.3g} at {w[k]:.3g} rad/s",
+                transform=ax.transAxes, ha="right", va="top", fontsize="x-small")
+        ax.axvspan(lo, hi, color="0.9", zorder=0, lw=0)
+
+
 def spectrum(sim: xr.Dataset, dofs=None, *, variable: str = "eta", omega_max: float | None = None) -> "Figure":  # noqa: F821
     """The wave elevation's spectrum estimated from the simulated record against the input
     spectrum (rebuilt from the component table), and the response spectra of the pose; the ramp
@@ -218,6 +267,7 @@ def spectrum(sim: xr.Dataset, dofs=None, *, variable: str = "eta", omega_max: fl
     limit = omega_max
     if limit is None and table is not None:
         limit = 1.5 * float(np.max(table[0]))
+    band = wave_band(table) if table is not None else None
     row = 0
     if zeta is not None:
         ax = axes[0, 0]
@@ -238,6 +288,8 @@ def spectrum(sim: xr.Dataset, dofs=None, *, variable: str = "eta", omega_max: fl
         factor = angle_factor(canonical, "position" if variable == "eta" else "velocity")
         w, S = estimated_spectrum(t[keep], values[keep] * factor)
         ax.plot(w, S, lw=1.2, label=f"{label} (σ = {np.sqrt(np.trapezoid(S, w)):.3g})")
+        if band is not None:
+            _scale_to_wave_band(ax, w, S, band)
         unit = vector_unit("position" if variable == "eta" else "velocity", canonical)
         ax.set_ylabel(f"S [{unit}² s]")
         ax.set_title(f"{variable} {label}", fontsize="medium")
