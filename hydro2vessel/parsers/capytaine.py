@@ -28,6 +28,7 @@ from .. import io as h2v_io
 from .. import transforms
 from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM
 from ..errors import FormatError, Hydro2VesselError, ParseError
+from ..kinds import is_netcdf
 from ._text import stream_name
 
 FREQUENCY_DIMS = ("omega", "freq", "period", "wavenumber", "wavelength")
@@ -44,17 +45,11 @@ class CapytaineWarning(UserWarning):
 # ---------------------------------------------------------------------------------------------
 # detection and opening
 # ---------------------------------------------------------------------------------------------
-def _is_netcdf(path: Path) -> bool:
-    with open(path, "rb") as handle:
-        magic = handle.read(8)
-    return magic[:3] == b"CDF" or magic == b"\x89HDF\r\n\x1a\n"
-
-
 def can_read(path) -> bool:
     """True for a netCDF file that holds capytaine results (not a hydro2vessel dataset)."""
     path = Path(path)
     try:
-        if not path.is_file() or not _is_netcdf(path):
+        if not path.is_file() or not is_netcdf(path):
             return False
         raw = open_netcdf(path)
     except (OSError, Hydro2VesselError):
