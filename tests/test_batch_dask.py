@@ -200,7 +200,10 @@ def test_dask_scheduler_address_setting_and_scheduler_file_are_honoured(clusters
     finally:
         monkeypatch.delenv("DASK_SCHEDULER_ADDRESS")
         dask.config.refresh()
-    clusters[2].client.write_scheduler_file(str(tmp_path / "scheduler.json"))
+    import json
+
+    # the file 'dask scheduler --scheduler-file' writes holds the address (and more)
+    (tmp_path / "scheduler.json").write_text(json.dumps({"type": "Scheduler", "address": address}))
     with DaskExecutor(scheduler_file=str(tmp_path / "scheduler.json")) as executor:
         assert executor.address == address and executor.workers == 2
         assert list(executor.map(abs, [-1, -2])) and executor.lost_workers == 0
