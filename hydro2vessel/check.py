@@ -379,7 +379,7 @@ def _rao_equation(ds) -> CheckResult:
     if missing:
         return CheckResult("rao_equation", title, NA, None, f"needs {', '.join(missing)}")
     speeds = _zero_speed(ds)
-    if not speeds:  # physics.impedance is written in the wave frequency: a zero-speed identity here
+    if not speeds:  # checked at rest only: how a source's RAOs at speed took its speed terms is unverified
         return CheckResult("rao_equation", title, NA, None, "needs zero-speed data")
     ds = ds.isel({SPEED: speeds})
     from .physics import rao_relative_errors, solve_motion_rao

@@ -54,6 +54,17 @@ def H_matrix(r) -> np.ndarray:
     return H
 
 
+STANDARD_GRAVITY = 9.80665  # m/s2, where a dataset gives no g
+
+
+def dispersion_parameters(ds: xr.Dataset) -> tuple[float, float]:
+    """(water depth h in m, np.inf for deep water; gravity g in m/s2) of a dataset: the two numbers
+    every wavenumber and encounter frequency of that dataset is computed with."""
+    depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+    g = float(ds["g"].values) if "g" in ds and np.isfinite(ds["g"].values) else STANDARD_GRAVITY
+    return depth, g
+
+
 def wavenumber(omega, depth=np.inf, g=9.81) -> np.ndarray:
     """Wavenumber k (rad/m) solving omega^2 = g k tanh(k h); deep water when depth is inf or <= 0."""
     omega = np.asarray(omega, float)
@@ -400,7 +411,7 @@ def shift_phase_reference(ds: xr.Dataset, new_point) -> xr.Dataset:
     updates = {"phase_reference_point": np.array([new[0], new[1], old[2]])}
     if abs(d[0]) < 1e-12 and abs(d[1]) < 1e-12:
         return replace_data(ds, updates)
-    k = wavenumber(ds[OMEGA].values, float(ds["water_depth"].values), float(ds["g"].values))
+    k = wavenumber(ds[OMEGA].values, *dispersion_parameters(ds))
     beta = ds[DIRECTION].values
     factor = np.exp(1j * k[:, None] * (d[0] * np.cos(beta)[None, :] + d[1] * np.sin(beta)[None, :]))
     factor = xr.Variable((OMEGA, DIRECTION), factor)
@@ -432,7 +443,7 @@ def shift_phase_reference_per_body(ds: xr.Dataset, old_points, new_point) -> xr.
     out["phase_reference_point"] = ds["phase_reference_point"].copy(data=np.array([new[0], new[1], ref[2]]))
     if np.all(np.abs(dx) < 1e-12) and np.all(np.abs(dy) < 1e-12):
         return out
-    k = wavenumber(ds[OMEGA].values, float(ds["water_depth"].values), float(ds["g"].values))
+    k = wavenumber(ds[OMEGA].values, *dispersion_parameters(ds))
     beta = ds[DIRECTION].values
     phase = k[:, None, None] * (dx[None, None, :] * np.cos(beta)[None, :, None]
                                 + dy[None, None, :] * np.sin(beta)[None, :, None])
@@ -651,13 +662,43 @@ def _mirror_consistency(ds: xr.Dataset, P: np.ndarray) -> str:
 # ---------------------------------------------------------------------------------------------
 # encounter frequency
 # ---------------------------------------------------------------------------------------------
+def encounter_frequency(omega, beta, speed, depth=np.inf, g=STANDARD_GRAVITY, *, k=None) -> np.ndarray:
+    """Signed encounter frequency omega_e = omega - k(omega) U cos(beta) (rad/s; conventions §6.3).
+
+    ``omega``: wave frequency in the earth frame (rad/s); ``beta``: relative propagation direction
+    (rad, 0 = following seas, pi = head seas); ``speed``: forward speed U along +x_b (m/s); all
+    broadcast against each other. k solves omega^2 = g k tanh(k h) (``depth`` h in m, inf: deep
+    water, where omega_e = omega - omega^2 U cos(beta) / g); pass ``k`` when it is already known for
+    these omega, depth and g. This is the only implementation: the dataset coordinate, the solved
+    RAOs, the simulator's wave phases and the spectral statistics all use it.
+
+    The map omega -> omega_e is single-valued but not monotonic in following seas (cos beta > 0):
+    omega_e rises to a maximum (g / (4 U cos beta) in deep water, at omega = g / (2 U cos beta)),
+    falls through zero at omega = g / (U cos beta) and is negative beyond, so one |omega_e| belongs
+    to up to three wave frequencies. Consumers therefore evaluate coefficients at |omega_e| per
+    (omega, beta) pair and conjugate where omega_e < 0, and never sort or interpolate along omega_e.
+    """
+    omega = np.asarray(omega, float)
+    if k is None:
+        k = wavenumber(omega, depth, g)
+    return omega - np.asarray(k, float) * np.asarray(speed, float) * np.cos(np.asarray(beta, float))
+
+
+def dataset_encounter_frequency(ds: xr.Dataset) -> xr.DataArray:
+    """omega_e over (forward_speed, omega, wave_direction) of a dataset, with its depth and g."""
+    depth, g = dispersion_parameters(ds)
+    U = ds[SPEED].values
+    beta = ds[DIRECTION].values
+    we = encounter_frequency(ds[OMEGA].values[None, :, None], beta[None, None, :], U[:, None, None], depth, g)
+    return xr.DataArray(we, dims=(SPEED, OMEGA, DIRECTION),
+                        coords={SPEED: ds[SPEED], OMEGA: ds[OMEGA], DIRECTION: ds[DIRECTION]},
+                        attrs=dsm.COORD_ATTRS["encounter_omega"])
+
+
 def add_encounter_frequency(ds: xr.Dataset) -> xr.Dataset:
     """Add the signed encounter frequency omega_e = omega - k U cos(beta) as a coordinate when
     any forward speed is non-zero (conventions §6.3)."""
-    U = ds[SPEED].values
-    if not np.any(U != 0):
+    if not np.any(ds[SPEED].values != 0):
         return ds
-    k = wavenumber(ds[OMEGA].values, float(ds["water_depth"].values), float(ds["g"].values))
-    beta = ds[DIRECTION].values
-    we = ds[OMEGA].values[None, :, None] - k[None, :, None] * U[:, None, None] * np.cos(beta)[None, None, :]
-    return ds.assign_coords(encounter_omega=((SPEED, OMEGA, DIRECTION), we, dsm.COORD_ATTRS["encounter_omega"]))
+    we = dataset_encounter_frequency(ds)
+    return ds.assign_coords(encounter_omega=(we.dims, we.values, we.attrs))

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import Hydro2VesselError
+from ..transforms import encounter_frequency
 
 TWO_PI = 2.0 * np.pi
 
@@ -81,27 +82,28 @@ class DirectionalTable:
         return i, (i + 1) % nb, w
 
     def at_headings(self, omega):
-        """Values at the component frequencies for every data heading: (n_q, n_heading, n_dof)."""
+        """Values for every data heading: (n_q, n_heading, n_dof). ``omega``: (n_q,), the same
+        frequency at every heading, or (n_q, n_heading), one per heading (|omega_e| differs by heading)."""
         omega = np.asarray(omega, float)
-        w_grid = self.omega
-        j = np.clip(np.searchsorted(w_grid, omega, side="right") - 1, 0, w_grid.size - 2)
-        t = np.clip((omega - w_grid[j]) / (w_grid[j + 1] - w_grid[j]), 0.0, 1.0)[:, None, None]
-        inside = (1 - t) * self.values[j] + t * self.values[j + 1]
-        out = inside
-        below = omega < w_grid[0]
+        nh, grid = self.heading.size, self.omega
+        w = np.broadcast_to(omega[:, None] if omega.ndim == 1 else omega, (omega.shape[0], nh))
+        j = np.clip(np.searchsorted(grid, w, side="right") - 1, 0, grid.size - 2)
+        t = np.clip((w - grid[j]) / (grid[j + 1] - grid[j]), 0.0, 1.0)[..., None]
+        h = np.arange(nh)[None, :]
+        out = (1 - t) * self.values[j, h] + t * self.values[j + 1, h]
+        below = w < grid[0]
         if np.any(below):
-            first = self.values[0][None]
-            low = first if self.low is None else np.broadcast_to(self.low, first.shape)
-            s = (omega[below] / w_grid[0])[:, None, None]
-            out[below] = low + s * (first - low)
-        above = omega > w_grid[-1]
+            first = self.values[0]
+            low = first if self.low is None else np.broadcast_to(self.low, (1,) + first.shape)[0]
+            blend = low[None] + (w / grid[0])[..., None] * (first - low)[None]
+            out = np.where(below[..., None], blend, out)
+        above = w > grid[-1]
         if np.any(above):
-            last = self.values[-1][None]
             if self.high == "taper":
-                s = np.clip((1.5 * w_grid[-1] - omega[above]) / (0.5 * w_grid[-1]), 0.0, 1.0)
+                scale = np.clip((1.5 * grid[-1] - w) / (0.5 * grid[-1]), 0.0, 1.0)
             else:
-                s = (omega[above] <= 1.5 * w_grid[-1]).astype(float)
-            out[above] = s[:, None, None] * last
+                scale = (w <= 1.5 * grid[-1]).astype(float)
+            out = np.where(above[..., None], scale[..., None] * self.values[-1][None], out)
         return out
 
     def interpolate_heading(self, per_heading, beta):
@@ -277,10 +279,9 @@ class WaveLoads:
     def _per_body(self, ds, var, dof_dim):
         """Per body: the body's rows of a complex RAO, shifted to its own reference point (omega, beta, 6)."""
         from ..dataset import DIRECTION, OMEGA
-        from ..transforms import wavenumber
+        from ..transforms import dispersion_parameters, wavenumber
 
-        k = wavenumber(ds[OMEGA].values, float(ds["water_depth"].values) if "water_depth" in ds else np.inf,
-                       float(ds["g"].values) if "g" in ds else 9.80665)
+        k = wavenumber(ds[OMEGA].values, *dispersion_parameters(ds))
         beta = ds[DIRECTION].values
         values = var.transpose(OMEGA, DIRECTION, dof_dim).values
         out = []
@@ -296,12 +297,26 @@ class WaveLoads:
         rel = body_xy - self.refs[0, :2]
         return self.origin + np.array([c * rel[0] - s * rel[1], s * rel[0] + c * rel[1]])
 
+    def _encounter(self, beta):
+        """omega_e of every component at relative directions ``beta`` (n_comp,) or (n_comp, n_heading)."""
+        c = self.c
+        shape = (-1,) + (1,) * (np.ndim(beta) - 1)
+        return encounter_frequency(c.omega.reshape(shape), beta, self.U, k=c.wavenumber.reshape(shape))
+
+    def _rao_frequency(self, omega_e):
+        """(w_R, conjugate): the interpolation frequency of the tables (simulation.md §5.1) and where
+        the value at |omega_e| must be conjugated (encounter mode, omega_e < 0)."""
+        if self.rao_frequency == "encounter":
+            return np.abs(omega_e), omega_e < 0
+        return np.broadcast_to(self.c.omega.reshape((-1,) + (1,) * (np.ndim(omega_e) - 1)), np.shape(omega_e)), \
+            np.zeros(np.shape(omega_e), bool)
+
     def _prepare_linear(self):
         c = self.c
         self.beta = np.mod(c.direction - self.psi0, TWO_PI)
-        self.omega_e = c.omega - c.wavenumber * self.U * np.cos(self.beta)
-        w_R = np.abs(self.omega_e) if self.rao_frequency == "encounter" else c.omega
-        conj = ((self.omega_e < 0) & (self.rao_frequency == "encounter"))[:, None]
+        self.omega_e = self._encounter(self.beta)
+        w_R, conj = self._rao_frequency(self.omega_e)
+        conj = conj[:, None]
         self.phase_at_reference = c.spatial_phase(*self._point_ned(self.phase_ref[:2]))
         self.columns = {"wave_elevation_vessel": (c.amplitude * np.exp(1j * self.phase_at_reference))[:, None]}
         body_wave = [c.amplitude * np.exp(1j * c.spatial_phase(*self._point_ned(self.refs[b, :2])))
@@ -321,7 +336,7 @@ class WaveLoads:
             self.columns["nu_wf"] = stacked(self.motion, 1j * self.omega_e)
         self.mean_drift = np.zeros(self.n)
         if self.drift_table is not None:
-            self.D = self.drift_table(c.omega, self.beta)  # (n_comp, n)
+            self.D = self.drift_table(w_R, self.beta)  # (n_comp, n), real: no conjugation
             self.mean_drift = (c.amplitude[:, None] ** 2 * self.D).sum(axis=0)
             if self.drift == "newman":
                 for b in range(self.nb):
@@ -343,18 +358,27 @@ class WaveLoads:
 
     # -- nonlinear kinematics: per-body positions and headings at each evaluation --------------
     def prepare_nonlinear(self):
-        """Per-body tables evaluated at the component frequencies for every data heading."""
-        w = self.c.omega
+        """Per-body tables evaluated for every data heading at the interpolation frequency of each
+        component there (the wave frequency, or |omega_e| at that heading in encounter mode)."""
+        heading = self.force[0].heading if self.force is not None else (
+            self.motion[0].heading if self.motion is not None else
+            (self.drift_table.heading if self.drift_table is not None else np.zeros(1)))
+        w, conj = self._rao_frequency(self._encounter(heading[None, :]))
+
+        def evaluated(table, signed=True):
+            values = table.at_headings(w)
+            return np.where(conj[:, :, None], np.conj(values), values) if signed else values
+
         self.per_body = []
         for b in range(self.nb):
             rows = slice(6 * b, 6 * b + 6)
             entry = {}
             if self.force is not None:
-                entry["force"] = (self.force[b], self.force[b].at_headings(w))
+                entry["force"] = (self.force[b], evaluated(self.force[b]))
             if self.drift_table is not None:
-                entry["drift"] = (self.drift_table, self.drift_table.at_headings(w)[:, :, rows])
+                entry["drift"] = (self.drift_table, evaluated(self.drift_table, signed=False)[:, :, rows])
             if self.motion is not None:
-                entry["motion"] = (self.motion[b], self.motion[b].at_headings(w))
+                entry["motion"] = (self.motion[b], evaluated(self.motion[b]))
             self.per_body.append(entry)
         self._cache = {}
 
@@ -378,8 +402,11 @@ class WaveLoads:
                 if name == "force":
                     out["tau_wave1"][rows] = r * np.real(e @ values)
                 elif name == "motion":
+                    # the phase advances at the encounter frequency: nu_wf = i omega_e eta_wf
+                    if (b, "omega_e") not in self._cache or update_heading:
+                        self._cache[(b, "omega_e")] = self._encounter(beta)
                     out["eta_wf"][rows] = r * np.real(e @ values)
-                    out["nu_wf"][rows] = r * np.real((1j * c.omega * e) @ values)
+                    out["nu_wf"][rows] = r * np.real((1j * self._cache[(b, "omega_e")] * e) @ values)
                 elif self.drift == "mean":
                     out["tau_drift"][rows] = r**2 * (c.amplitude**2) @ values
                 else:
