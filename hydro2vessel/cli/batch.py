@@ -14,7 +14,7 @@ import os
 import click
 import numpy as np
 
-from ._common import parse_options, report_errors
+from ._common import guard_outputs, output_path, parse_options, report_errors, say, shown
 from .convert import convert_options, read_options, summary
 
 
@@ -31,12 +31,18 @@ def executor_options(func):
     for option in reversed([
         click.option("--scheduler", default=None, metavar="ADDRESS",
                      help="Address of a running dask.distributed scheduler (e.g. tcp://host:8786); the workers "
-                          "need hydro2vessel installed. [default: a LocalCluster on this machine]"),
+                          "need hydro2vessel installed. [default: DASK_SCHEDULER_ADDRESS or dask's "
+                          "scheduler-address setting, else a LocalCluster on this machine]"),
+        click.option("--scheduler-file", default=None, type=click.Path(dir_okay=False), metavar="FILE",
+                     help="The scheduler file of a running cluster ('dask scheduler --scheduler-file', dask-mpi)."),
         click.option("--workers", type=click.IntRange(min=1), default=None,
-                     help="Worker processes of the LocalCluster (one thread each). [default: the CPU count]"),
+                     help="Worker processes of the LocalCluster (one thread each). [default: the CPUs this "
+                          "process may use (dask.system.CPU_COUNT: affinity, cgroup limits)]"),
         click.option("--serial", is_flag=True, help="Run the cases one after another in this process (no dask)."),
         click.option("--retries", type=click.IntRange(min=0), default=2, show_default=True,
-                     help="How often a case may lose its worker (killed, out of memory) and be run again."),
+                     help="How often a case may lose its worker (killed, out of memory) and be run again: the "
+                          "LocalCluster's allowed-failures (a remote scheduler keeps its own); a case whose data "
+                          "were lost is resubmitted up to this often."),
     ]):
         func = option(func)
     return func
@@ -44,16 +50,17 @@ def executor_options(func):
 
 def output_folder_options(func):
     """-o OUTDIR and --summary of the commands that write one output per input."""
-    func = click.option("--summary", "summary_path", type=click.Path(dir_okay=False), default=None,
+    func = click.option("--summary", "summary_path", type=click.Path(dir_okay=False, allow_dash=True), default=None,
                         help="Summary CSV file. [default: OUTDIR/summary.csv]")(func)
-    return click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False),
+    return click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False, allow_dash=True),
                         help="Output folder: one <case>.nc per input, and summary.csv.")(func)
 
 
-def _executor(scheduler, workers, serial, retries):
+def _executor(scheduler, workers, serial, retries, scheduler_file=None):
     from ..batch import make_executor
 
-    return make_executor(scheduler=scheduler, workers=workers, serial=serial, retries=retries)
+    return make_executor(scheduler=scheduler, workers=workers, serial=serial, retries=retries,
+                         scheduler_file=scheduler_file)
 
 
 @click.group(cls=BatchGroup)
@@ -73,7 +80,7 @@ def batch():
 @click.argument("scenario", type=click.Path(exists=True, dir_okay=False))
 @click.option("--grid", "grid_path", required=True, type=click.Path(exists=True, dir_okay=False),
               help="TOML grid of the scenario keys to sweep ('hydro2vessel template grid').")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="Results netCDF file (written atomically).")
 @click.option("--method", type=click.Choice(["time", "spectral", "both"]), default="time", show_default=True,
               help="time: simulate each case; spectral: statistics from the RAOs and the spectrum (fast "
@@ -84,7 +91,7 @@ def batch():
               help="Override a scenario value for every case, e.g. --set simulation.duration=10800.")
 @executor_options
 @report_errors
-def run(scenario, grid_path, output, method, vessel, settings, scheduler, workers, serial, retries):
+def run(scenario, grid_path, output, method, vessel, settings, scheduler, scheduler_file, workers, serial, retries):
     """Run SCENARIO at every point of the grid and write the statistics of each case.
 
     The grid names scenario keys and their values (waves.Hs = [1, 2, 3], waves.Tp = [...],
@@ -96,25 +103,32 @@ def run(scenario, grid_path, output, method, vessel, settings, scheduler, worker
     [criteria] section in the scenario (roll_std_deg = 2, heave_std = 1.0, ...) the pass/fail
     table and, when the grid gives [weights], the operability in per cent.
     """
-    from ..batch import run_batch
+    from ..batch import load_grid, run_batch
     from ..io import save
+    from ..simulation import scenario as scn
 
+    raw = scn.apply_overrides(scn.load(scenario)[0], list(settings))
+    grid = load_grid(grid_path)
+    swept = [str(v) for v in grid.dimension("vessel").values] if "vessel" in grid.names else []
+    guard_outputs("batch", [scenario, grid_path, vessel] + scn.referenced_files(raw) + swept, {"-o": output},
+                  stdout={"-o": None})
     results = run_batch(scenario, grid_path, vessel=vessel, overrides=list(settings), method=method,
-                        executor=_executor(scheduler, workers, serial, retries))
-    save(results, output)
+                        executor=_executor(scheduler, workers, serial, retries, scheduler_file))
+    with output_path(output, ".nc") as target:
+        save(results, target)
     dims = [d for d in results["eta_std"].dims if d not in ("method", "dof")]
     shape = " x ".join(f"{results.sizes[d]} {d}" for d in dims) or "1 case"
-    click.echo(f"wrote {output}: {results.attrs['cases']} cases ({shape}), methods {results.attrs['methods']}, "
+    say(f"wrote {shown(output)}: {results.attrs['cases']} cases ({shape}), methods {results.attrs['methods']}, "
                f"{results.attrs['failed_cases']} failed, {results.attrs['elapsed_seconds']:.1f} s on "
                f"{results.attrs['executor']}")
     if results.attrs.get("workers_lost"):
-        click.echo(f"note: {results.attrs['workers_lost']} worker(s) were lost during the batch; their cases ran again")
+        say(f"note: {results.attrs['workers_lost']} worker(s) were lost during the batch; their cases ran again")
     if "operability" in results:
-        click.echo(_operability_text(results))
+        say(_operability_text(results))
     elif "operable" in results:
         share = (results["operable"] == 1).mean(dims)
         for m in results["method"].values:
-            click.echo(f"operable ({m}): {100 * float(share.sel({'method': m})):.1f} % of the grid points (unweighted)")
+            say(f"operable ({m}): {100 * float(share.sel({'method': m})):.1f} % of the grid points (unweighted)")
     failures = json.loads(results.attrs["failures"])
     for line in failures[:10]:
         click.echo(f"failed: {line}", err=True)
@@ -139,6 +153,15 @@ def _operability_text(results) -> str:
     return "\n".join(lines)
 
 
+def _guard_cases(command, cases, outdir, summary_path, extra_inputs=()):
+    """No case output (OUTDIR/<case>.nc) nor the summary over an input of the batch."""
+    outputs = {"-o": "-" if outdir == "-" else [os.path.join(outdir, c.name + ".nc") for c in cases],
+               "--summary": summary_path or os.path.join(outdir, "summary.csv")}
+    refused = "a batch writes one file per case into a folder"
+    guard_outputs(command, [c.source for c in cases] + list(extra_inputs), outputs,
+                  stdout={"-o": refused, "--summary": "the summary goes next to the outputs"})
+
+
 def _write_summary(rows, outdir, summary_path):
     from ..batch.files import summary_csv, summary_table
     from ..io import write_text_atomic
@@ -158,7 +181,7 @@ def _write_summary(rows, outdir, summary_path):
 @convert_options
 @executor_options
 @report_errors
-def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retries, **options):
+def convert_many(inputs, outdir, summary_path, scheduler, scheduler_file, workers, serial, retries, **options):
     """Convert many cases, one output per case (the options of 'hydro2vessel convert' apply to all).
 
     INPUTS: glob patterns (quote them: 'cases/*/hull.out'), files, or folders of cases. A case
@@ -169,7 +192,8 @@ def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retri
     paths = find_inputs(inputs, "hydro")
     kwargs = read_options(**options)
     cases = [FileCase(i, name, str(p), kwargs) for i, (p, name) in enumerate(zip(paths, output_names(paths)))]
-    with _executor(scheduler, workers, serial, retries) as executor:
+    _guard_cases("batch convert", cases, outdir, summary_path, [options.get("particulars")])
+    with _executor(scheduler, workers, serial, retries, scheduler_file) as executor:
         rows = run_files(cases, convert_task, executor, outdir, summary, label="convert")
     _write_summary(rows, outdir, summary_path)
 
@@ -181,7 +205,7 @@ def convert_many(inputs, outdir, summary_path, scheduler, workers, serial, retri
               help="Option of hydro2vessel.fitting.fit (repeatable).")
 @executor_options
 @report_errors
-def fit_many(inputs, outdir, summary_path, fit_options, scheduler, workers, serial, retries):
+def fit_many(inputs, outdir, summary_path, fit_options, scheduler, scheduler_file, workers, serial, retries):
     """Fit the fluid-memory model of many vessel datasets, one output per input.
 
     INPUTS: glob patterns ('converted/*.nc'), netCDF files, or folders of them.
@@ -190,7 +214,8 @@ def fit_many(inputs, outdir, summary_path, fit_options, scheduler, workers, seri
 
     function = fitting_function()
     cases = fit_cases(find_inputs(inputs, "dataset"), function, parse_options(fit_options))
-    with _executor(scheduler, workers, serial, retries) as executor:
+    _guard_cases("batch fit", cases, outdir, summary_path)
+    with _executor(scheduler, workers, serial, retries, scheduler_file) as executor:
         rows = run_files(cases, fit_task, executor, outdir, _fit_summary, label="fit")
     _write_summary(rows, outdir, summary_path)
 
@@ -199,12 +224,12 @@ def fit_cases(paths, function, options):
     """FileCases of datasets read here (a file that cannot be read is a failed case)."""
     from ..batch.files import FileCase, output_names
     from ..errors import Hydro2VesselError
-    from ..io import load
+    from ..kinds import VESSEL, open_input
 
     cases = []
     for i, (path, name) in enumerate(zip(paths, output_names(paths))):
         try:
-            ds = load(path)
+            ds = open_input(path, "batch fit", VESSEL)
         except Hydro2VesselError as exc:
             ds = exc
         cases.append(FileCase(i, name, str(path), options, ds, function))

@@ -3,20 +3,39 @@ target format; more formats add a subcommand here)."""
 
 from __future__ import annotations
 
+import os
+
 import click
 
-from ._common import parse_options, report_errors
+from ._common import guard_outputs, output_path, parse_options, report_errors, say, shown
 
 
-def load_input(path: str, fmt: str | None, options) -> "xarray.Dataset":  # noqa: F821
-    """A canonical dataset from a hydro2vessel netCDF, or from any importable file (read with
-    the defaults of ``hydro2vessel convert``)."""
+def load_input(path: str, fmt: str | None, options, command: str, fitted: bool = False) -> "xarray.Dataset":  # noqa: F821
+    """A canonical dataset from a hydro2vessel vessel netCDF (``fitted``: with its memory model),
+    or from any importable file (read with the defaults of ``hydro2vessel convert``); any other
+    kind of file is refused (:mod:`hydro2vessel.kinds`)."""
     import hydro2vessel as h2v
-    from ..parsers import capytaine
+    from ..kinds import FITTED, HYDRO, VESSEL, open_input
 
-    if fmt == "netcdf" or (fmt is None and path.lower().endswith(".nc") and not capytaine.can_read(path)):
-        return h2v.load(path)
-    return h2v.read(path, format=fmt, **parse_options(options))
+    def read(p):
+        return h2v.read(p, format=fmt, **parse_options(options))
+
+    if fmt not in (None, "netcdf"):
+        return read(path)  # the format is named: its reader decides
+    accepted = (FITTED,) if fitted else ((VESSEL,) if fmt == "netcdf" else (VESSEL, HYDRO))
+    return open_input(path, command, *accepted, read=read)
+
+
+def _unfitted(ds, target: str):
+    """The hydrodynamic data of a fitted dataset (its memory model is not part of ``target``)."""
+    import warnings
+
+    from ..exporters.mss import without_memory_model
+
+    if "radiation_model_A" not in ds:
+        return ds
+    warnings.warn(f"the fitted fluid-memory model is not exported: {target} has no place for it", stacklevel=2)
+    return without_memory_model(ds)
 
 
 def _input_options(func):
@@ -36,7 +55,7 @@ def export():
 
 @export.command("capytaine")
 @click.argument("input", type=click.Path(exists=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="Output netCDF file (written atomically).")
 @click.option("--mesh-axes", type=click.Choice(["x-forward", "x-aft"]), default="x-forward", show_default=True,
               help="Mesh axes of the capytaine file: x-forward (x bow, y port, z up) or x-aft (x stern, "
@@ -49,15 +68,17 @@ def capytaine(input, output, mesh_axes, fmt, options):
     dataset's reference point), omega = 0 and infinity as capytaine 3 stores them."""
     from ..exporters import capytaine as exporter
 
-    ds = load_input(input, fmt, options)
-    exporter.write(ds, output, mesh_axes=mesh_axes)
-    click.echo(f"wrote {output}: {ds.sizes['omega']} frequencies, {ds.sizes['wave_direction']} headings, "
+    guard_outputs("export capytaine", [input], {"-o": output}, stdout={"-o": None})
+    ds = _unfitted(load_input(input, fmt, options, "export capytaine"), "capytaine's format")
+    with output_path(output, ".nc") as target:
+        exporter.write(ds, target, mesh_axes=mesh_axes)
+    say(f"wrote {shown(output)}: {ds.sizes['omega']} frequencies, {ds.sizes['wave_direction']} headings, "
                f"{ds.sizes['influenced_dof']} DOFs (capytaine conventions, mesh axes {mesh_axes})")
 
 
 @export.command("wamit")
 @click.argument("input", type=click.Path(exists=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="Output path without extension (STEM: writes STEM.1, STEM.3, ...).")
 @click.option("--ulen", "length_scale", type=float, default=1.0, show_default=True,
               help="WAMIT length scale ULEN (m) of the non-dimensionalisation.")
@@ -70,16 +91,21 @@ def wamit(input, output, length_scale, header, fmt, options):
     .hst, .7 .8 .9, .mmx) in WAMIT's frame and non-dimensionalisation, about CO."""
     from ..exporters import wamit as exporter
 
-    ds = load_input(input, fmt, options)
+    stem = output[: -len(os.path.splitext(output)[1])] if os.path.splitext(output)[1].lower() in exporter.EXTENSIONS \
+        else output
+    targets = [stem + ext for ext in exporter.EXTENSIONS]
+    guard_outputs("export wamit", [input], {"-o": output if output == "-" else targets},
+                  stdout={"-o": "WAMIT's format is a set of files (STEM.1, STEM.3, ...)"})
+    ds = _unfitted(load_input(input, fmt, options, "export wamit"), "WAMIT's format")
     paths = exporter.write(ds, output, length_scale=length_scale, header=header)
-    click.echo(f"wrote {', '.join(p.name for p in paths)} in {paths[0].parent} (ULEN = {length_scale:g})")
+    say(f"wrote {', '.join(p.name for p in paths)} in {paths[0].parent} (ULEN = {length_scale:g})")
 
 
 @export.command("mss")
 @click.argument("input", type=click.Path(exists=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
               help="The MSS vessel file, e.g. tanker.mat (written atomically).")
-@click.option("--abc", "abc_output", type=click.Path(dir_okay=False), default=None,
+@click.option("--abc", "abc_output", type=click.Path(dir_okay=False, allow_dash=True), default=None,
               help="Also write the vesselABC file (MSS calls it <name>ABC.mat); needs a fitted dataset.")
 @click.option("--name", default=None, help="vessel.main.name [default: the output file name without .mat].")
 @click.option("--viscous", type=click.Choice(["dataset", "mss"]), default=None,
@@ -105,10 +131,14 @@ def mss(input, output, abc_output, name, viscous, ainf_slot, a0_slot, speed_inde
     """
     from ..exporters.mss import export_mss
 
-    ds = load_input(input, fmt, options)
+    guard_outputs("export mss", [input], {"-o": output, "--abc": abc_output}, stdout={"-o": None, "--abc": None})
+    ds = load_input(input, fmt, options, "export mss --abc" if abc_output else "export mss", fitted=bool(abc_output))
+    if name is None and output == "-":
+        name = "vessel"
     options = {"name": name, "viscous": viscous, "ainf_slot": ainf_slot, "a0_slot": a0_slot, "mss_compat": mss_compat}
-    log = export_mss(ds, output, abc_output, speed_index=speed_index,
-                     **{k: v for k, v in options.items() if v is not None})
+    with output_path(output, ".mat") as target, output_path(abc_output, "ABC.mat") as abc_target:
+        log = export_mss(ds, target, abc_target, speed_index=speed_index,
+                         **{k: v for k, v in options.items() if v is not None})
     for line in log:
-        click.echo(f"  {line}")
-    click.echo(f"wrote {output}" + (f" and {abc_output}" if abc_output else ""))
+        say(f"  {line}")
+    say(f"wrote {shown(output)}" + (f" and {shown(abc_output)}" if abc_output else ""))

@@ -11,7 +11,6 @@ scenario back as TOML text for the output's attributes.
 from __future__ import annotations
 
 import copy
-import json
 import math
 import os
 import tomllib
@@ -156,6 +155,36 @@ def _check_value(origin, section, key, value, kind):
     raise AssertionError(kind)
 
 
+# physical sense of numbers (checked when given): (section, key) -> (lower bound, bound included)
+POSITIVE, NON_NEGATIVE = (0.0, False), (0.0, True)
+BOUNDS = {
+    ("simulation", "output_interval"): POSITIVE, ("simulation", "ramp_time"): NON_NEGATIVE,
+    ("waves", "Hs"): POSITIVE, ("waves", "Tp"): POSITIVE, ("waves", "T1"): POSITIVE, ("waves", "Tz"): POSITIVE,
+    ("waves", "gamma"): (1.0, True), ("waves", "wind_speed"): POSITIVE, ("waves", "amplitude"): NON_NEGATIVE,
+    ("waves", "omega"): POSITIVE, ("waves", "period"): POSITIVE, ("waves", "spreading_parameter"): POSITIVE,
+    ("waves", "n_frequencies"): (1, True), ("waves", "n_directions"): (1, True),
+    ("waves", "update_heading_every"): (1, True),
+    ("current", "speed"): NON_NEGATIVE, ("current", "frontal_area"): POSITIVE, ("current", "lateral_area"): POSITIVE,
+    ("current", "length"): POSITIVE,
+    ("wind", "speed"): NON_NEGATIVE, ("wind", "height"): POSITIVE, ("wind", "frontal_area"): POSITIVE,
+    ("wind", "lateral_area"): POSITIVE, ("wind", "length_overall"): POSITIVE, ("wind", "lateral_height"): POSITIVE,
+    ("wind", "rho_air"): POSITIVE, ("wind", "gust_components"): (1, True),
+    ("nonlinear_damping", "surge_area"): NON_NEGATIVE, ("nonlinear_damping", "strips"): (1, True),
+    ("controller", "closed_loop_period"): POSITIVE, ("controller", "zeta"): POSITIVE,
+    ("controller", "bandwidth"): POSITIVE,
+}
+
+
+def _check_bounds(out: dict, origin: str) -> None:
+    for (section, key), (low, inclusive) in BOUNDS.items():
+        value = out[section][key]
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            continue
+        if not math.isfinite(value) or (value < low if inclusive else value <= low):
+            need = f"{'at least' if inclusive else 'more than'} {low:g}"
+            raise Hydro2VesselError(f"{origin}: [{section}] {key} = {value!r} must be finite and {need}")
+
+
 def validate(data: dict, origin: str = "scenario") -> dict:
     """Scenario with every key checked and defaults filled in (a new dict)."""
     out = {}
@@ -189,8 +218,9 @@ def validate(data: dict, origin: str = "scenario") -> dict:
         out[section] = resolved
     sim = out["simulation"]
     for key in ("duration", "time_step"):
-        if not sim[key] > 0:
+        if not (sim[key] > 0 and math.isfinite(sim[key])):
             raise Hydro2VesselError(f"{origin}: [simulation] {key} must be positive")
+    _check_bounds(out, origin)
     if sim["chunk"] < 32 or sim["chunk"] % 32:
         raise Hydro2VesselError(f"{origin}: [simulation] chunk must be a positive multiple of 32")
     waves = out["waves"]
@@ -212,6 +242,10 @@ def loads(text: str, origin: str = "scenario") -> dict:
     return data
 
 
+FILE_KEYS = (("vessel", "file"), ("vessel", "particulars"), ("current", "coefficients"), ("wind", "coefficients"))
+_NOT_FILES = ("none", "default", "blendermann", "particulars")
+
+
 def load(path) -> tuple[dict, str]:
     """(raw mapping, text) of a scenario file; relative vessel/particulars paths are resolved
     against the scenario's folder."""
@@ -219,13 +253,21 @@ def load(path) -> tuple[dict, str]:
     text = read_text(origin, "scenario file")
     data = loads(text, origin)
     base = os.path.dirname(os.path.abspath(origin))
-    for section, key in (("vessel", "file"), ("vessel", "particulars"), ("current", "coefficients"),
-                         ("wind", "coefficients")):
+    for section, key in FILE_KEYS:
         value = data.get(section, {}).get(key)
-        if isinstance(value, str) and value not in ("none", "default", "blendermann", "particulars") \
-                and not os.path.isabs(value):
+        if isinstance(value, str) and value not in _NOT_FILES and not os.path.isabs(value):
             data[section][key] = os.path.join(base, value)
     return data, text
+
+
+def referenced_files(data: dict) -> list[str]:
+    """The files a (raw, loaded) scenario names: the vessel, particulars and coefficient tables."""
+    out = []
+    for section, key in FILE_KEYS:
+        value = data.get(section, {}).get(key) if isinstance(data.get(section), dict) else None
+        if isinstance(value, str) and value not in _NOT_FILES:
+            out.append(value)
+    return out
 
 
 def _parse_value(text: str):
@@ -254,33 +296,24 @@ def apply_overrides(data: dict, overrides) -> dict:
     return out
 
 
-def _toml_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        if isinstance(value, float) and not math.isfinite(value):
-            return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+def _plain(value):
+    """A value tomli-w can write: None dropped (TOML has no null), tuples as lists, numpy scalars
+    as Python numbers."""
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
-    raise Hydro2VesselError(f"cannot write {value!r} to TOML")
+        return {str(k): _plain(v) for k, v in value.items() if v is not None}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value if v is not None]
+    if hasattr(value, "item") and callable(value.item) and not isinstance(value, (str, bytes)):
+        return value.item()
+    return value
 
 
 def dumps(data: dict) -> str:
-    """TOML text of a scenario mapping (sections of scalars, lists and inline tables)."""
-    lines = []
-    for section, values in data.items():
-        if not isinstance(values, dict):
-            lines.append(f"{section} = {_toml_value(values)}")
-            continue
-        lines.append(f"[{section}]")
-        for key, value in values.items():
-            if value is None:
-                continue
-            lines.append(f"{key} = {_toml_value(value)}")
-        lines.append("")
-    return "\n".join(lines)
+    """TOML text of a scenario mapping (``tomli_w``: keys quoted where TOML needs it, so
+    ``"roll std"`` and ``"a.b"`` come back as the keys they were; None values are left out)."""
+    import tomli_w
+
+    try:
+        return tomli_w.dumps(_plain(data))
+    except TypeError as exc:
+        raise Hydro2VesselError(f"cannot write the scenario as TOML: {exc}") from None
