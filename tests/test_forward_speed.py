@@ -162,3 +162,46 @@ def test_drift_in_encounter_mode_is_taken_at_the_encounter_frequency():
         np.testing.assert_allclose(loads.mean_drift, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
         at_wave = 4.0 * np.array([np.interp(omega, w, D[:, ib, i]) for i in range(6)])
         assert np.abs(at_wave - expected).max() > 0.01 * np.abs(expected).max()
+
+
+def test_finite_depth_cylinder_simulation_reproduces_the_data_rao():
+    """WEC-Sim's cylinder in 3 m of water, placed 20 m from the earth origin: the simulated
+    surge, heave and pitch, referred to the wave at the origin, equal the data RAO
+    [-w^2 (M + A(w)) + i w B(w) + C + K]^-1 F(w) e^{-i k N0} with the finite-depth k (2 %, 3 deg).
+    The springs K make the VCG = 0 body (C44 = C55 < 0 as WAMIT wrote it) stable and keep it on
+    station; the deep-water wavenumber would put the response 3-30 deg off in phase."""
+    from hydro2vessel.simulation import simulate
+    from hydro2vessel.simulation.verification import harmonic_fit
+
+    from conftest import fitted_dataset
+
+    ds = fitted_dataset("wecsim-cylinder-wamit")
+    w = ds["omega"].values
+    springs = np.diag([5.0, 5.0, 0.0, 1500.0, 1500.0, 5.0])
+    M, C = ds["inertia_matrix"].values, ds["hydrostatic_stiffness"].values
+    A, B = (ds[name].isel(forward_speed=0).values for name in ("added_mass", "radiation_damping"))
+    F = ds["excitation_force"].isel(forward_speed=0, wave_direction=0).values
+    N0 = 20.0
+    checked = 0
+    for omega in (1.0, 1.8, 2.7):  # kh = 0.6 ... 2.2
+        at = lambda X: np.stack([[np.interp(omega, w, X[:, i, j]) for j in range(6)] for i in range(6)])  # noqa: E731
+        force = np.array([np.interp(omega, w, F[:, i].real) + 1j * np.interp(omega, w, F[:, i].imag) for i in range(6)])
+        xi = np.linalg.solve(-omega**2 * (M + at(A)) + 1j * omega * at(B) + C + springs, force)
+        k = dispersion_k(omega, 3.0, 9.81)[0]
+        run = simulate({"waves": {"spectrum": "regular", "omega": omega, "direction": 0.0, "drift": "none"},
+                        "mooring": {"stiffness": springs.tolist()},
+                        "simulation": {"duration": 300.0, "time_step": 0.01, "position": [N0, 0.0]}}, vessel=ds)
+        assert run["component_wavenumber"].values[0] == pytest.approx(k, rel=1e-9)
+        assert abs(k - omega**2 / 9.81) * N0 > np.radians(3.0)  # deep water would fail the phase check
+        t = run["time"].values
+        keep = t > t[-1] - 10 * 2 * np.pi / omega
+        reference = xi * np.exp(-1j * k * N0)
+        for i in (0, 2, 4):
+            z = harmonic_fit(t[keep], run["eta"].values[keep, i], omega)
+            assert abs(abs(z) / abs(reference[i]) - 1) < 0.02, (omega, i)
+            assert abs(np.degrees(np.angle(z / reference[i]))) < 3.0, (omega, i)
+            checked += 1
+        # the elevation at the vessel lags the origin's by k N0
+        zeta = [harmonic_fit(t[keep], run["wave_elevation"].values[keep, p], omega, trend=False) for p in (0, 1)]
+        assert np.angle(zeta[1] / zeta[0]) == pytest.approx(np.angle(np.exp(-1j * k * N0)), abs=1e-6)
+    assert checked == 9

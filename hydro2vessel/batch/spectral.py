@@ -28,11 +28,10 @@ from ..dataset import INFLUENCED, OMEGA, RADIATING, SPEED
 from ..errors import Hydro2VesselError
 from ..simulation.kinematics import current_body
 from ..simulation.waves import direction_set
-from ..transforms import wavenumber
+from ..transforms import encounter_frequency, wavenumber
 from .statistics import most_probable_maximum
 
 TWO_PI = 2.0 * np.pi
-G = 9.80665  # the simulator's discretisation uses standard gravity and deep water
 
 
 def check_linear(setup) -> None:
@@ -132,8 +131,8 @@ def motion_rao(setup, omega, chi, impedance=None):
     propagation direction ``chi`` (NED), and the encounter frequencies (n_omega,)."""
     waves = setup.waves
     beta = float(np.mod(chi - setup.psi0, TWO_PI))
-    k = wavenumber(omega, np.inf, G)
-    omega_e = omega - k * setup.speed * np.cos(beta)
+    k = wavenumber(omega, setup.water_depth, setup.g)
+    omega_e = encounter_frequency(omega, beta, setup.speed, k=k)
     encounter = waves.rao_frequency == "encounter"
     w_R = np.abs(omega_e) if encounter else omega
     conj = (omega_e < 0) & encounter

@@ -11,6 +11,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import Hydro2VesselError
+from ..transforms import dispersion_parameters
 from . import scenario as scn
 from .controller import ConstantForce, DPController, as_controller
 from .integrate import step_guidance
@@ -56,6 +57,8 @@ class Setup:
     memory_hash: str = ""
     equilibrium: np.ndarray | None = None  # NED poses of the equilibrium (nonlinear kinematics)
     restoring_modes: list = field(default_factory=list)  # CumminsModel.restoring_modes() of model
+    water_depth: float = np.inf        # m, the dataset's: dispersion of the wave field
+    g: float = 9.80665                 # m/s2, the dataset's
 
     @property
     def n(self):
@@ -96,10 +99,12 @@ def load_vessel(sc, vessel):
     return load(path)
 
 
-def _sea_state(sc):
+def _sea_state(sc, depth: float, g: float):
+    """(components, spectrum, automatic ramp time, peak frequency) of the [waves] section, with the
+    vessel dataset's water depth and g: the wavenumbers of the wave field are those its RAOs' phase
+    references were computed with (conventions §5.1), and omega_e follows from them."""
     w = sc["waves"]
     kind = w["spectrum"]
-    g = 9.80665
     if kind == "none":
         empty = np.zeros(0)
         return WaveComponents(empty, empty, empty, empty, empty, np.inf, {"frequency_method": "none"}), None, 0.0, None
@@ -107,7 +112,7 @@ def _sea_state(sc):
         if (w["omega"] is None) == (w["period"] is None):
             raise Hydro2VesselError("[waves] regular waves need exactly one of omega (rad/s) or period (s)")
         omega = w["omega"] if w["omega"] is not None else TWO_PI / w["period"]
-        comps = regular(w["amplitude"], omega, w["direction"], w["phase"], g=g)
+        comps = regular(w["amplitude"], omega, w["direction"], w["phase"], depth=depth, g=g)
         return comps, None, 5 * TWO_PI / omega, omega
     spectrum = make_spectrum(kind, Hs=w["Hs"], Tp=w["Tp"], gamma=w["gamma"], T1=w["T1"], Tz=w["Tz"],
                              wind_speed=w["wind_speed"], normalise=w["normalise"], g=g)
@@ -117,7 +122,7 @@ def _sea_state(sc):
                        n_directions=w["n_directions"], direction_method=w["direction_method"],
                        frequency_method=w["frequency_method"], omega_range=omega_range,
                        seed=sc["simulation"]["seed"], random_amplitudes=w["random_amplitudes"],
-                       energy_centroid=w["energy_centroid"], g=g)
+                       energy_centroid=w["energy_centroid"], depth=depth, g=g)
     return comps, spectrum, 5 * TWO_PI / spectrum.peak_frequency, spectrum.peak_frequency
 
 
@@ -355,7 +360,8 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     sim, waves_sc = sc["simulation"], sc["waves"]
     h, n_steps, output_every, notes = _timing(sim)
     speed_index = sc["vessel"]["forward_speed_index"]
-    components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc)
+    depth, g = dispersion_parameters(ds)
+    components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc, depth, g)
     components.check_duration(n_steps * h, waves_sc["allow_repetition"])
     psi0 = float(sim["heading"])
     w_lin = sc["vessel"]["linearisation_frequency"]
@@ -398,7 +404,7 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
                                      for m in (model.memory_A, model.memory_B, model.memory_C))).hexdigest()
     setup = Setup(sc, text, ds, model, components, spectrum, wl, h, n_steps, output_every, integrator, kinematics,
                   psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
-                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes)
+                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes, water_depth=depth, g=g)
     setup.guidance = step_guidance(h, eigenvalues=eigenvalues, omega_max_encounter=wl.omega_max_encounter,
                                    method=integrator, verification=sim["verification"],
                                    natural_frequencies=[w for _, w, _ in modes])

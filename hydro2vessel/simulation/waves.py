@@ -219,6 +219,7 @@ def discretise(spectrum: Spectrum, *, n_frequencies: int = 200, mean_direction: 
     if spreading not in (None, "none"):
         attrs["spreading_parameter"] = float(spreading_parameter)
     attrs["mean_direction"] = float(mean_direction)
+    attrs.update(water_depth=float(depth), g=float(g))
     return WaveComponents(omega2.ravel(), chi.ravel(), amplitude.ravel(), phase.ravel(), k.ravel(),
                           repetition, attrs)
 
@@ -230,11 +231,11 @@ def moment_between(spectrum: Spectrum, lo: float, hi: float, n: int = 20001) -> 
 
 def regular(amplitude: float, omega: float, direction: float = 0.0, phase: float = 0.0,
             depth: float = np.inf, g: float = 9.80665) -> WaveComponents:
-    """One regular wave: zeta = a cos(w t - k (N cos chi + E sin chi) + eps)."""
+    """One regular wave: zeta = a cos(w t - k (N cos chi + E sin chi) + eps), omega^2 = g k tanh(k h)."""
     if not omega > 0:
         raise Hydro2VesselError(f"regular wave frequency must be positive, not {omega}")
     a = np.array([float(amplitude)])
     w = np.array([float(omega)])
     return WaveComponents(w, np.array([float(direction)]), a, np.array([float(phase)]), wavenumber(w, depth, g),
                           np.inf, {"frequency_method": "regular", "n_frequencies": 1, "n_directions": 1,
-                                   "mean_direction": float(direction)})
+                                   "mean_direction": float(direction), "water_depth": float(depth), "g": float(g)})
