@@ -1,14 +1,17 @@
 """Steps every import shares, applied after a format module has read its files.
 
 :func:`finish` applies vessel particulars, optionally estimates the strip-theory surge terms
-(:func:`estimate_surge`), moves the data to the requested reference point, mirrors headings for
-symmetric hulls, optionally adds viscous damping (:func:`add_viscous_damping`) and adds the
-encounter frequency. Each step is recorded in the ``history`` attribute; the completion steps that
-fill in or add data (surge estimate, mirroring, viscous damping) are also recorded with their
-parameters as JSON records in the ``completion_steps`` attribute.
+(:func:`estimate_surge`), zeroes the equilibrium residues of the restoring matrix
+(:func:`remove_equilibrium_residues`), moves the data to the requested reference point, mirrors
+headings for symmetric hulls, optionally adds viscous damping (:func:`add_viscous_damping`) and
+adds the encounter frequency. Each step is recorded in the ``history`` attribute; the completion
+steps that change, fill in or add data (surge estimate, residues, mirroring, viscous damping) are
+also recorded with their parameters as JSON records in the ``completion_steps`` attribute.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -66,9 +69,12 @@ def half_circle(ds: xr.Dataset) -> bool:
 
 
 def finish(ds: xr.Dataset, *, reference="co", mirror="auto", particulars=None, surge_estimate=None,
-           viscous=None) -> xr.Dataset:
-    """Particulars, surge estimate, reference point, mirroring, viscous damping and encounter
-    frequency (see :func:`hydro2vessel.read`).
+           viscous=None, equilibrium_residues: bool = True) -> xr.Dataset:
+    """Particulars, surge estimate, equilibrium residues of the restoring, reference point,
+    mirroring, viscous damping and encounter frequency (see :func:`hydro2vessel.read`).
+
+    ``equilibrium_residues``: zero the restoring terms of a body slightly out of equilibrium
+    (:func:`remove_equilibrium_residues`); ``False`` keeps the source's matrix as written.
 
     ``surge_estimate``: ``"none"`` or ``"soding"`` (:func:`estimate_surge`); default: the
     particulars' ``[surge_estimate] method``, else ``"none"``. It runs at the source's reference
@@ -86,6 +92,10 @@ def finish(ds: xr.Dataset, *, reference="co", mirror="auto", particulars=None, s
         raise ConventionError(f"surge_estimate must be one of {', '.join(SURGE_METHODS)}, not {surge_estimate!r}")
     if surge_estimate != "none":
         ds = estimate_surge(ds, method=surge_estimate)
+    if equilibrium_residues:
+        ds = remove_equilibrium_residues(ds)  # before any move: congruence is exact for a balanced body
+    elif equilibrium_residues is not False:
+        raise ConventionError(f"equilibrium_residues must be True or False, not {equilibrium_residues!r}")
     if isinstance(reference, str) and reference == "co" and dsm.BODY in ds.dims:
         reference = "source"  # several bodies keep their own reference points unless asked
     if not (isinstance(reference, str) and reference == "source"):
@@ -195,6 +205,87 @@ def estimate_surge(ds: xr.Dataset, method: str = "soding") -> xr.Dataset:
                          f"alpha = {', '.join(f'{a:.6g}' for a in alpha_values[:4])}"
                          f"{' ...' if alpha_values.size > 4 else ''}; A13 = A15 = 0 about "
                          f"({point[0]:.6g}, {point[1]:.6g}, {point[2]:.6g}) m")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# equilibrium residues of the restoring matrix
+# ---------------------------------------------------------------------------------------------
+RESIDUE_TOLERANCE = 0.01  # implied CG-CB horizontal offset, as a fraction of the body length scale
+RESIDUE_ENTRIES = ((3, 5), (4, 5))  # (Roll, Yaw), (Pitch, Yaw) within each body's 6x6 block
+ROUND_OFF = 1e-9  # entries below this fraction of the body's largest restoring term are left as they are
+
+
+def remove_equilibrium_residues(ds: xr.Dataset, tolerance: float = RESIDUE_TOLERANCE) -> xr.Dataset:
+    """Zero the restoring terms that only a body out of equilibrium has: C(4,6) and C(5,6).
+
+    A yaw rotation psi about the vertical through the reference point o moves the centre of
+    buoyancy and the centre of gravity sideways by psi (x - x_o) and forwards by -psi (y - y_o); the
+    vertical buoyancy and weight then give the roll and pitch moments
+
+        C(4,6) psi = g [rho V x_b - m x_g - (rho V - m) x_o] psi,
+        C(5,6) psi = g [rho V y_b - m y_g - (rho V - m) y_o] psi     (up to the axes' signs),
+
+    and no yaw moment from roll or pitch (C(6,4) = C(6,5) = 0). Both vanish about every point when
+    the body floats in equilibrium (rho V = m, x_b = x_g, y_b = y_g), the state the linear model is
+    about; WAMIT's .hst writes them from the input CG and the panel CB, so they carry the small
+    mismatch of the two (the MSS tanker: C(4,6) = -3.77e6 N m/rad, x_g - x_b = 4 mm). Left in,
+    that residue has no counterpart in C(6,4): ``symmetrise_restoring`` would then make the
+    roll-yaw restoring indefinite with C(6,6) = 0, an unstable model.
+
+    Rule: per free-floating body (restoring with gravity), when |C(4,6)| and |C(5,6)| divided by
+    m g — the horizontal offset e they imply, m from the inertia matrix — are at most ``tolerance``
+    times the length scale (Lpp, else V^(1/3)), they are residues and set to 0; the values, e and
+    the threshold are recorded (``history``, ``completion_steps``). A larger e means the data
+    describe a body far from equilibrium (check the CG and the mass): the terms are kept and a
+    ConventionWarning says so. Other asymmetric restoring (moorings, ``external_stiffness``) is
+    never touched.
+    """
+    from .physics import length_scale
+
+    if "hydrostatic_stiffness" not in ds or "inertia_matrix" not in ds:
+        return ds
+    if ds.attrs.get("restoring_includes_gravity") == "false" or transforms._has_generalised_modes(ds):
+        return ds  # without the weight terms C(4,6) is -rho g V x_b, not a residue
+    C = np.array(ds["hydrostatic_stiffness"].values, float)
+    M = ds["inertia_matrix"].values
+    g = float(ds["g"].values) if "g" in ds else transforms.STANDARD_GRAVITY
+    limit = tolerance * length_scale(ds)
+    labels = [str(d) for d in ds[dsm.INFLUENCED].values]
+    zeroed, kept = {}, {}
+    for b in range(C.shape[0] // 6):
+        weight = float(M[6 * b, 6 * b]) * g
+        block = C[6 * b:6 * b + 6, 6 * b:6 * b + 6]
+        round_off = ROUND_OFF * np.nanmax(np.abs(block)) if np.isfinite(block).any() else 0.0
+        for i, j in RESIDUE_ENTRIES:
+            i, j = 6 * b + i, 6 * b + j
+            value = C[i, j]
+            if not np.isfinite(value) or abs(value) <= round_off or not weight > 0:
+                continue  # zero to the source's round-off: nothing to remove
+            offset = abs(value) / weight
+            entry = {"value": float(value), "implied_offset_m": offset}
+            (zeroed if offset <= limit else kept)[f"{labels[i]}-{labels[j]}"] = entry
+    if kept:
+        text = ", ".join(f"{k} = {v['value']:.4g} (offset {v['implied_offset_m']:.3g} m)" for k, v in kept.items())
+        warnings.warn(f"the restoring matrix describes a body out of equilibrium: {text} exceed the residue "
+                      f"threshold {limit:.3g} m ({tolerance:g} of the length scale); kept as given — check the "
+                      "centre of gravity and the mass", transforms.ConventionWarning, stacklevel=3)
+        dsm.add_history(ds, f"warning: restoring terms of a body out of equilibrium kept: {text}")
+    if not zeroed:
+        return ds
+    out = ds.copy()
+    for key in zeroed:
+        i, j = (labels.index(part) for part in key.split("-"))
+        C[i, j] = 0.0
+    out["hydrostatic_stiffness"] = ds["hydrostatic_stiffness"].copy(data=C)
+    dsm.record_step(out, "completion_steps", {
+        "step": "equilibrium_residues", "rule": "C(4,6), C(5,6) = g (rho V x_b - m x_g), g (rho V y_b - m y_g) "
+        "about the reference point vanish in equilibrium; zeroed when |C|/(m g) <= threshold",
+        "threshold_m": limit, "tolerance_of_length": tolerance, "zeroed": zeroed,
+        "reference_point_m": np.asarray(out["reference_point"].values, float).ravel().tolist()})
+    dsm.add_history(out, "equilibrium residues of the restoring zeroed: " + ", ".join(
+        f"{k} = {v['value']:.6g} (implied CG-CB offset {1e3 * v['implied_offset_m']:.3g} mm)" for k, v in zeroed.items())
+        + f"; threshold {limit:.3g} m")
     return out
 
 

@@ -36,24 +36,29 @@ INDEX = {"Heave": 2, "Roll": 3}
 
 
 def decay(dof, h=0.02, duration=400.0):
+    # A_inf symmetrised (reciprocity at rest): WAMIT's A46 and A64 differ by 0.5 %, and
+    # E = nu^T M nu / 2 is conserved only for a symmetric M (the energy balance below, 1e-5).
+    # The restoring is used as imported.
     sc = {"simulation": {"duration": duration, "time_step": h, "initial_displacement": START[dof]},
-          "vessel": {"symmetrise_restoring": True, "symmetrise_added_mass": True}}
+          "vessel": {"symmetrise_added_mass": True}}
     return simulate(sc, vessel=fitted_tanker())
 
 
 @pytest.fixture(scope="module")
 def runs():
-    # Symmetrising C (the energy balance needs it) copies half of WAMIT's C46 = -3.77e6 N m/rad
-    # into C64 while C66 = 0: the roll-yaw restoring becomes indefinite (eigenvalue -383 N m/rad)
-    # and yaw slowly diverges, e-folding time 11 h. The simulator rightly says so; 400 s decays
-    # do not feel it.
-    with pytest.warns(UserWarning, match="the linear model is unstable"):
+    # the tanker as imported: WAMIT's C46 = -3.77e6 N m/rad, a 4 mm CG-CB residue, was zeroed at
+    # import (completion.remove_equilibrium_residues), so C is symmetric without symmetrising and
+    # the model is stable: no warning of any kind
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         return {dof: decay(dof) for dof in START}
 
 
 @pytest.fixture(scope="module")
 def model():
-    return CumminsModel.from_dataset(fitted_tanker(), symmetrise_restoring=True, symmetrise_added_mass=True)
+    return CumminsModel.from_dataset(fitted_tanker(), symmetrise_added_mass=True)
 
 
 @pytest.mark.parametrize("dof", list(START))
@@ -115,8 +120,9 @@ def test_free_decay_is_passive_and_conserves_energy(runs, model, dof):
     assert report.memory_work_min >= -1e-6
     assert report.passive and not report.violations()
     assert report.energy[-1] < 0.05 * report.energy[0]  # and it is dissipated
-    assert report.restoring_asymmetry == 0.0  # symmetrised, as §9.4 requires (the asymmetry is noted)
-    assert any("symmetrised" in note for note in runs[dof].attrs["notes"].split('"'))
+    assert report.restoring_asymmetry == 0.0  # symmetric as imported, as §9.4 requires: nothing symmetrised
+    assert not any("restoring matrix symmetrised" in note for note in runs[dof].attrs["notes"].split('"'))
+    assert "equilibrium residues of the restoring zeroed: Roll-Yaw" in fitted_tanker().attrs["history"]
 
 
 # published container-ship kernels (Perez & Fossen 2008a), fluid-memory.md §9.2

@@ -142,3 +142,44 @@ def test_moves_refuse_unregistered_dof_variables(tanker):
     ds["mystery"] = tanker.inertia_matrix * 2
     with pytest.raises(ConventionError, match="not registered"):
         T.move_reference_point(ds, [1.0, 0.0, 0.0])
+
+
+def test_equilibrium_residues_of_the_restoring_are_zeroed_and_recorded():
+    """The MSS tanker's .hst C46 = -3.77e6 N m/rad is m g (x_g - x_b) of a 4 mm CG-CB offset (the
+    .frc CG against the panel CB): zeroed at import, recorded with the offset it implies, which
+    matches the CG and CB of the dataset; the matrix is then symmetric. Negative control: a body
+    1 % of Lpp out of balance keeps its terms and is warned about; moorings are never touched."""
+    import json
+    import warnings
+
+    from hydro2vessel import completion
+    from conftest import fixture_dataset
+
+    tanker = fixture_dataset("mss-tanker-wamit")
+    C = tanker.hydrostatic_stiffness.values
+    assert np.abs(C - C.T).max() == 0.0
+    step = [s for s in json.loads(tanker.attrs["completion_steps"]) if s["step"] == "equilibrium_residues"][0]
+    zeroed = step["zeroed"]["Roll-Yaw"]
+    m, g = float(tanker.inertia_matrix.values[0, 0]), float(tanker.g.values)
+    assert zeroed["value"] == pytest.approx(-3.7655e6, rel=1e-4)
+    x_offset = float(tanker.center_of_gravity.values[0] - tanker.center_of_buoyancy.values[0])
+    assert zeroed["implied_offset_m"] == pytest.approx(abs(x_offset), rel=0.05)  # CB given to 0.1 mm
+    assert zeroed["implied_offset_m"] == pytest.approx(abs(zeroed["value"]) / (m * g))
+    assert step["threshold_m"] == pytest.approx(0.01 * 246.0)
+    # a body far from equilibrium: C46 of a 3 m offset, above the 2.46 m threshold, is kept
+    unbalanced = tanker.copy()
+    C2 = C.copy()
+    C2[3, 5] = -3.0 * m * g
+    unbalanced["hydrostatic_stiffness"] = tanker.hydrostatic_stiffness.copy(data=C2)
+    unbalanced["external_stiffness"] = tanker.hydrostatic_stiffness.copy(data=np.triu(np.ones((6, 6))))
+    with pytest.warns(UserWarning, match="out of equilibrium"):
+        kept = completion.remove_equilibrium_residues(unbalanced)
+    assert kept.hydrostatic_stiffness.values[3, 5] == C2[3, 5]
+    # a residue is zeroed, the asymmetric mooring is left alone
+    C2[3, 5] = -0.002 * m * g
+    unbalanced["hydrostatic_stiffness"] = tanker.hydrostatic_stiffness.copy(data=C2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fixed = completion.remove_equilibrium_residues(unbalanced)
+    assert fixed.hydrostatic_stiffness.values[3, 5] == 0.0
+    np.testing.assert_array_equal(fixed.external_stiffness.values, np.triu(np.ones((6, 6))))

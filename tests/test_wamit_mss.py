@@ -58,12 +58,23 @@ def test_rigid_body_mass_agrees_with_mss(tanker, tanker_mss):
 
 
 def test_restoring_agrees_with_mss_to_out_precision(tanker, tanker_mss):
-    # MSS reads C from the 5-digit .out listing; the .hst has 7 digits
+    # MSS reads C from the 5-digit .out listing; the .hst has 7 digits. MSS keeps C46, the
+    # equilibrium residue hydro2vessel zeroes at import and records: put the recorded value back
+    import json
+
+    step = [s for s in json.loads(tanker.attrs["completion_steps"]) if s["step"] == "equilibrium_residues"][0]
+    C = tanker.hydrostatic_stiffness.values.copy()
+    labels = list(tanker.influenced_dof.values)
+    for key, entry in step["zeroed"].items():
+        i, j = (labels.index(part) for part in key.split("-"))
+        assert C[i, j] == 0.0
+        C[i, j] = entry["value"]
+    assert list(step["zeroed"]) == ["Roll-Yaw"]
     C_mss = tanker_mss["C"][:, :, 0]
-    assert _relative_to_largest(tanker.hydrostatic_stiffness.values, C_mss) < 1e-4
+    assert _relative_to_largest(C, C_mss) < 1e-4
     # ... and the difference is print precision, not a convention: relative error per entry <= 5e-5
     mask = np.abs(C_mss) > 1e-6 * np.abs(C_mss).max()
-    rel = np.abs(tanker.hydrostatic_stiffness.values[mask] / C_mss[mask] - 1)
+    rel = np.abs(C[mask] / C_mss[mask] - 1)
     assert rel.max() < 6e-5
 
 
