@@ -91,6 +91,9 @@ VARIABLES: dict[str, VarSpec] = {
     "radiation_damping_infinite_frequency": VarSpec(
         "matrix", "infinite-frequency radiation damping B(inf) (forward speed)",
         "SI (see units_by_block)", SPEED_MATRIX, block="damping"),
+    "radiation_restoring": VarSpec(
+        "matrix", "radiation restoring E_U: the 1/s term of the radiation impedance (forward speed; 0 at rest)",
+        "SI (see units_by_block)", SPEED_MATRIX, block="stiffness"),
     "added_mass_additional": VarSpec("matrix", "additional added mass (VERES version 2 block)",
                                      "SI (see units_by_block)", FREQ_MATRIX, block="mass",
                                      optional_dims=(DIRECTION,)),

@@ -61,6 +61,8 @@ def decoupled_box(omega_max: float = 3.0, speeds=(0.0,)):
         data={"inertia_matrix": M, "added_mass": np.broadcast_to(A, (ns, n, 6, 6)).copy(),
               "radiation_damping": np.zeros((ns, n, 6, 6)),
               "added_mass_infinite_frequency": np.broadcast_to(A, (ns, 6, 6)).copy(),
+              # no speed terms at any speed (stated: the simulator refuses a speed without them)
+              "radiation_damping_infinite_frequency": np.zeros((ns, 6, 6)), "radiation_restoring": np.zeros((ns, 6, 6)),
               "hydrostatic_stiffness": C, "viscous_damping": Bv, "excitation_force": F, "mean_drift_force": D,
               "reference_point": np.zeros(3), "phase_reference_point": np.zeros(3), "rho": 1025.0, "g": 9.80665,
               "water_depth": np.inf},

@@ -205,3 +205,216 @@ def test_finite_depth_cylinder_simulation_reproduces_the_data_rao():
         zeta = [harmonic_fit(t[keep], run["wave_elevation"].values[keep, p], omega, trend=False) for p in (0, 1)]
         assert np.angle(zeta[1] / zeta[0]) == pytest.approx(np.angle(np.exp(-1j * k * N0)), abs=1e-6)
     assert checked == 9
+
+
+# ---------------------------------------------------------------------------------------------
+# the simulator at speed: the supply with the STF heave-pitch speed terms (speedhelpers)
+# ---------------------------------------------------------------------------------------------
+# (name, heading deg, wave frequency rad/s), on the data grids: the issue's head-sea cases, near
+# the heave/pitch resonance in encounter, roll resonance in beam seas, following seas, and
+# stern-quartering seas faster than the waves at 7.5 m/s (omega_e < 0)
+SPEED_CASES = [("head", 180.0, 0.45), ("head", 180.0, 0.60), ("bow-quartering", 140.0, 0.70),
+               ("beam", 90.0, 0.58), ("following", 0.0, 0.45), ("stern-quartering", 30.0, 1.80)]
+
+
+@pytest.fixture(scope="module", params=["exact", "fit"])
+def speed_vessel(request):
+    """``exact``: models that reproduce the STF data exactly (built in speedhelpers); ``fit``: the
+    supply's own data with the STF terms and the default fit (needs the forward-speed fit)."""
+    import speedhelpers
+
+    if request.param == "exact":
+        return speedhelpers.exact_speed_dataset()
+    if not speedhelpers.fit_stores_speed_terms():
+        pytest.xfail("waits for the forward-speed fit (issue 13, fit side): the fit stores no B_inf(U), E_U")
+    return speedhelpers.fitted_stf_dataset()
+
+
+class DataRao:
+    """The data RAO at speed, [-w_e^2 (M + A(|w_e|)) + i w_e (B(|w_e|) + B_v) + C]^-1 F(w, beta),
+    written out here from the dataset's arrays (deep water; A, B indexed by the frequency of
+    oscillation; F and the headings on their own grids)."""
+
+    def __init__(self, ds, s):
+        self.w, self.b = ds["omega"].values, ds["wave_direction"].values
+        self.U, self.g = float(ds["forward_speed"].values[s]), float(ds["g"].values)
+        self.M, self.C = ds["inertia_matrix"].values, ds["hydrostatic_stiffness"].values
+        self.A, self.B = ds["added_mass"].values[s], ds["radiation_damping"].values[s]
+        self.Bv = ds["viscous_damping"].values[s]
+        self.F = ds["excitation_force"].values[s]
+
+    def encounter(self, omega, beta):
+        return omega - omega**2 / self.g * self.U * np.cos(beta)
+
+    def __call__(self, omega, ib):
+        omega = np.atleast_1d(np.asarray(omega, float))
+        we = self.encounter(omega, self.b[ib])
+        out = np.empty((omega.size, 6), complex)
+        for q, (w, e) in enumerate(zip(omega, we)):
+            A = np.stack([[np.interp(abs(e), self.w, self.A[:, i, j]) for j in range(6)] for i in range(6)])
+            B = np.stack([[np.interp(abs(e), self.w, self.B[:, i, j]) for j in range(6)] for i in range(6)])
+            F = np.array([np.interp(w, self.w, self.F[:, ib, i].real) + 1j * np.interp(w, self.w, self.F[:, ib, i].imag)
+                          for i in range(6)])
+            out[q] = np.linalg.solve(-e**2 * (self.M + A) + 1j * e * (B + self.Bv) + self.C, F)
+        return out, we
+
+    def peaks(self):
+        """Each DOF's largest |xi| over all headings and the wave frequencies whose |omega_e| lies in
+        the data band: the scale of the 'significant response' (5 % of it)."""
+        peak = np.zeros(6)
+        for ib in range(self.b.size):
+            xi, we = self(self.w, ib)
+            inside = (np.abs(we) >= self.w[0]) & (np.abs(we) <= self.w[-1])
+            peak = np.maximum(peak, np.abs(xi[inside]).max(axis=0))
+        return peak
+
+
+def regular_at_speed(ds, s, omega, beta, waves=None, **simulation):
+    from hydro2vessel.simulation import simulate
+
+    we = DataRao(ds, s).encounter(omega, beta)
+    T = 2 * np.pi / abs(we)
+    duration = 5 * 2 * np.pi / omega + 300.0 + 12 * T  # ramp, transients of the slowest mode, 12 periods
+    return simulate({"vessel": {"forward_speed_index": s},
+                     "waves": {"spectrum": "regular", "omega": omega, "direction": beta, "drift": "none",
+                               **(waves or {})},
+                     "simulation": {"duration": duration, "time_step": 0.05, **simulation}}, vessel=ds), we, T
+
+
+@pytest.mark.parametrize("load_mode", ["force-rao", "motion-rao"])
+def test_regular_waves_at_speed_reproduce_the_rao_at_the_encounter_frequency(speed_vessel, load_mode):
+    """Head, bow-quartering, beam, following and stern-quartering seas (omega_e < 0 at 7.5 m/s) at
+    U = 2.5, 5, 7.5 m/s: the steady response equals the data RAO at omega_e within 2 % and 3 deg in
+    every DOF whose amplitude is at least 5 % of its peak. In motion-RAO mode the wave-frequency
+    motion comes from the solved RAOs, and nu_wf = i omega_e eta_wf."""
+    from hydro2vessel.simulation.verification import harmonic_fit
+
+    ds = speed_vessel
+    failures, checked, faster_than_waves = [], 0, 0
+    for s, U in enumerate(ds["forward_speed"].values):
+        reference = DataRao(ds, s)
+        peak = reference.peaks()
+        for name, heading, omega in SPEED_CASES:
+            ib = int(np.argmin(np.abs(np.degrees(reference.b) - heading)))
+            iw = int(np.argmin(np.abs(reference.w - omega)))
+            xi, we = reference(reference.w[iw], ib)
+            xi, we = xi[0], float(we[0])
+            run, we, T = regular_at_speed(ds, s, float(reference.w[iw]), float(reference.b[ib]),
+                                          waves={"motion_rao": "solved"}, load_mode=load_mode)
+            t = run["time"].values
+            keep = t >= t[-1] - 10 * T - 1e-9
+            eta = run["eta"].values[keep].copy()
+            eta[:, 0] -= U * t[keep]  # the equilibrium frame moves at U along north
+            for i in range(6):
+                if abs(xi[i]) < 0.05 * peak[i]:
+                    continue
+                z = harmonic_fit(t[keep], eta[:, i], we, trend=i in (0, 1, 5))
+                amp, phase = abs(abs(z) / abs(xi[i]) - 1), abs(np.degrees(np.angle(z / xi[i])))
+                checked += 1
+                faster_than_waves += we < 0
+                if amp > 0.02 or phase > 3.0:
+                    failures.append(f"U = {U} m/s, {name} seas, omega = {reference.w[iw]:.3f} (omega_e = {we:.3f}) "
+                                    f"rad/s, DOF {i + 1}: {100 * amp:.2f} %, {phase:.2f} deg")
+            if load_mode == "motion-rao":
+                assert any("solved motion RAOs" in note for note in eval(run.attrs["notes"]))
+                wf = [harmonic_fit(t[keep], run[v].values[keep, i], we, trend=False)
+                      for v in ("eta_wf", "nu_wf") for i in range(6)]
+                np.testing.assert_allclose(wf[6:], 1j * we * np.array(wf[:6]), atol=1e-8 * np.abs(wf).max())
+    assert checked >= 50 and faster_than_waves >= 2, (checked, faster_than_waves)
+    assert not failures, "; ".join(failures)
+
+
+@pytest.mark.parametrize("load_mode", ["force-rao", "motion-rao"])
+def test_jonswap_response_at_speed_has_the_spectral_standard_deviation(speed_vessel, load_mode):
+    """3 h of JONSWAP head seas (Hs 2 m, Tp 9 s) at 5 m/s: the heave and pitch standard deviations
+    equal the spectral value sqrt(int |xi(omega_e(omega))|^2 S(omega) d omega) of the data RAO
+    within 5 %, and the discrete prediction sum a_j^2 |xi_j|^2 / 2 of the run's components within 3 %."""
+    from hydro2vessel.simulation import simulate
+    from hydro2vessel.simulation.spectra import make_spectrum
+
+    ds = speed_vessel
+    s = int(np.argmin(np.abs(ds["forward_speed"].values - 5.0)))
+    reference = DataRao(ds, s)
+    ib = int(np.argmin(np.abs(np.degrees(reference.b) - 180.0)))
+    run = simulate({"vessel": {"forward_speed_index": s},
+                    "waves": {"spectrum": "jonswap", "Hs": 2.0, "Tp": 9.0, "direction": np.pi, "drift": "none",
+                              "normalise": "exact", "motion_rao": "solved"},
+                    "simulation": {"duration": 3 * 3600.0 + 300.0, "time_step": 0.045, "output_interval": 0.45,
+                                   "load_mode": load_mode}}, vessel=ds)
+    t = run["time"].values
+    keep = t > 300.0
+    lo, hi = run.attrs["waves_omega_range"]
+    omega = np.linspace(lo, hi, 1200)
+    S = make_spectrum("jonswap", Hs=2.0, Tp=9.0, normalise="exact", g=reference.g)(omega)
+    xi, _ = reference(omega, ib)
+    xi_components, _ = reference(run["component_omega"].values, ib)
+    a = run["component_amplitude"].values
+    for i in (2, 4):
+        sigma = run["eta"].values[keep, i].std()
+        spectral = np.sqrt(np.trapezoid(np.abs(xi[:, i]) ** 2 * S, omega))
+        discrete = np.sqrt(0.5 * np.sum(a**2 * np.abs(xi_components[:, i]) ** 2))
+        assert sigma == pytest.approx(spectral, rel=0.05), (i, sigma, spectral)
+        assert sigma == pytest.approx(discrete, rel=0.03), (i, sigma, discrete)
+
+
+def test_linear_and_nonlinear_kinematics_agree_at_speed_with_the_speed_held():
+    """5 m/s in head seas (0.25 m waves at 0.6 rad/s): nonlinear kinematics (eta' = J(Theta) nu, nu
+    the total velocity) give the heave and pitch amplitudes of the linear model within 2 %, the
+    propulsion balances the model's resistance B_lin U e1 (recorded), and the mean speed stays
+    within 1 % of U, with no warning."""
+    import warnings
+
+    from hydro2vessel.simulation.verification import harmonic_fit
+    import speedhelpers
+
+    ds = speedhelpers.exact_speed_dataset()
+    s, U, omega = 1, 5.0, 0.6
+    amplitudes, runs = {}, {}
+    for kinematics in ("linear", "nonlinear"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            run, we, T = regular_at_speed(ds, s, omega, np.pi, waves={"amplitude": 0.25}, time_step=0.1,
+                                          kinematics=kinematics, duration=250.0)
+        t = run["time"].values
+        keep = t >= t[-1] - 10 * T
+        amplitudes[kinematics] = [abs(harmonic_fit(t[keep], run["eta"].values[keep, i], we)) for i in (2, 4)]
+        runs[kinematics] = run
+    np.testing.assert_allclose(amplitudes["nonlinear"], amplitudes["linear"], rtol=0.02)
+    nl = runs["nonlinear"]
+    thrust = (ds["viscous_damping"].values[s][:, 0] + ds["radiation_damping_infinite_frequency"].values[s][:, 0]) * U
+    np.testing.assert_allclose(nl.attrs["propulsion_force"], thrust, rtol=1e-12, atol=1e-6 * abs(thrust[0]))
+    np.testing.assert_allclose(nl["tau_propulsion"].values[-1], thrust, rtol=1e-12, atol=1e-6 * abs(thrust[0]))
+    assert "straight course" in nl.attrs["forward_speed_formulation"]
+    u = nl["nu"].values[:, 0]
+    assert abs(u.mean() / U - 1) < 0.01 and abs(u[keep].mean() / U - 1) < 0.01
+    # the recorded loads close the equation of motion: M nu' = sum of the loads
+    total = sum(nl[v].values for v in nl.data_vars if v.startswith("tau_") and v not in (
+        "tau_added_mass_infinite_frequency", "tau_extra_mass"))
+    M = ds["inertia_matrix"].values + ds["added_mass_infinite_frequency"].values[s]
+    np.testing.assert_allclose(nl["nu_dot"].values @ M.T, total, atol=1e-9 * np.abs(total).max())
+
+
+def test_a_dataset_at_speed_without_the_speed_terms_is_refused():
+    """An unfitted speed, or a fit that stored no B_inf(U) and E_U, must not run with B_inf = 0."""
+    from hydro2vessel.errors import Hydro2VesselError
+    from hydro2vessel.simulation import simulate
+    import speedhelpers
+
+    ds = speedhelpers.exact_speed_dataset()
+    old_fit = ds.drop_vars(["radiation_damping_infinite_frequency", "radiation_restoring"])
+    with pytest.raises(Hydro2VesselError, match="radiation_damping_infinite_frequency and no radiation_restoring.*"
+                                                "hydro2vessel fit"):
+        simulate({"vessel": {"forward_speed_index": 1}}, vessel=old_fit)
+
+
+def test_mean_speed_departing_from_the_data_speed_is_warned_at_speed():
+    """The automatic tolerance at speed is 1 % of U: a constant 200 kN surge push on the linear
+    model at 5 m/s (the perturbation grows towards 200 kN / B_v11 = 1.4 m/s) departs from U and is
+    warned."""
+    from hydro2vessel.simulation import simulate
+    import speedhelpers
+
+    ds = speedhelpers.exact_speed_dataset()
+    with pytest.warns(UserWarning, match="mean surge speed .* by more than 0.05 m/s"):
+        simulate({"vessel": {"forward_speed_index": 1}, "external_force": {"tau": [2e5, 0, 0, 0, 0, 0]},
+                  "simulation": {"duration": 200.0, "time_step": 0.1}}, vessel=ds)

@@ -199,7 +199,10 @@ def test_motion_rao_mode_superposes_the_dataset_rao():
 
 
 def test_forward_speed_gives_the_encounter_frequency():
+    # the zero-speed tanker used at 3 m/s, its speed terms stated as zero (B_inf(U) = E_U = 0)
     ds = fitted_tanker().assign_coords(forward_speed=[3.0])
+    zero = ds["added_mass_infinite_frequency"] * 0.0
+    ds = ds.assign(radiation_damping_infinite_frequency=zero, radiation_restoring=zero)
     omega, U = 0.5, 3.0
     run = simulate({"waves": {"spectrum": "regular", "omega": omega, "direction": np.pi, "drift": "none"},
                     "simulation": {"duration": 600.0, "time_step": 0.05}}, vessel=ds)
@@ -210,7 +213,7 @@ def test_forward_speed_gives_the_encounter_frequency():
     freqs = TWO_PI * np.fft.rfftfreq(keep.sum(), 0.05)
     assert freqs[np.argmax(spectrum)] == pytest.approx(omega_e, abs=TWO_PI / (t[-1] - 300) * 1.01)
     assert np.ptp(run["eta"].values[keep, 0]) > 0.9 * U * 300  # the frame moves at U
-    assert any("B_inf = 0" in note for note in eval(run.attrs["notes"]))
+    assert any("forward speed 3 m/s: B_inf(U)" in note for note in eval(run.attrs["notes"]))
 
 
 def test_nonlinear_kinematics_rk4_matches_the_linear_model_for_small_motions():

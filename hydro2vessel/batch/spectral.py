@@ -112,7 +112,9 @@ class _Impedance:
                 A[:, i, j] = np.interp(omega, self.omega, self.A[:, i, j])
                 B[:, i, j] = np.interp(omega, self.omega, self.B[:, i, j])
         w = omega[:, None, None]
-        return -w**2 * (self.mass + A) + 1j * w * (self.damping + B) + self.model.stiffness
+        # the data's A(omega, U), B(omega, U) carry the speed terms the model splits into B_inf and E_U
+        return -w**2 * (self.mass + A) + 1j * w * (self.damping + B) + self.model.stiffness \
+            - self.model.radiation_restoring
 
 
 def resolve_rao(kind: str, ds) -> str:

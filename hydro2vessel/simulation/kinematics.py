@@ -1,6 +1,8 @@
 """Kinematics of the simulator (simulation.md §1, §2.1): NED poses of the linear model, rotation
 and Euler-rate matrices, the current in body axes, the restoring displacement and the Coriolis
-terms of the nonlinear model, and the controller's measurement in motion-RAO mode."""
+terms of the nonlinear model (with the equilibrium moving at the forward speed, the speed
+coupling U L xi and the frame terms of a straight course at speed), and the controller's
+measurement in motion-RAO mode."""
 
 from __future__ import annotations
 
@@ -90,28 +92,64 @@ def current_body(setup, eta_ned):
     return out
 
 
+def moving_equilibrium(setup, t):
+    """NED poses of the equilibrium at time(s) t (..., n): the initial equilibrium carried along
+    the course psi0 at the forward speed U (a straight course at constant speed)."""
+    t = np.asarray(t, float)
+    eq = np.broadcast_to(setup.equilibrium, t.shape + setup.equilibrium.shape).copy()
+    if setup.speed:
+        travel = setup.speed * t
+        eq[..., 0::6] += (travel * np.cos(setup.psi0))[..., None]
+        eq[..., 1::6] += (travel * np.sin(setup.psi0))[..., None]
+    return eq
+
+
 def restoring_displacement(setup, eta_ned, eq):
     """[Rz2(psi)^T ([N, E] - [N, E]_eq); D - D_eq; phi; theta; wrap(psi - psi_eq)] per body: the
-    displacement that the restoring matrix multiplies in nonlinear kinematics (simulation.md §2.1)."""
+    displacement that the restoring matrix multiplies in nonlinear kinematics (simulation.md §2.1);
+    ``eq`` (n,) or (..., n), e.g. :func:`moving_equilibrium`. At speed it is the seakeeping
+    displacement xi of the straight-course perturbation model."""
     eta_ned = np.asarray(eta_ned, float)
+    eq = np.asarray(eq, float)
     vec = np.zeros_like(eta_ned)
     for b in range(setup.n_bodies):
         i = 6 * b
         psi = eta_ned[..., i + 5]
         c, s = np.cos(psi), np.sin(psi)
-        dN, dE = eta_ned[..., i] - eq[i], eta_ned[..., i + 1] - eq[i + 1]
+        dN, dE = eta_ned[..., i] - eq[..., i], eta_ned[..., i + 1] - eq[..., i + 1]
         vec[..., i] = c * dN + s * dE
         vec[..., i + 1] = -s * dN + c * dE
-        vec[..., i + 2] = eta_ned[..., i + 2] - eq[i + 2]
+        vec[..., i + 2] = eta_ned[..., i + 2] - eq[..., i + 2]
         vec[..., i + 3:i + 5] = eta_ned[..., i + 3:i + 5]
-        vec[..., i + 5] = wrap(psi - eq[i + 5])
+        vec[..., i + 5] = wrap(psi - eq[..., i + 5])
     return vec
 
 
+def speed_coupling(setup, xi):
+    """U L xi per body, L xi = [0, psi, -theta, 0, 0, 0] (Fossen's unified model): the part of the
+    seakeeping velocity xi' = nu - U e1 + U L xi that a pitch or yaw angle adds at forward speed
+    (heave velocity of the hull w - U theta, sway v + U psi). Zero at rest."""
+    xi = np.asarray(xi, float)
+    out = np.zeros_like(xi)
+    if setup.speed:
+        out[..., 1::6] = setup.speed * xi[..., 5::6]
+        out[..., 2::6] = -setup.speed * xi[..., 4::6]
+    return out
+
+
 def coriolis_load(setup, nu, nu_r):
-    """C_RB(nu) nu + C_A(nu_r) nu_r (options of simulation.md §2.1), as it appears on the left-hand side."""
+    """C_RB(nu) nu + C_A(nu_r) nu_r (options of simulation.md §2.1), as it appears on the left-hand
+    side; at forward speed in nonlinear kinematics also the frame term U M L nu of the
+    straight-course perturbation model (Fossen's unified model: the seakeeping acceleration is
+    xi'' = nu' + U L nu, L nu = [0, r, -q, 0, 0, 0]) with M = A_inf + A_ext, plus M_RB when the
+    rigid-body C_RB(nu) nu (whose linearisation about U e1 it is) is off."""
     model, out = setup.model, np.zeros(setup.n)
     sim = setup.scenario["simulation"]
+    if setup.kinematics == "nonlinear" and setup.speed:
+        frame_mass = model.total_mass - (model.mass if sim["coriolis"] else 0.0)
+        rates = np.zeros(setup.n)
+        rates[1::6], rates[2::6] = nu[5::6], -nu[4::6]
+        out += setup.speed * (frame_mass @ rates)
     for b in range(setup.n_bodies):
         i = 6 * b
         w = nu[i + 3:i + 6]

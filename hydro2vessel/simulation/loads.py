@@ -7,6 +7,12 @@
 * :class:`WaveLoads` — first-order loads (force-RAO mode), mean and Newman slowly-varying drift,
   wave-frequency motions (motion-RAO mode), per body; :func:`ramp`.
 
+At forward speed every component is met at its encounter frequency omega_e = omega - k U cos(beta)
+(:func:`hydro2vessel.transforms.encounter_frequency`), through the moving wave phase. Solved motion
+RAOs are the equation of motion at omega_e (:func:`hydro2vessel.physics.solve_motion_rao`), the
+wave-frequency velocity is nu_wf = i omega_e eta_wf, and ``rao_frequency = "encounter"`` takes
+the force, motion and drift tables at |omega_e| (conjugated where omega_e < 0).
+
 Wind, current coefficients, mooring lines and nonlinear damping are in :mod:`.environment`.
 Every load vector is in body axes at the reference point o (N, N m).
 """

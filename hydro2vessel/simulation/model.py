@@ -1,6 +1,6 @@
 """The Cummins model of a vessel (simulation.md §1–2), assembled from a canonical dataset.
 
-    (M_RB + A_inf + A_ext) nu' + mu + B_lin nu_r + (C + C_ext + C_moor) eta = tau,
+    (M_RB + A_inf + A_ext) nu' + mu + B_lin nu_r + (C + C_ext + C_moor + E_U) eta = tau,
     x_r' = A_r x_r + B_r delta_nu,   mu = C_r x_r,
 
 about the dataset's reference point, in body axes; B_lin = B_v + B_ext + B_inf (never B(omega_max):
@@ -8,6 +8,14 @@ the memory model carries the whole frequency-dependent damping). The memory mode
 through :func:`hydro2vessel.fitting.radiation_state_space`. Frequency-dependent extra matrices
 (VERES additional blocks, heading-dependent roll damping) are evaluated at one linearisation
 frequency and heading, and the model's ``notes`` say so.
+
+At forward speed U (one ``forward_speed`` of the dataset) the radiation force is
+F_rad = -A_inf(U) nu' - B_inf(U) nu - E_U eta - mu, the fitted radiation impedance
+H(s) = s A_inf(U) + B_inf(U) + E_U / s + K_U(s) reproducing B(omega, U) + i omega A(omega, U): the
+speed terms of the data that are not fluid memory (B_inf(U), the 1/omega^2 part of A(omega, U)
+carried by the "radiation restoring" E_U) enter as constant matrices, only the strictly proper
+remainder K_U is memory. A dataset at U > 0 without B_inf(U) and E_U (unfitted, or fitted by a
+version that did not store them) is refused: its memory model lacks the speed terms.
 """
 
 from __future__ import annotations
@@ -43,6 +51,7 @@ class CumminsModel:
     extra_mass: np.ndarray | None = None        # A_ext + A_add (n, n)
     mooring_stiffness: np.ndarray | None = None  # linear mooring springs (n, n)
     added_mass_zero: np.ndarray | None = None   # A(0), for low-frequency controller design
+    radiation_restoring: np.ndarray | None = None  # E_U (n, n): the 1/s term of the radiation impedance
     bodies: list = field(default_factory=lambda: [None])
     reference_points: np.ndarray = field(default_factory=lambda: np.zeros((1, 3)))  # per body, m from CO
     centers_of_gravity: np.ndarray | None = None  # per body, m from CO
@@ -64,6 +73,8 @@ class CumminsModel:
             self.extra_mass = np.zeros((n, n))
         if self.mooring_stiffness is None:
             self.mooring_stiffness = np.zeros((n, n))
+        self.radiation_restoring = np.zeros((n, n)) if self.radiation_restoring is None else \
+            np.asarray(self.radiation_restoring, float).reshape(n, n)
         self.reference_points = np.atleast_2d(np.asarray(self.reference_points, float))
 
     # -- sizes and totals -------------------------------------------------------------------
@@ -86,8 +97,9 @@ class CumminsModel:
 
     @property
     def stiffness(self) -> np.ndarray:
-        """C + C_ext + C_moor, the linear restoring of the state equation."""
-        return self.restoring + self.mooring_stiffness
+        """C + C_ext + C_moor + E_U, the linear restoring of the state equation (E_U: the
+        forward-speed radiation restoring, zero at rest)."""
+        return self.restoring + self.mooring_stiffness + self.radiation_restoring
 
     def low_frequency_added_mass(self) -> np.ndarray:
         """A(0): the dataset's when given, else A_inf - C_r A_r^-2 B_r from the memory model (P10)."""
@@ -173,7 +185,9 @@ class CumminsModel:
         return self.added_mass + self.memory_kernel([omega])[0].imag / omega
 
     def impedance(self, omega) -> np.ndarray:
-        """Z_hat(w) = -w^2 M + i w (B_lin + K_hat(i w)) + C (n_omega, n, n): the model's own impedance."""
+        """Z_hat(w) = -w^2 M + i w (B_lin + K_hat(i w)) + C + E_U (n_omega, n, n): the model's own
+        impedance; ``omega`` is the frequency of oscillation (omega_e at speed; negative values give
+        the complex conjugate)."""
         omega = np.atleast_1d(np.asarray(omega, float))
         K = self.memory_kernel(omega)
         w = omega[:, None, None]
@@ -235,11 +249,21 @@ class CumminsModel:
         A_inf = matrix("added_mass_infinite_frequency", required=True)
         C = matrix("hydrostatic_stiffness", required=True)
         n = len(dofs)
+        U = float(speeds[speed_index])
         B_inf = matrix("radiation_damping_infinite_frequency")
+        E_U = matrix("radiation_restoring")
+        if U != 0:
+            missing = [name for name, value in (("radiation_damping_infinite_frequency", B_inf),
+                                                ("radiation_restoring", E_U)) if value is None]
+            if missing:
+                raise Hydro2VesselError(
+                    f"forward speed {U:g} m/s: the dataset has no {' and no '.join(missing)}, the speed terms "
+                    "of the radiation force that are not fluid memory (B_inf(U), and E_U, the 1/omega^2 part of "
+                    "A(omega, U)); without them the model would lose that damping and restoring. Fit the "
+                    "dataset with this version: 'hydro2vessel fit'")
+            notes.append(f"forward speed {U:g} m/s: B_inf(U) in B_lin and the radiation restoring E_U from the fit")
         if B_inf is None:
             B_inf = np.zeros((n, n))
-            if speeds[speed_index] > 0:
-                notes.append("forward speed > 0 but no radiation_damping_infinite_frequency: B_inf = 0")
         B_v = matrix("viscous_damping")
         if B_v is None:
             B_v = np.zeros((n, n))
@@ -278,7 +302,7 @@ class CumminsModel:
         cgs = np.atleast_2d(ds["center_of_gravity"].values.astype(float)) if "center_of_gravity" in ds else None
         model = cls(dofs, M, A_inf, B_lin, C_tot, A_r, B_r, C_r, extra_mass=extra_mass, added_mass_zero=A0,
                     bodies=bodies, reference_points=refs, centers_of_gravity=cgs,
-                    forward_speed=float(speeds[speed_index]), notes=notes)
+                    forward_speed=U, notes=notes, radiation_restoring=E_U)
         if mooring_stiffness is not None:
             model.mooring_stiffness = np.asarray(mooring_stiffness, float)
         if viscous_defaults:

@@ -13,7 +13,8 @@ import xarray as xr
 from .._version import __version__
 from ..dataset import set_attrs
 from ..io import atomic_path, save
-from .kinematics import coriolis_load, current_body, linear_to_ned, restoring_displacement
+from .kinematics import (coriolis_load, current_body, linear_to_ned, moving_equilibrium, restoring_displacement,
+                         speed_coupling)
 from .runner import Record
 from .setup import Setup
 
@@ -28,10 +29,14 @@ LOAD_NAMES = {
     "tau_memory": "fluid-memory (radiation) load -mu = -C_r x_r",
     "tau_added_mass_infinite_frequency": "added-mass load -A_inf nu_dot",
     "tau_extra_mass": "external/additional mass load -(A_ext + A_add) nu_dot",
-    "tau_viscous": "linear damping load -B_lin nu_r (B_lin = B_v + B_ext + B_inf)",
+    "tau_viscous": "linear damping load -B_lin nu_r (B_lin = B_v + B_ext + B_inf); at speed in nonlinear "
+                   "kinematics -B_lin (nu_r + U L xi)",
     "tau_nonlinear_damping": "nonlinear viscous load -d_nl(nu_r)",
     "tau_restoring": "restoring load -g(eta) (hydrostatics and external stiffness)",
-    "tau_coriolis": "Coriolis-centripetal load -C_RB(nu) nu - C_A(nu_r) nu_r",
+    "tau_radiation_restoring": "forward-speed radiation restoring load -E_U xi",
+    "tau_propulsion": "propulsion force balancing the model's resistance at the forward speed (constant)",
+    "tau_coriolis": "Coriolis-centripetal load -C_RB(nu) nu - C_A(nu_r) nu_r; at speed in nonlinear kinematics "
+                    "with the frame terms -U (M_RB + A_inf) L nu",
     "tau_control": "control load",
     "tau_current": "current load from current coefficients",
     "tau_wind": "wind load",
@@ -59,11 +64,14 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
     eta = eta_state if nonlinear else linear_to_ned(setup, eta_state, t)
     if nonlinear:
         nu_c = np.stack([current_body(setup, row) for row in eta])
-        disp = restoring_displacement(setup, eta, setup.equilibrium)
+        disp = restoring_displacement(setup, eta, moving_equilibrium(setup, t) if setup.speed
+                                      else setup.equilibrium)
     else:
         nu_c = np.broadcast_to(current_body(setup, None), nu.shape)
         disp = eta_state
     nu_r = nu - nu_c if np.any(nu_c) else nu
+    straight_course = nonlinear and setup.speed != 0
+    damped = nu_r + speed_coupling(setup, disp) if straight_course else nu_r
     shape = (t.size, n)
 
     def linear(matrix, x):
@@ -84,21 +92,26 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
         "tau_wave1": record.exogenous.get("tau_wave1", np.zeros(shape)),
         "tau_drift": record.exogenous.get("tau_drift", np.zeros(shape)),
         "tau_memory": -record.memory_force,
-        "tau_viscous": linear(model.damping, nu_r),
+        "tau_viscous": linear(model.damping, damped),
         "tau_restoring": linear(model.restoring, disp),
         "tau_moor": plus(linear(model.mooring_stiffness, disp) if np.any(model.mooring_stiffness) else None,
                          fb.get("tau_moor")),
         "tau_ext": plus(setup.constant_load if np.any(setup.constant_load) else None, fb.get("tau_ext"),
                         fb.get("tau_ext_callback")),
     }
+    if np.any(model.radiation_restoring):
+        loads["tau_radiation_restoring"] = linear(model.radiation_restoring, disp)
     for name in ("tau_control", "tau_current", "tau_wind", "tau_nonlinear_damping"):
         if name in fb:
             loads[name] = fb[name]
     sim = setup.scenario["simulation"]
-    if nonlinear and (sim["coriolis"] or sim["added_mass_coriolis"]):
+    if nonlinear and (sim["coriolis"] or sim["added_mass_coriolis"] or straight_course):
         loads["tau_coriolis"] = -np.stack([coriolis_load(setup, a, b) for a, b in zip(nu, nu_r)])
+    if straight_course:
+        loads["tau_propulsion"] = np.broadcast_to(setup.propulsion, shape)
     active = [v for k, v in loads.items() if k in record.exogenous or k in fb or k in
-              ("tau_memory", "tau_viscous", "tau_restoring", "tau_moor", "tau_ext", "tau_coriolis")]
+              ("tau_memory", "tau_viscous", "tau_restoring", "tau_radiation_restoring", "tau_moor", "tau_ext",
+               "tau_coriolis", "tau_propulsion")]
     total = plus(*active)
     nu_dot = total @ np.linalg.inv(model.total_mass).T
     loads["tau_added_mass_infinite_frequency"] = -(nu_dot @ model.added_mass.T)
@@ -188,6 +201,9 @@ def _attributes(setup: Setup) -> dict:
                                "controller": sc["controller"]["type"], "wind": sc["wind"]["speed"] > 0,
                                "current": setup.current_ned.tolist()}),
         "forward_speed": setup.speed,
+        "forward_speed_formulation": _speed_formulation(setup),
+        "propulsion_force": np.asarray(setup.propulsion if setup.propulsion is not None else np.zeros(setup.n),
+                                       float).tolist(),
         "heading": setup.psi0,
         "wave_spectrum": waves["spectrum"],
         "step_guidance": json.dumps(setup.guidance),
@@ -214,6 +230,18 @@ def _attributes(setup: Setup) -> dict:
         attrs["controller"] = json.dumps({k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else v)
                                           for k, v in setup.controller.describe().items()})
     return attrs
+
+
+def _speed_formulation(setup) -> str:
+    if not setup.speed:
+        return "at rest"
+    if setup.kinematics == "linear":
+        return ("perturbation about a straight course at U along psi0: eta, nu are the seakeeping displacement and "
+                "velocity in the frame moving at U; no resistance and no propulsion enter")
+    return ("straight course at U: nu is the total body velocity; memory and B_lin act on the seakeeping velocity "
+            "nu_r - U e1 + U L xi, E_U and C on the displacement xi from the equilibrium moving at U, frame terms "
+            "U (M_RB + A_inf) L nu; the constant propulsion_force (N, N m, body axes) balances the resistance "
+            "B_lin U e1 (+ d_nl(U e1)) the model implies")
 
 
 def _model_summary(setup):

@@ -9,6 +9,15 @@ Scenario (file, mapping or None) + vessel dataset with a fitted memory model -> 
   are sampled at t_k and held over the step (a digital controller's zero-order hold);
 * ``rk4`` (nonlinear kinematics, Coriolis terms): classical RK4 on the full state with every load
   evaluated at each stage.
+
+Forward speed U (simulation.md §2.3): linear kinematics integrate the perturbation about a
+straight course at U (the equilibrium frame moves at U along psi0; no resistance, no thrust).
+Nonlinear kinematics carry the total body velocity nu and write the same hydrodynamics in the
+seakeeping perturbations of that course (Fossen's unified model): memory and B_lin act on
+xi' = nu_r - U e1 + U L xi, C and E_U on the displacement xi from the equilibrium moving at U, the
+frame terms U (M_RB + A_inf) L nu join the Coriolis loads, and a constant propulsion force
+(:attr:`Setup.propulsion`) balances the resistance B_lin U e1 (+ d_nl(U e1)) the model implies. So
+both kinematics agree at small amplitudes; the mean speed is checked against U.
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ from . import scenario as scn
 from .controller import rk4_held
 from .integrate import LinearRecursion, exact_discretisation, rk4_step
 from .kinematics import (coriolis_load, current_body, euler_rate_matrix, linear_to_ned, measurement,
-                         pose_function, restoring_displacement, rotation)
+                         moving_equilibrium, pose_function, restoring_displacement, rotation, speed_coupling)
 from .setup import Setup, build_setup, read_scenario, load_vessel
 
 
@@ -226,13 +235,22 @@ def run_rk4(setup: Setup, bar=None) -> Record:
                                 wave.get("nu_wf") if setup.waves.motion is not None else None)
             tau_c = ctrl.output(t, xc, *meas)
             dxc = ctrl.derivative(t, xc, *meas)
-        restoring = K @ (restoring_displacement(setup, eta_ned, eq) if nonlinear else eta)
-        corio = coriolis_load(setup, nu, nu_r) if nonlinear else 0.0
         delta = nu_r if setup.memory_input == "nu_r" else nu
-        if nonlinear and setup.speed:
-            delta = delta.copy()
-            delta[0::6] -= setup.speed  # memory acts on the perturbation of the selected speed
-        total = tau + fb + (tau_c if tau_c is not None else 0.0) - Cr @ xr - B_lin @ nu_r - restoring - corio
+        damping = B_lin @ nu_r
+        if nonlinear:
+            xi = restoring_displacement(setup, eta_ned, moving_equilibrium(setup, t) if setup.speed else eq)
+            restoring = K @ xi
+            corio = coriolis_load(setup, nu, nu_r)
+            if setup.speed:
+                # the straight-course perturbation model: memory and damping see the seakeeping
+                # velocity xi' = nu_r - U e1 + U L xi; the propulsion balances B_lin U e1 (+ d_nl)
+                slip = speed_coupling(setup, xi)
+                delta = delta + slip
+                delta[0::6] -= setup.speed
+                damping = B_lin @ (nu_r + slip) - setup.propulsion
+        else:
+            restoring, corio = K @ eta, 0.0
+        total = tau + fb + (tau_c if tau_c is not None else 0.0) - Cr @ xr - damping - restoring - corio
         return eta_ned, nu_r, wave, fb, tau_c, dxc, total, delta
 
     def f(t, X, k2):
@@ -342,14 +360,23 @@ def simulate(scenario=None, vessel: xr.Dataset | None = None, *, overrides=(), c
     return out
 
 
+def speed_tolerance(setup: Setup) -> float:
+    """The departure of the mean speed that is warned about (m/s): the scenario's, or (auto) 1 % of
+    the forward speed (0.5 m/s at rest)."""
+    tolerance = setup.scenario["simulation"]["speed_tolerance"]
+    if tolerance == scn.AUTO:
+        return 0.01 * setup.speed if setup.speed else 0.5
+    return float(tolerance)
+
+
 def _check_speed(setup: Setup, record: Record) -> None:
     """Warn when the mean speed of the run departs from the dataset speed it uses (§2.3)."""
     u = record.motion[:, setup.n]  # surge velocity of the first body
     mean = float(u.mean()) + (setup.speed if setup.kinematics == "linear" else 0.0)
-    tolerance = setup.scenario["simulation"]["speed_tolerance"]
+    tolerance = speed_tolerance(setup)
     if abs(mean - setup.speed) > tolerance:
         message = (f"the mean surge speed of the run, {mean:.3g} m/s, departs from the forward speed of the "
-                   f"hydrodynamic data, {setup.speed:.3g} m/s, by more than {tolerance} m/s")
+                   f"hydrodynamic data, {setup.speed:.3g} m/s, by more than {tolerance:.3g} m/s")
         setup.notes.append(message)
         warnings.warn(message, stacklevel=3)
 

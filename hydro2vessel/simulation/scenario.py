@@ -53,7 +53,7 @@ SCHEMA: dict = {
         "coriolis": (False, bool), "added_mass_coriolis": (False, bool),
         "heading": (0.0, NUM), "position": ([0.0, 0.0], "list"),
         "initial_displacement": (None, "list"), "initial_velocity": (None, "list"),
-        "ramp_time": (AUTO, _num_or(AUTO)), "seed": (1, int), "speed_tolerance": (0.5, NUM),
+        "ramp_time": (AUTO, _num_or(AUTO)), "seed": (1, int), "speed_tolerance": (AUTO, _num_or(AUTO)),
         "step_check": (False, bool), "verification": (False, bool), "save_memory_states": (False, bool),
         "chunk": (2048, int),
     },

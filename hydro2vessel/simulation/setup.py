@@ -59,6 +59,7 @@ class Setup:
     restoring_modes: list = field(default_factory=list)  # CumminsModel.restoring_modes() of model
     water_depth: float = np.inf        # m, the dataset's: dispersion of the wave field
     g: float = 9.80665                 # m/s2, the dataset's
+    propulsion: np.ndarray | None = None  # constant body load balancing the resistance at U (nonlinear)
 
     @property
     def n(self):
@@ -400,11 +401,13 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     ctrl = as_controller(controller, model.n) if controller is not None else \
         _dp_controller(sc, model, components, notes)
     x0, equilibrium = _initial_state(sim, model, kinematics, psi0, origin, U)
+    propulsion = _propulsion(model, feedback, U, kinematics, sim, equilibrium, notes)
     digest = hashlib.sha256(b"".join(np.ascontiguousarray(m).tobytes()
                                      for m in (model.memory_A, model.memory_B, model.memory_C))).hexdigest()
     setup = Setup(sc, text, ds, model, components, spectrum, wl, h, n_steps, output_every, integrator, kinematics,
                   psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
-                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes, water_depth=depth, g=g)
+                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes, water_depth=depth, g=g,
+                  propulsion=propulsion)
     setup.guidance = step_guidance(h, eigenvalues=eigenvalues, omega_max_encounter=wl.omega_max_encounter,
                                    method=integrator, verification=sim["verification"],
                                    natural_frequencies=[w for _, w, _ in modes])
@@ -413,6 +416,35 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
         warnings.warn(f"time step {h} s exceeds the step guidance ({rule['rule']}: h <= {rule['limit']:.4g} s)",
                       stacklevel=3)
     return setup
+
+
+def _propulsion(model, feedback, U, kinematics, sim, equilibrium, notes) -> np.ndarray:
+    """The constant body load of a straight course at speed U in nonlinear kinematics: minus the
+    loads the model applies at the steady state nu = nu_r = U e1 in calm water, i.e. the thrust
+    B_lin U e1 (+ the nonlinear resistance -d_nl(U e1)) and any steady coupling moment of B_lin.
+    With it, the nonlinear model is the linear model's perturbation about U (simulation.md §2.3).
+    Wind and current loads are not balanced: they may change the speed, as at sea."""
+    n = model.n
+    if kinematics != "nonlinear" or not U:
+        return np.zeros(n)
+    steady = np.zeros(n)
+    steady[0::6] = U
+    force = model.damping @ steady
+    parts = [f"B_lin U e1 (surge {force[0]:.4g} N)"]
+    for name, f in feedback:
+        if name == "tau_nonlinear_damping":
+            resistance = -f(0, equilibrium, steady, steady)
+            force = force + resistance
+            parts.append(f"-d_nl(U e1) (surge {resistance[0]:.4g} N)")
+    notes.append(f"straight course at {U:g} m/s: propulsion force {force[0]:.6g} N balancing " + " + ".join(parts)
+                 + "; memory and damping act on the seakeeping velocity nu_r - U e1 + U L xi, with the frame "
+                 "terms U (M_RB + A_inf) L nu (unified model)")
+    if sim["added_mass_coriolis"]:
+        message = ("added_mass_coriolis at forward speed: the Munk terms of C_A(nu_r) with A_inf repeat speed terms "
+                   "the forward-speed data already carry (B_inf(U), E_U, A(omega, U)); they are counted twice")
+        notes.append(message)
+        warnings.warn(message, stacklevel=4)
+    return force
 
 
 def check_resolution(modes: list, components: WaveComponents, notes: list) -> None:
