@@ -166,6 +166,7 @@ def exact_speed_dataset(speeds=SPEEDS):
     return _store_speed_models(ds, models, A_inf, "exact STF test model (speedhelpers)")
 
 
+@functools.lru_cache(maxsize=None)
 def fit_stores_speed_terms() -> bool:
     """Whether ``hydro2vessel fit`` stores the forward-speed terms the simulator needs at U > 0
     (B_inf(U) and E_U: the fit side of issue 13), probed on one coupling at one speed."""

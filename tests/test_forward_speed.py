@@ -249,14 +249,17 @@ class DataRao:
     def __call__(self, omega, ib):
         omega = np.atleast_1d(np.asarray(omega, float))
         we = self.encounter(omega, self.b[ib])
-        out = np.empty((omega.size, 6), complex)
-        for q, (w, e) in enumerate(zip(omega, we)):
-            A = np.stack([[np.interp(abs(e), self.w, self.A[:, i, j]) for j in range(6)] for i in range(6)])
-            B = np.stack([[np.interp(abs(e), self.w, self.B[:, i, j]) for j in range(6)] for i in range(6)])
-            F = np.array([np.interp(w, self.w, self.F[:, ib, i].real) + 1j * np.interp(w, self.w, self.F[:, ib, i].imag)
-                          for i in range(6)])
-            out[q] = np.linalg.solve(-e**2 * (self.M + A) + 1j * e * (B + self.Bv) + self.C, F)
-        return out, we
+
+        def at(x, values):  # linear in omega along the first axis, per matrix or vector entry
+            flat = values.reshape(values.shape[0], -1)
+            return np.stack([np.interp(x, self.w, flat[:, k]) for k in range(flat.shape[1])], -1).reshape(
+                (x.size,) + values.shape[1:])
+
+        A, B = at(np.abs(we), self.A), at(np.abs(we), self.B)
+        F = at(omega, self.F[:, ib].real) + 1j * at(omega, self.F[:, ib].imag)
+        e = we[:, None, None]
+        Z = -e**2 * (self.M + A) + 1j * e * (B + self.Bv) + self.C
+        return np.linalg.solve(Z, F[..., None])[..., 0], we
 
     def peaks(self):
         """Each DOF's largest |xi| over all headings and the wave frequencies whose |omega_e| lies in
@@ -274,7 +277,9 @@ def regular_at_speed(ds, s, omega, beta, waves=None, **simulation):
 
     we = DataRao(ds, s).encounter(omega, beta)
     T = 2 * np.pi / abs(we)
-    duration = 5 * 2 * np.pi / omega + 300.0 + 12 * T  # ramp, transients of the slowest mode, 12 periods
+    # ramp, transients of the slowest mode (none in motion-RAO mode: no wave load on the model), 12 periods
+    transients = 0.0 if simulation.get("load_mode") == "motion-rao" else 300.0
+    duration = 5 * 2 * np.pi / omega + transients + 12 * T
     return simulate({"vessel": {"forward_speed_index": s},
                      "waves": {"spectrum": "regular", "omega": omega, "direction": beta, "drift": "none",
                                **(waves or {})},
@@ -374,7 +379,7 @@ def test_linear_and_nonlinear_kinematics_agree_at_speed_with_the_speed_held():
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             run, we, T = regular_at_speed(ds, s, omega, np.pi, waves={"amplitude": 0.25}, time_step=0.1,
-                                          kinematics=kinematics, duration=250.0)
+                                          kinematics=kinematics, duration=160.0)
         t = run["time"].values
         keep = t >= t[-1] - 10 * T
         amplitudes[kinematics] = [abs(harmonic_fit(t[keep], run["eta"].values[keep, i], we)) for i in (2, 4)]

@@ -251,7 +251,7 @@ class WaveLoads:
                     raise Hydro2VesselError("motion_rao = 'dataset' but the dataset has no motion_rao")
                 xi = ds["motion_rao"].isel(sel)
             else:
-                xi = solve_motion_rao(ds).isel(sel)
+                xi = solve_motion_rao(ds.isel({SPEED: [speed_index]})).isel({SPEED: 0})  # this speed only
             self.notes.append(f"motion-RAO mode: wave-frequency motions from the {use} motion RAOs")
             xi = self._per_body(ds, xi, RADIATING)
             # heading-dependent long-wave limit (omega -> 0), in the tables' sorted heading order
