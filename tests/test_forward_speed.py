@@ -169,7 +169,7 @@ def test_finite_depth_cylinder_simulation_reproduces_the_data_rao():
     surge, heave and pitch, referred to the wave at the origin, equal the data RAO
     [-w^2 (M + A(w)) + i w B(w) + C + K]^-1 F(w) e^{-i k N0} with the finite-depth k (2 %, 3 deg).
     The springs K make the VCG = 0 body (C44 = C55 < 0 as WAMIT wrote it) stable and keep it on
-    station; the deep-water wavenumber would put the response 3-30 deg off in phase."""
+    station; the deep-water wavenumber would put the response 18-106 deg off in phase."""
     from hydro2vessel.simulation import simulate
     from hydro2vessel.simulation.verification import harmonic_fit
 
