@@ -7,6 +7,12 @@
 * :class:`WaveLoads` — first-order loads (force-RAO mode), mean and Newman slowly-varying drift,
   wave-frequency motions (motion-RAO mode), per body; :func:`ramp`.
 
+At forward speed every component is met at its encounter frequency omega_e = omega - k U cos(beta)
+(:func:`hydro2vessel.transforms.encounter_frequency`), through the moving wave phase. Solved motion
+RAOs are the equation of motion at omega_e (:func:`hydro2vessel.physics.solve_motion_rao`), the
+wave-frequency velocity is nu_wf = i omega_e eta_wf, and ``rao_frequency = "encounter"`` takes
+the force, motion and drift tables at |omega_e| (conjugated where omega_e < 0).
+
 Wind, current coefficients, mooring lines and nonlinear damping are in :mod:`.environment`.
 Every load vector is in body axes at the reference point o (N, N m).
 """
@@ -245,7 +251,7 @@ class WaveLoads:
                     raise Hydro2VesselError("motion_rao = 'dataset' but the dataset has no motion_rao")
                 xi = ds["motion_rao"].isel(sel)
             else:
-                xi = solve_motion_rao(ds).isel(sel)
+                xi = solve_motion_rao(ds.isel({SPEED: [speed_index]})).isel({SPEED: 0})  # this speed only
             self.notes.append(f"motion-RAO mode: wave-frequency motions from the {use} motion RAOs")
             xi = self._per_body(ds, xi, RADIATING)
             # heading-dependent long-wave limit (omega -> 0), in the tables' sorted heading order

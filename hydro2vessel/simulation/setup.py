@@ -11,6 +11,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import Hydro2VesselError
+from ..transforms import dispersion_parameters
 from . import scenario as scn
 from .controller import ConstantForce, DPController, as_controller
 from .integrate import step_guidance
@@ -56,6 +57,9 @@ class Setup:
     memory_hash: str = ""
     equilibrium: np.ndarray | None = None  # NED poses of the equilibrium (nonlinear kinematics)
     restoring_modes: list = field(default_factory=list)  # CumminsModel.restoring_modes() of model
+    water_depth: float = np.inf        # m, the dataset's: dispersion of the wave field
+    g: float = 9.80665                 # m/s2, the dataset's
+    propulsion: np.ndarray | None = None  # constant body load balancing the resistance at U (nonlinear)
 
     @property
     def n(self):
@@ -96,10 +100,12 @@ def load_vessel(sc, vessel):
     return open_input(path, "simulate", FITTED)
 
 
-def _sea_state(sc):
+def _sea_state(sc, depth: float, g: float):
+    """(components, spectrum, automatic ramp time, peak frequency) of the [waves] section, with the
+    vessel dataset's water depth and g: the wavenumbers of the wave field are those its RAOs' phase
+    references were computed with (conventions §5.1), and omega_e follows from them."""
     w = sc["waves"]
     kind = w["spectrum"]
-    g = 9.80665
     if kind == "none":
         empty = np.zeros(0)
         return WaveComponents(empty, empty, empty, empty, empty, np.inf, {"frequency_method": "none"}), None, 0.0, None
@@ -107,7 +113,7 @@ def _sea_state(sc):
         if (w["omega"] is None) == (w["period"] is None):
             raise Hydro2VesselError("[waves] regular waves need exactly one of omega (rad/s) or period (s)")
         omega = w["omega"] if w["omega"] is not None else TWO_PI / w["period"]
-        comps = regular(w["amplitude"], omega, w["direction"], w["phase"], g=g)
+        comps = regular(w["amplitude"], omega, w["direction"], w["phase"], depth=depth, g=g)
         return comps, None, 5 * TWO_PI / omega, omega
     spectrum = make_spectrum(kind, Hs=w["Hs"], Tp=w["Tp"], gamma=w["gamma"], T1=w["T1"], Tz=w["Tz"],
                              wind_speed=w["wind_speed"], normalise=w["normalise"], g=g)
@@ -117,7 +123,7 @@ def _sea_state(sc):
                        n_directions=w["n_directions"], direction_method=w["direction_method"],
                        frequency_method=w["frequency_method"], omega_range=omega_range,
                        seed=sc["simulation"]["seed"], random_amplitudes=w["random_amplitudes"],
-                       energy_centroid=w["energy_centroid"], g=g)
+                       energy_centroid=w["energy_centroid"], depth=depth, g=g)
     return comps, spectrum, 5 * TWO_PI / spectrum.peak_frequency, spectrum.peak_frequency
 
 
@@ -355,7 +361,8 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     sim, waves_sc = sc["simulation"], sc["waves"]
     h, n_steps, output_every, notes = _timing(sim)
     speed_index = sc["vessel"]["forward_speed_index"]
-    components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc)
+    depth, g = dispersion_parameters(ds)
+    components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc, depth, g)
     components.check_duration(n_steps * h, waves_sc["allow_repetition"])
     psi0 = float(sim["heading"])
     w_lin = sc["vessel"]["linearisation_frequency"]
@@ -394,11 +401,13 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     ctrl = as_controller(controller, model.n) if controller is not None else \
         _dp_controller(sc, model, components, notes)
     x0, equilibrium = _initial_state(sim, model, kinematics, psi0, origin, U)
+    propulsion = _propulsion(model, feedback, U, kinematics, sim, equilibrium, notes)
     digest = hashlib.sha256(b"".join(np.ascontiguousarray(m).tobytes()
                                      for m in (model.memory_A, model.memory_B, model.memory_C))).hexdigest()
     setup = Setup(sc, text, ds, model, components, spectrum, wl, h, n_steps, output_every, integrator, kinematics,
                   psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
-                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes)
+                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes, water_depth=depth, g=g,
+                  propulsion=propulsion)
     setup.guidance = step_guidance(h, eigenvalues=eigenvalues, omega_max_encounter=wl.omega_max_encounter,
                                    method=integrator, verification=sim["verification"],
                                    natural_frequencies=[w for _, w, _ in modes])
@@ -407,6 +416,35 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
         warnings.warn(f"time step {h} s exceeds the step guidance ({rule['rule']}: h <= {rule['limit']:.4g} s)",
                       stacklevel=3)
     return setup
+
+
+def _propulsion(model, feedback, U, kinematics, sim, equilibrium, notes) -> np.ndarray:
+    """The constant body load of a straight course at speed U in nonlinear kinematics: minus the
+    loads the model applies at the steady state nu = nu_r = U e1 in calm water, i.e. the thrust
+    B_lin U e1 (+ the nonlinear resistance -d_nl(U e1)) and any steady coupling moment of B_lin.
+    With it, the nonlinear model is the linear model's perturbation about U (simulation.md §2.3).
+    Wind and current loads are not balanced: they may change the speed, as at sea."""
+    n = model.n
+    if kinematics != "nonlinear" or not U:
+        return np.zeros(n)
+    steady = np.zeros(n)
+    steady[0::6] = U
+    force = model.damping @ steady
+    parts = [f"B_lin U e1 (surge {force[0]:.4g} N)"]
+    for name, f in feedback:
+        if name == "tau_nonlinear_damping":
+            resistance = -f(0, equilibrium, steady, steady)
+            force = force + resistance
+            parts.append(f"-d_nl(U e1) (surge {resistance[0]:.4g} N)")
+    notes.append(f"straight course at {U:g} m/s: propulsion force {force[0]:.6g} N balancing " + " + ".join(parts)
+                 + "; memory and damping act on the seakeeping velocity nu_r - U e1 + U L xi, with the frame "
+                 "terms U (M_RB + A_inf) L nu (unified model)")
+    if sim["added_mass_coriolis"]:
+        message = ("added_mass_coriolis at forward speed: the Munk terms of C_A(nu_r) with A_inf repeat speed terms "
+                   "the forward-speed data already carry (B_inf(U), E_U, A(omega, U)); they are counted twice")
+        notes.append(message)
+        warnings.warn(message, stacklevel=4)
+    return force
 
 
 def check_resolution(modes: list, components: WaveComponents, notes: list) -> None:
