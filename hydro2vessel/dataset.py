@@ -34,6 +34,7 @@ INFLUENCED = "influenced_dof"
 RADIATING = "radiating_dof"
 SPACE_DIM = "space_coordinate"
 BODY = "body"
+PEAK = "peak_frequency"  # of the weighting spectrum of the manoeuvring model's A_eq, B_eq
 
 MATRIX = (INFLUENCED, RADIATING)
 FREQ_MATRIX = (SPEED, OMEGA, INFLUENCED, RADIATING)
@@ -114,6 +115,13 @@ VARIABLES: dict[str, VarSpec] = {
     "external_stiffness": VarSpec("matrix", "external stiffness used by the source code",
                                   "SI (see units_by_block)", MATRIX, block="stiffness",
                                   optional_dims=(SPEED, OMEGA, DIRECTION)),
+    # manoeuvring model (control.maneuvering): constant matrices weighted by a wave spectrum
+    "added_mass_equivalent": VarSpec("matrix", "equivalent constant added mass A_eq = int A(omega) S_N(omega) "
+                                     "d omega (manoeuvring model)", "SI (see units_by_block)",
+                                     (SPEED, PEAK, INFLUENCED, RADIATING), block="mass"),
+    "radiation_damping_equivalent": VarSpec("matrix", "equivalent constant potential damping B_eq = int B(omega) "
+                                            "S_N(omega) d omega (manoeuvring model)", "SI (see units_by_block)",
+                                            (SPEED, PEAK, INFLUENCED, RADIATING), block="damping"),
     # wave loads and responses
     "excitation_force": VarSpec("force", "first-order wave excitation force per unit wave amplitude",
                                 "SI (see units_by_block)", FORCE, complex=True, block="force"),
@@ -195,6 +203,7 @@ COORD_ATTRS = {
     RADIATING: {"long_name": "radiating degree of freedom (motion)"},
     SPACE_DIM: {"long_name": "body axes: x forward, y starboard, z down"},
     BODY: {"long_name": "body name"},
+    PEAK: {"long_name": "peak frequency of the weighting wave spectrum", "units": "rad s-1"},
     "encounter_omega": {"long_name": "encounter frequency omega - k U cos(beta) (signed)",
                         "units": "rad s-1"},
 }

@@ -16,10 +16,13 @@ from .._version import __version__
 COMMANDS = {
     "batch": "hydro2vessel.cli.batch:batch",
     "check": "hydro2vessel.cli.check:check",
+    "controlmodel": "hydro2vessel.cli.controlmodel:controlmodel",
     "convert": "hydro2vessel.cli.convert:convert",
     "export": "hydro2vessel.cli.export:export",
     "fit": "hydro2vessel.cli.fit:fit",
     "info": "hydro2vessel.cli.info:info",
+    "maneuvering": "hydro2vessel.cli.maneuvering:maneuvering",
+    "periods": "hydro2vessel.cli.periods:periods",
     "plot": "hydro2vessel.cli.plot:plot",
     "report": "hydro2vessel.cli.report:report",
     "template": "hydro2vessel.cli.template:template",

@@ -103,6 +103,12 @@ class Coefficients:
         w = float(np.clip(w, self.nodes[0], self.nodes[-1]))
         return tuple(s[0] if f is None else f(w) for f, s in zip(self._interpolators, self._stacks))
 
+    def hydrodynamic(self, w) -> tuple[np.ndarray, np.ndarray]:
+        """A(w), B(w) (len(w), n, n) on an array of frequencies (rad/s), held beyond the nodes."""
+        w = np.clip(np.asarray(w, float), self.nodes[0], self.nodes[-1])
+        return tuple(np.broadcast_to(s[0], w.shape + s.shape[1:]) if f is None else f(w)
+                     for f, s in zip(self._interpolators[:2], self._stacks[:2]))
+
     def in_band(self, w: float) -> bool:
         return bool(self.omega[0] <= w <= self.omega[-1])
 

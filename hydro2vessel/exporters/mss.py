@@ -43,7 +43,7 @@ import numpy as np
 import xarray as xr
 
 from .. import transforms
-from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, dof_info
+from ..dataset import DIRECTION, INFLUENCED, OMEGA, PEAK, RADIATING, SPEED, dof_info
 from ..errors import ConventionError
 from ..io import atomic_path
 
@@ -470,6 +470,22 @@ def _drift_struct(D: np.ndarray, omega: np.ndarray, style: str) -> dict:
     return {key: parts[key] for key in _DRIFT_ORDER[style]}
 
 
+def _maneuvering_fields(ds: xr.Dataset, log: list) -> dict:
+    """``omega_p`` (1 x Np), ``A_eq`` and ``B_eq`` (6 x 6 x Np x Nv) as MSS's
+    computeManeuveringModel stores them (read by plotAB_eq: A_eq(:,:,k,velNo)), when the dataset
+    has the manoeuvring model ('hydro2vessel maneuvering'); B_eq is the potential damping's, as in
+    MSS since 2026-04 (no Bv)."""
+    if "added_mass_equivalent" not in ds:
+        return {}
+    fields = {"omega_p": _row(ds[PEAK].values)}
+    for key, name in (("A_eq", "added_mass_equivalent"), ("B_eq", "radiation_damping_equivalent")):
+        values = ds[name].transpose(INFLUENCED, RADIATING, PEAK, SPEED).values
+        fields[key] = _zero_nan(values, f"vessel.{key}", log)
+    log.append(f"A_eq, B_eq, omega_p: manoeuvring model for {ds.sizes[PEAK]} peak frequencies "
+               f"({ds.attrs.get('maneuvering_spectrum', 'pm')} weighting)")
+    return fields
+
+
 def _without_model(ds: xr.Dataset) -> xr.Dataset:
     """The dataset without its fitted radiation model (the transforms refuse fitted data)."""
     names = [v for v in ds.data_vars if str(v).startswith("radiation_model")]
@@ -576,6 +592,7 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
     if interpolated:
         log.append(f"RAOs interpolated in Re/Im (periodic, linear) from {beta.size} headings onto 0:10:350 deg")
     vessel = {key: parts[key] for key in _ORDER[style] if key in parts}
+    vessel.update(_maneuvering_fields(ds, log))  # appended, as computeManeuveringModel does
     return vessel, log
 
 
