@@ -6,7 +6,7 @@ import click
 
 from ._common import report_errors
 
-KINDS = ("coefficients", "rao", "drift", "fit", "irf", "timeseries", "spectrum")
+KINDS = ("coefficients", "rao", "drift", "fit", "irf", "timeseries", "spectrum", "periods", "maneuvering")
 
 
 def _split(values) -> list[str]:
@@ -38,6 +38,8 @@ def plot(kind, file, output, dofs, headings, speed, quantity, dpi):
     irf           retardation functions K(t) from the data and from the model
     timeseries    simulated wave elevation and motions
     spectrum      simulated spectra against the input wave spectrum
+    periods       roll, pitch, heave periods against GM_T, GM_L, draught (computed)
+    maneuvering   A(w), B(w) with A_eq, B_eq at the peak frequencies ('hydro2vessel maneuvering')
     """
     import hydro2vessel as h2v
     from .. import plotting
@@ -50,7 +52,7 @@ def plot(kind, file, output, dofs, headings, speed, quantity, dpi):
     except ValueError:
         raise click.BadParameter("headings are numbers in degrees", param_hint="--heading") from None
     options = {}
-    if kind in ("coefficients", "rao", "drift", "fit", "irf"):
+    if kind in ("coefficients", "rao", "drift", "fit", "irf", "periods", "maneuvering"):
         options["speed"] = speed
     if kind in ("rao", "drift"):
         options["headings"] = heading_list

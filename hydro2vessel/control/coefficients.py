@@ -97,24 +97,24 @@ class Coefficients:
     def index(self, dof: str) -> int:
         return self.dofs.index(dof)
 
-    def at(self, w: float):
-        """(A, B, extra mass, extra damping, C) at frequency ``w`` (rad/s), each (n, n): pchip on the
-        data grid (A(0) a node when computed), the edge values beyond it."""
-        w = float(np.clip(w, self.nodes[0], self.nodes[-1]))
-        return tuple(s[0] if f is None else f(w) for f, s in zip(self._interpolators, self._stacks))
-
-    def hydrodynamic(self, w) -> tuple[np.ndarray, np.ndarray]:
-        """A(w), B(w) (len(w), n, n) on an array of frequencies (rad/s), held beyond the nodes."""
+    def at(self, w):
+        """(A, B, extra mass, extra damping, C) at frequency ``w`` (rad/s; a scalar gives (n, n)
+        matrices, an array (len(w), n, n)): pchip on the data grid (A(0) a node when computed),
+        the edge values beyond it."""
         w = np.clip(np.asarray(w, float), self.nodes[0], self.nodes[-1])
         return tuple(np.broadcast_to(s[0], w.shape + s.shape[1:]) if f is None else f(w)
-                     for f, s in zip(self._interpolators[:2], self._stacks[:2]))
+                     for f, s in zip(self._interpolators, self._stacks))
+
+    def hydrodynamic(self, w) -> tuple[np.ndarray, np.ndarray]:
+        """A(w), B(w) on an array of frequencies (rad/s): (len(w), n, n), held beyond the nodes."""
+        return self.at(w)[:2]
 
     def in_band(self, w: float) -> bool:
         return bool(self.omega[0] <= w <= self.omega[-1])
 
-    def total(self, w: float):
-        """M(w) = M_RB + A + A_extra, B(w) = B + B_extra, C(w) at ``w``: the matrices of the data
-        RAO's impedance (conventions §5.2)."""
+    def total(self, w):
+        """M(w) = M_RB + A + A_extra, B(w) = B + B_extra, C(w) at ``w`` (scalar or array): the
+        matrices of the data RAO's impedance (conventions §5.2)."""
         A, B, A_x, B_x, C = self.at(w)
         return self.rigid_mass + A + A_x, B + B_x, C
 

@@ -26,7 +26,7 @@ from .. import dataset as dsm
 from ..dataset import INFLUENCED, PEAK, RADIATING, SPEED
 from ..errors import Hydro2VesselError
 from ..simulation.spectra import make_spectrum
-from .coefficients import coefficients
+from .coefficients import coefficients, require
 
 SPECTRA = ("pm", "jonswap")
 DEFAULT_GAMMA = 3.3
@@ -56,6 +56,7 @@ def equivalent_matrices(ds: xr.Dataset, peak_frequencies, spectrum: str = "pm", 
     peak_frequency, influenced_dof, radiating_dof), about the dataset's reference point, and
     ``spectrum_energy_outside_band`` (forward_speed, peak_frequency): the share of m0 outside the
     data's frequency band. Entries the source did not provide are NaN."""
+    require(ds, ("added_mass", "radiation_damping"), "the manoeuvring model")
     peaks = np.atleast_1d(np.asarray(peak_frequencies, float))
     if peaks.size == 0 or not np.all(np.isfinite(peaks)) or np.any(peaks <= 0):
         raise Hydro2VesselError("peak frequencies must be positive numbers (rad/s)")

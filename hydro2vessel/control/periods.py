@@ -135,13 +135,14 @@ def complex_root(coef: Coefficients, dofs, i: int, omega_n: float, zeta: float, 
         left = np.block([[zero, eye, zero], [zero, zero, eye], [-P[0], -P[1], -P[2]]])
         right = np.block([[eye, zero, zero], [zero, eye, zero], [zero, zero, P[3]]])
         lam, vec = scipy.linalg.eig(left, right)
-        finite = np.isfinite(lam) & (np.nan_to_num(lam).real > 0)
-        if not finite.any():
+        finite = np.nonzero(np.isfinite(lam))[0]
+        finite = finite[lam[finite].real > 0]
+        if not finite.size:
             return complex("nan")
-        x = vec[:n]
+        x = vec[:n, finite]
         weight = np.abs(x[i]) / np.maximum(np.abs(x).max(axis=0), 1e-300)
-        score = np.where(finite, np.abs(np.nan_to_num(lam) - guess) / np.maximum(weight, 1e-12), np.inf)
-        new = complex(lam[int(np.argmin(score))])
+        score = np.abs(lam[finite] - guess) / np.maximum(weight, 1e-12)
+        new = complex(lam[finite[int(np.argmin(score))]])
         if abs(new - root) <= 1e-11 * abs(new):
             return new
         root = new
@@ -156,9 +157,9 @@ def _scan_grid(coef: Coefficients) -> np.ndarray:
     return np.unique(np.concatenate([w, 0.5 * (w[1:] + w[:-1])]))
 
 
-def _lowest_root(f, grid: np.ndarray, edge_root) -> tuple[float, bool, int]:
-    """The lowest root of f (f < 0 at omega -> 0): (root, inside the grid, number of sign changes)."""
-    values = np.array([f(w) for w in grid])
+def _lowest_root(f, grid: np.ndarray, values: np.ndarray, edge_root) -> tuple[float, bool, int]:
+    """The lowest root of f (f < 0 at omega -> 0; ``values`` = f on ``grid``): (root, found on the
+    grid, number of upward sign changes)."""
     positive = np.nonzero(values > 0)[0]
     changes = int(np.count_nonzero(np.diff(np.sign(values)) > 0))
     if not positive.size:
@@ -168,37 +169,36 @@ def _lowest_root(f, grid: np.ndarray, edge_root) -> tuple[float, bool, int]:
     return float(brentq(f, lo, grid[k], xtol=1e-14, rtol=1e-13)), True, changes + (k == 0)
 
 
-def decoupled_modes(coef: Coefficients, dofs=RESTORING_DOFS) -> dict:
-    """Decoupled natural frequencies and damping ratios at the CG (MSS ``shipPeriods``, dof = 0)."""
+def decoupled_modes(coef: Coefficients, dofs=RESTORING_DOFS, damped: bool = True) -> dict:
+    """Decoupled natural frequencies and damping ratios at the CG (MSS ``shipPeriods``, dof = 0);
+    ``damped``: also the complex natural frequency of the free decay."""
     at_cg = coef.moved(coef.center_of_gravity)
+    grid = _scan_grid(at_cg)
+    M_grid, _, C_grid = at_cg.total(grid)
     out = {}
     for dof in dofs:
         i = at_cg.index(dof)
-
-        def parts(w):
-            M, B, C = at_cg.total(w)
-            return M[i, i], B[i, i], C[i, i]
-
-        C_low = parts(at_cg.omega[0])[2]
-        if not C_low > 0:
-            out[dof] = Mode(dof, float("nan"), float("nan"), False, note=f"no restoring in {dof} (C = {C_low:.4g})")
+        if not C_grid[0, i, i] > 0:
+            out[dof] = Mode(dof, float("nan"), float("nan"), False,
+                            note=f"no restoring in {dof} (C = {C_grid[0, i, i]:.4g})")
             continue
 
         def f(w):
-            M, _, C = parts(w)
-            return w**2 * M - C
+            M, _, C = at_cg.total(w)
+            return w**2 * M[i, i] - C[i, i]
 
         def edge():
-            M, _, C = parts(at_cg.nodes[-1])
-            return float(np.sqrt(C / M))
+            M, _, C = at_cg.total(at_cg.nodes[-1])
+            return float(np.sqrt(C[i, i] / M[i, i]))
 
-        w, inside, roots = _lowest_root(f, _scan_grid(at_cg), edge)
-        M, B, _ = parts(w)
+        w, inside, roots = _lowest_root(f, grid, grid**2 * M_grid[:, i, i] - C_grid[:, i, i], edge)
+        M, B, _ = at_cg.total(w)
         note = "" if inside and at_cg.in_band(w) else "outside the data band: edge coefficients used"
         if roots > 1:
             note = (note + "; " if note else "") + f"{roots} roots of omega^2 M(omega) = C; the lowest is given"
-        zeta = float(B / (2 * w * M))
-        out[dof] = Mode(dof, w, zeta, True, at_cg.in_band(w), note, root=complex_root(at_cg, [i], 0, w, zeta))
+        zeta = float(B[i, i] / (2 * w * M[i, i]))
+        root = complex_root(at_cg, [i], 0, w, zeta) if damped else complex("nan")
+        out[dof] = Mode(dof, w, zeta, True, at_cg.in_band(w), note, root=root)
     return out
 
 
@@ -218,20 +218,32 @@ def _modes_at(coef: Coefficients, w: float):
     return lam, vec, share, M, B, C
 
 
-def _selected(coef: Coefficients, w: float, i: int):
+def _selected(coef: Coefficients, w: float, i: int, reference=None):
+    """The mode of DOF i: the largest share of its potential energy in DOF i or, given a
+    ``reference`` shape (continuation along a parameter), the largest mass-weighted correlation
+    with it."""
     lam, vec, share, M, B, C = _modes_at(coef, w)
     if not lam.size:
         return None
-    k = int(np.argmax(share[i]))
+    if reference is None:
+        k = int(np.argmax(share[i]))
+    else:
+        Ms = 0.5 * (M + M.T)
+        mac = np.abs(vec.T @ Ms @ reference) / np.sqrt(np.einsum("ik,ij,jk->k", vec, Ms, vec) * (reference @ Ms @ reference))
+        k = int(np.argmax(mac))
     return lam[k], vec[:, k], M, B, C
 
 
 def coupled_modes(coef: Coefficients, dofs=RESTORING_DOFS, guesses: dict | None = None,
-                  iterations: int = 200, tol: float = 1e-12) -> dict:
+                  iterations: int = 200, tol: float = 1e-12, shapes: dict | None = None,
+                  damped: bool = True) -> dict:
     """Coupled natural frequencies at the reference point (MSS ``vesselPeriods``, 'coupled'):
     omega^2 = lambda_i(omega) by fixed-point iteration from ``guesses`` (default: the decoupled
-    values), then a bracketed root when the iteration does not settle."""
-    guesses = guesses or {d: m.omega for d, m in decoupled_modes(coef, dofs).items()}
+    values), then a bracketed root when the iteration does not settle. ``shapes``: follow the
+    modes most like these shapes (a sweep over a parameter) instead of the energy share;
+    ``damped``: also the complex natural frequency of the free decay."""
+    guesses = guesses or {d: m.omega for d, m in decoupled_modes(coef, dofs, damped=False).items()}
+    shapes = shapes or {}
     out = {}
     for dof in dofs:
         i = coef.index(dof)
@@ -240,8 +252,9 @@ def coupled_modes(coef: Coefficients, dofs=RESTORING_DOFS, guesses: dict | None 
             out[dof] = Mode(dof, float("nan"), float("nan"), False, note=f"no restoring mode in {dof}")
             continue
         converged = False
+        reference = shapes.get(dof)
         for _ in range(iterations):
-            sel = _selected(coef, w, i)
+            sel = _selected(coef, w, i, reference)
             if sel is None:
                 break
             w_new = float(np.sqrt(sel[0]))
@@ -250,8 +263,8 @@ def coupled_modes(coef: Coefficients, dofs=RESTORING_DOFS, guesses: dict | None 
                 break
             w = w_new
         if not converged:
-            w, converged = _bracketed(coef, i, w)
-        sel = _selected(coef, w, i) if np.isfinite(w) else None
+            w, converged = _bracketed(coef, i, w, reference)
+        sel = _selected(coef, w, i, reference) if np.isfinite(w) else None
         if sel is None:
             out[dof] = Mode(dof, float("nan"), float("nan"), False, note=f"no finite mode dominated by {dof}")
             continue
@@ -260,15 +273,15 @@ def coupled_modes(coef: Coefficients, dofs=RESTORING_DOFS, guesses: dict | None 
         note = "" if coef.in_band(w) else "outside the data band: edge coefficients used"
         if not converged:
             note = (note + "; " if note else "") + "the iteration omega^2 = lambda(omega) did not converge"
-        out[dof] = Mode(dof, w, zeta, converged, coef.in_band(w), note, x / x[i],
-                        complex_root(coef, list(range(coef.n)), i, w, zeta))
+        root = complex_root(coef, list(range(coef.n)), i, w, zeta) if damped else complex("nan")
+        out[dof] = Mode(dof, w, zeta, converged, coef.in_band(w), note, x / x[i], root)
     return out
 
 
-def _bracketed(coef: Coefficients, i: int, w0: float) -> tuple[float, bool]:
+def _bracketed(coef: Coefficients, i: int, w0: float, reference=None) -> tuple[float, bool]:
     """g(omega) = omega^2 - lambda_i(omega) = 0 by bisection on the sign change nearest ``w0``."""
     def g(w):
-        sel = _selected(coef, w, i)
+        sel = _selected(coef, w, i, reference)
         return np.nan if sel is None else w**2 - sel[0]
 
     grid = _scan_grid(coef)
@@ -349,6 +362,127 @@ def periods_of(coef: Coefficients, A0: np.ndarray, A0_source: str = "") -> Perio
                    coef.center_of_gravity.tolist(), A0_source, notes)
 
 
-__all__ = ["Mode", "Periods", "natural_periods", "periods_of", "coupled_modes", "decoupled_modes",
+# ---------------------------------------------------------------------------------------------
+# loading conditions (MSS loadcond, computed)
+# ---------------------------------------------------------------------------------------------
+LOADING_MODEL = {
+    "GM": "GM_T and GM_L varied together by moving the CG vertically (KG) at constant displacement: C44 and "
+          "C55 change by m g dz_g, M_RB about the reference point follows the new CG with the radii of gyration "
+          "about the CG kept; A(w), B(w) and the other restoring terms are unchanged, which is exact in linear "
+          "theory (the hull and its waterline do not move)",
+    "draught": "draught varied by adding or removing mass at the CG: the displacement changes by rho A_wp dT "
+               "(wall-sided hull at the design waterline, A_wp = C33 / (rho g)), M_RB scales with it (same CG "
+               "and radii of gyration), C44 and C55 scale with the displacement (GM_T and GM_L kept), C33 and the "
+               "waterplane coupling terms are unchanged, and A(w), B(w) are those of the design draught: valid "
+               "for small changes of the draught",
+}
+
+
+def _with_rigid_body(coef: Coefficients, scale: float, cg) -> np.ndarray:
+    """M_RB about the reference point for the mass and inertias about the CG scaled by ``scale``
+    and the CG moved to ``cg`` (conventions §8.4)."""
+    from ..transforms import H_matrix
+
+    to_cg = H_matrix(-(coef.center_of_gravity - coef.reference_point))
+    at_cg = scale * (to_cg.T @ coef.rigid_mass @ to_cg)
+    back = H_matrix(np.asarray(cg, float) - coef.reference_point)
+    return back.T @ at_cg @ back
+
+
+def _outwards(values: np.ndarray, design_value: float) -> list[int]:
+    """Indices of ``values`` nearest the design value first (a continuation runs outwards)."""
+    return [int(k) for k in np.argsort(np.abs(np.asarray(values) - design_value), kind="stable")]
+
+
+def design_metacentric_heights(coef: Coefficients, g: float) -> tuple[float, float]:
+    """GM_T = C44 / (m g), GM_L = (C55 - C35^2 / C33) / (m g) from the restoring about the reference
+    point (gravity terms included; mss-export.md §2.1)."""
+    C = coef.stiffness[0]
+    m = coef.rigid_mass[0, 0]
+    i3, i4, i5 = (coef.index(d) for d in RESTORING_DOFS)
+    return float(C[i4, i4] / (m * g)), float((C[i5, i5] - C[i3, i5] * C[i5, i3] / C[i3, i3]) / (m * g))
+
+
+def loading_conditions(ds, speed_index: int = 0, heading: float | None = None, gm_t=None, draught=None,
+                       n: int = 25):
+    """Roll and pitch periods against GM_T and GM_L, heave period against draught, computed (coupled
+    and decoupled) for the loading-condition model of :data:`LOADING_MODEL`. ``gm_t`` and
+    ``draught``: the values (m) to compute (default 0.25-1.5 GM_T and 0.8-1.2 T). Returns an
+    xarray Dataset."""
+    import dataclasses
+
+    import xarray as xr
+
+    from ..errors import Hydro2VesselError
+
+    if str(ds.attrs.get("restoring_includes_gravity", "true")).lower() == "false":
+        raise Hydro2VesselError("the restoring matrix does not include the gravity terms: GM (and its change with "
+                                "KG) cannot be taken from it")
+    coef = coefficients(ds, speed_index, heading, purpose="the loading-condition periods")
+    g = float(ds["g"].values) if "g" in ds else 9.80665
+    rho = float(ds["rho"].values) if "rho" in ds else 1025.0
+    T0 = float(ds["draught"].values) if "draught" in ds and np.isfinite(ds["draught"].values) else None
+    GM_T0, GM_L0 = design_metacentric_heights(coef, g)
+    if not GM_T0 > 0:
+        raise Hydro2VesselError(f"the design GM_T = {GM_T0:.4g} m is not positive")
+    gm_t = np.linspace(0.25 * GM_T0, 1.5 * GM_T0, n) if gm_t is None else np.asarray(gm_t, float)
+    i3, i4, i5 = (coef.index(d) for d in RESTORING_DOFS)
+    m = coef.rigid_mass[0, 0]
+
+    design = periods_of(coef, coef.added_mass[0])
+    track = {}
+
+    def periods_for(c, start):
+        """Periods of the modified coefficients, each coupled mode followed from the design point
+        (sweeps run outwards from it) by its shape, so that veering modes keep their labels."""
+        dec = decoupled_modes(c, damped=False)
+        previous = track.get(start) or {d: (design.coupled[d].omega, design.coupled[d].shape) for d in RESTORING_DOFS}
+        cpl = coupled_modes(c, guesses={d: previous[d][0] for d in RESTORING_DOFS},
+                            shapes={d: previous[d][1] for d in RESTORING_DOFS}, damped=False)
+        track[start] = {d: (cpl[d].omega, cpl[d].shape) for d in RESTORING_DOFS}
+        return {d: (cpl[d].period, dec[d].period) for d in RESTORING_DOFS}
+
+
+    gm_rows = [None] * gm_t.size
+    for k in _outwards(gm_t, GM_T0):
+        dz = gm_t[k] - GM_T0
+        cg = coef.center_of_gravity + np.array([0.0, 0.0, dz])
+        C = coef.stiffness.copy()
+        C[:, i4, i4] += m * g * dz
+        C[:, i5, i5] += m * g * dz
+        gm_rows[k] = periods_for(dataclasses.replace(coef, rigid_mass=_with_rigid_body(coef, 1.0, cg),
+                                                     stiffness=C, center_of_gravity=cg), np.sign(dz))
+    out = {"period_roll": (("GM_T",), [r["Roll"][0] for r in gm_rows]),
+           "period_roll_decoupled": (("GM_T",), [r["Roll"][1] for r in gm_rows]),
+           "period_pitch": (("GM_T",), [r["Pitch"][0] for r in gm_rows]),
+           "period_pitch_decoupled": (("GM_T",), [r["Pitch"][1] for r in gm_rows]),
+           "GM_L": (("GM_T",), GM_L0 + gm_t - GM_T0)}
+    coords = {"GM_T": gm_t}
+    if T0 is not None:
+        draught = np.linspace(0.8 * T0, 1.2 * T0, n) if draught is None else np.asarray(draught, float)
+        A_wp = coef.stiffness[0][i3, i3] / (rho * g)
+        rows = [None] * draught.size
+        for k in _outwards(draught, T0):
+            scale = (m + rho * A_wp * (draught[k] - T0)) / m
+            if scale <= 0:
+                raise Hydro2VesselError(f"draught {draught[k]:g} m leaves no displacement in the wall-sided model")
+            C = coef.stiffness.copy()
+            C[:, i4, i4] *= scale
+            C[:, i5, i5] *= scale
+            rows[k] = periods_for(dataclasses.replace(
+                coef, rigid_mass=_with_rigid_body(coef, scale, coef.center_of_gravity), stiffness=C),
+                2 + np.sign(draught[k] - T0))
+        out["period_heave"] = (("draught",), [r["Heave"][0] for r in rows])
+        out["period_heave_decoupled"] = (("draught",), [r["Heave"][1] for r in rows])
+        coords["draught"] = draught
+    result = xr.Dataset(out, coords=coords)
+    result.attrs = {"GM_T_design": GM_T0, "GM_L_design": GM_L0, "draught_design": T0 if T0 is not None else np.nan,
+                    **{f"period_{d.lower()}_design": design.coupled[d].period for d in RESTORING_DOFS},
+                    **{f"period_{d.lower()}_decoupled_design": design.decoupled[d].period for d in RESTORING_DOFS},
+                    "model_GM": LOADING_MODEL["GM"], "model_draught": LOADING_MODEL["draught"]}
+    return result
+
+
+__all__ = ["loading_conditions", "LOADING_MODEL", "Mode", "Periods", "natural_periods", "periods_of", "coupled_modes", "decoupled_modes",
            "time_constants", "low_frequency_added_mass", "low_frequency_damping", "RESTORING_DOFS",
            "UNRESTRAINED_DOFS"]

@@ -9,10 +9,13 @@ changing rcParams. Save with :func:`save_figure` (atomic; png, pdf or svg) or ``
 * :func:`drift` — mean drift coefficients;
 * :func:`fit` — data against the fitted fluid-memory model per coupling, with its poles;
 * :func:`irf` — K(t) from the damping data and from the model;
-* :func:`timeseries`, :func:`spectrum` — simulation output against the input sea state.
+* :func:`timeseries`, :func:`spectrum` — simulation output against the input sea state;
+* :func:`periods` — natural periods against GM_T, GM_L and draught (computed, MSS ``loadcond``);
+* :func:`maneuvering` — A(w), B(w) with the manoeuvring model's A_eq, B_eq (MSS ``plotAB_eq``).
 """
 
 from ._common import save_figure
+from .control import maneuvering, periods
 from .frequency import coefficients, drift, rao
 from .model import fit, impulse_response_from_damping, impulse_response_from_model, irf
 from .simulation import spectrum, timeseries
@@ -26,7 +29,9 @@ PLOTS = {
     "irf": (irf, "vessel"),
     "timeseries": (timeseries, "simulation"),
     "spectrum": (spectrum, "simulation"),
+    "periods": (periods, "vessel"),
+    "maneuvering": (maneuvering, "vessel"),
 }
 
 __all__ = ["PLOTS", "coefficients", "drift", "fit", "impulse_response_from_damping", "impulse_response_from_model",
-           "irf", "rao", "save_figure", "spectrum", "timeseries"]
+           "irf", "maneuvering", "periods", "rao", "save_figure", "spectrum", "timeseries"]
