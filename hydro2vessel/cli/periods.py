@@ -20,7 +20,7 @@ def format_periods(result: dict, name: str) -> str:
              f"(coupled about the reference point {result['reference_point']}, decoupled about the CG "
              f"{[round(v, 4) for v in result['center_of_gravity']]})",
              "",
-             f"{'':7}{'coupled':^38}  {'decoupled at the CG':^38}",
+             f"{'':7}{'coupled (reference point)':^36}  {'decoupled (CG)':^36}",
              f"{'DOF':7}" + f"{'w_n rad/s':>10}{'T_n s':>9}{'zeta':>8}{'T_d s':>9}  " * 2]
     for dof in result["coupled"]:
         row = f"{dof:7}"

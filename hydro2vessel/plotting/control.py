@@ -43,8 +43,8 @@ def periods(ds: xr.Dataset, dofs=None, *, speed=None, n: int = 25) -> "Figure": 
         ax.set_title(f"{dof} natural period against {xlabel.split(' [')[0]}", fontsize="medium")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small", loc="best")
-    suptitle(fig, f"{_name(ds)}: natural periods against loading condition (computed; GM by KG, "
-                  "draught by added mass; A(ω), B(ω) of the design)")
+    suptitle(fig, f"{_name(ds)}: natural periods against the loading condition\n(computed: GM by KG, draught by "
+                  "mass at the CG; A(ω), B(ω) of the design)")
     return fig
 
 
