@@ -440,7 +440,8 @@ def test_periods_command_json_layout_and_exit_codes(tmp_path):
     bad["hydrostatic_stiffness"].values[3, 3] = -1.0
     h2v.save(bad, tmp_path / "bad.nc")
     failed = runner.invoke(main, ["periods", str(tmp_path / "bad.nc")])
-    assert failed.exit_code == 1 and "did not converge: coupled Roll, decoupled Roll" in failed.output
+    assert failed.exit_code == 1 and "no converged natural frequency: coupled Roll" in failed.output
+    assert "decoupled Roll (no restoring in Roll" in failed.output
     # not a vessel dataset: a clear error, exit code 2
     xr.Dataset({"eta": (("time",), np.zeros(3))}, coords={"time": [0.0, 1.0, 2.0]}).to_netcdf(tmp_path / "run.nc")
     for command in (["periods"], ["maneuvering", "-o", str(tmp_path / "m.nc"), "--peak-frequencies", "0.5"],
@@ -511,3 +512,35 @@ def test_documented_observer_runs_against_simulate(tmp_path, monkeypatch):
     exec(compile(blocks["python"], "docs/control-models.md", "exec"), namespace)
     assert np.all(namespace["error_lf"] < 0.3 * namespace["wave_motion"])
     assert np.all(namespace["error_wf"] < 0.4 * namespace["wave_motion"])
+
+
+def test_forward_speed_maps_the_response_to_the_encounter_frequency():
+    """The tanker's RAOs relabelled as data at U = 3 m/s: in head seas the response moves to higher
+    (encounter) frequencies with its variance unchanged (the map w -> w_e conserves energy); the
+    manoeuvring model has one matrix per speed; following seas that fold w_e are refused."""
+    base = fixture_dataset("mss-tanker-wamit")
+    moving = base.assign_coords(forward_speed=[3.0])
+    sea = SeaState(3.0, 10.0, np.pi)
+    still, ahead = control_plant_model(base, 3, sea), control_plant_model(moving, 3, sea)
+    assert ahead.forward_speed == 3.0
+    assert ahead.response_std[0] == pytest.approx(still.response_std[0], rel=1e-3)
+    assert ahead.omega_0[0] > 1.1 * still.omega_0[0]
+    with pytest.raises(Hydro2VesselError, match="fold the encounter frequency"):
+        control_plant_model(moving.assign_coords(forward_speed=[8.0]), 3, SeaState(3.0, 10.0, 0.0))
+    two = xr.concat([base, moving], dim="forward_speed", data_vars="minimal", coords="minimal", compat="override")
+    eq = equivalent_matrices(two[["added_mass", "radiation_damping", "inertia_matrix", "hydrostatic_stiffness",
+                                  "center_of_gravity", "reference_point"]], [0.5])
+    assert eq["added_mass_equivalent"].sizes["forward_speed"] == 2
+    np.testing.assert_allclose(eq["added_mass_equivalent"].values[0], eq["added_mass_equivalent"].values[1])
+
+
+def test_incomplete_vessel_datasets_are_refused_with_what_is_missing():
+    with pytest.raises(Hydro2VesselError, match=r"inertia_matrix, which this one does not have: give the mass "
+                                                r"properties \(--particulars"):
+        natural_periods(fixture_dataset("capytaine-cylinder-wamit"))
+    with pytest.raises(Hydro2VesselError, match="no positive mass or inertia in Roll, Pitch, Yaw"):
+        control_plant_model(fixture_dataset("wecsim-cylinder-wamit"), 3)
+    with pytest.raises(Hydro2VesselError, match="one rigid body"):
+        natural_periods(fixture_dataset("wecsim-rm3-wamit"))
+    # the manoeuvring model needs A and B only
+    assert equivalent_matrices(fixture_dataset("capytaine-cylinder-wamit"), [1.0])["added_mass_equivalent"].notnull().any()

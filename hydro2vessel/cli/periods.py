@@ -65,7 +65,7 @@ def periods(vessel, as_json, speed_index, heading):
     name = str(ds.attrs.get("vessel_name", vessel))
     click.echo(json.dumps(result, indent=2) if as_json else format_periods(result, name))
     if not result["converged"]:
-        failed = [f"{kind} {dof}" for kind in ("coupled", "decoupled")
+        failed = [f"{kind} {dof}" + (f" ({m['note']})" if m.get("note") else "") for kind in ("coupled", "decoupled")
                   for dof, m in result[kind].items() if not m["converged"]]
-        click.echo(f"error: did not converge: {', '.join(failed)}", err=True)
+        click.echo(f"error: no converged natural frequency: {'; '.join(failed)}", err=True)
         sys.exit(1)

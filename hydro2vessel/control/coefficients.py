@@ -28,14 +28,24 @@ from ..physics import ADDITIONAL, EXTERNAL
 BEAM_SEAS = np.pi / 2
 
 
+HINTS = {"inertia_matrix": "the mass properties (--particulars when converting)",
+         "hydrostatic_stiffness": "the hydrostatics (--particulars when converting)",
+         "added_mass": "the radiation coefficients", "radiation_damping": "the radiation coefficients"}
+
+
 def require(ds: xr.Dataset, names, purpose: str) -> None:
     """Refuse a dataset without the variables ``names`` with a message naming what is missing
     and what ``purpose`` needs them for (the dataset-kind check of the new commands)."""
     missing = [name for name in names if name not in ds]
-    if missing:
-        kind = "a simulation output" if "time" in ds.dims else "a dataset without them"
-        raise Hydro2VesselError(f"{purpose} needs a vessel dataset with {', '.join(missing)}; this is {kind} "
-                                "(convert the hydrodynamic code's output with 'hydro2vessel convert')")
+    if not missing:
+        return
+    if "time" in ds.dims or not any(name in ds for name in HINTS):
+        raise Hydro2VesselError(f"{purpose} needs a vessel dataset (with {', '.join(missing)}); this is "
+                                + ("a simulation output" if "time" in ds.dims else "not one")
+                                + " (make one with 'hydro2vessel convert')")
+    hints = sorted({HINTS.get(name, name) for name in missing})
+    raise Hydro2VesselError(f"{purpose} needs a vessel dataset with {', '.join(missing)}, which this one does not "
+                            f"have: give {' and '.join(hints)}")
 
 
 def _speed_index(ds: xr.Dataset, speed_index: int) -> int:
@@ -177,10 +187,13 @@ def _fixed(ds: xr.Dataset, name: str, speed: int) -> np.ndarray | None:
 
 
 def coefficients(ds: xr.Dataset, speed_index: int = 0, heading: float | None = None,
-                 purpose: str = "this model") -> Coefficients:
+                 purpose: str = "this model", hydrodynamics_only: bool = False) -> Coefficients:
     """The :class:`Coefficients` of forward speed ``speed_index``; heading-dependent terms at
-    ``heading`` (rad, canonical wave direction; default beam seas). Rigid-body DOFs of one body."""
-    require(ds, ("inertia_matrix", "added_mass", "radiation_damping", "hydrostatic_stiffness"), purpose)
+    ``heading`` (rad, canonical wave direction; default beam seas). Rigid-body DOFs of one body.
+    ``hydrodynamics_only``: only A and B are needed (M_RB, C and the CG are zero when absent)."""
+    needed = ("added_mass", "radiation_damping") if hydrodynamics_only else \
+        ("inertia_matrix", "added_mass", "radiation_damping", "hydrostatic_stiffness")
+    require(ds, needed, purpose)
     info = dsm.dof_info(ds[INFLUENCED].values)
     if any(d.rigid is None for d in info) or len({d.body for d in info}) > 1:
         raise Hydro2VesselError(f"{purpose} is defined for one rigid body (6 DOFs); this dataset has "
@@ -207,14 +220,25 @@ def coefficients(ds: xr.Dataset, speed_index: int = 0, heading: float | None = N
     extra_mass = total((ADDITIONAL["mass"], EXTERNAL["mass"]))
     extra_damping = total((ADDITIONAL["damping"], EXTERNAL["damping"], "viscous_damping"))
     stiffness = total(("hydrostatic_stiffness", ADDITIONAL["stiffness"], EXTERNAL["stiffness"]))
-    rigid = _fixed(ds, "inertia_matrix", speed)
-    if rigid is None:
-        raise Hydro2VesselError(f"{purpose}: the inertia matrix has entries not provided (NaN)")
-    cg = ds["center_of_gravity"].values.astype(float) if "center_of_gravity" in ds else None
-    if cg is None or not np.isfinite(cg).all():
-        raise Hydro2VesselError(f"{purpose} needs the centre of gravity (center_of_gravity); give it with "
-                                "--particulars when converting")
     reference = ds["reference_point"].values.astype(float) if "reference_point" in ds else np.zeros(3)
+    rigid = _fixed(ds, "inertia_matrix", speed)
+    cg = ds["center_of_gravity"].values.astype(float) if "center_of_gravity" in ds else None
+    if hydrodynamics_only:
+        rigid = np.zeros((n, n)) if rigid is None else rigid
+        cg = reference if cg is None or not np.isfinite(cg).all() else cg
+    else:
+        if rigid is None:
+            raise Hydro2VesselError(f"{purpose}: the inertia matrix has entries not provided (NaN)")
+        empty = [d.label for d, m in zip(info, np.diag(rigid)) if not m > 0]
+        if empty:
+            raise Hydro2VesselError(f"{purpose}: the inertia matrix has no positive mass or inertia in "
+                                    f"{', '.join(empty)}; give the radii of gyration with --particulars when converting")
+        if cg is None or not np.isfinite(cg).all():
+            raise Hydro2VesselError(f"{purpose} needs the centre of gravity (center_of_gravity); give it with "
+                                    "--particulars when converting")
+    if str(ds.attrs.get("restoring_includes_gravity", "")).lower() == "false" and not hydrodynamics_only:
+        notes.append("the restoring matrix excludes the gravity terms (restoring_includes_gravity = false): roll "
+                     "and pitch use it as given")
     return Coefficients([str(d) for d in ds[INFLUENCED].values], omega, rigid, stack("added_mass"),
                         stack("radiation_damping"), extra_mass, extra_damping, stiffness,
                         _fixed(ds, "added_mass_zero_frequency", speed),

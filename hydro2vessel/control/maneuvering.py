@@ -25,6 +25,7 @@ import xarray as xr
 from .. import dataset as dsm
 from ..dataset import INFLUENCED, PEAK, RADIATING, SPEED
 from ..errors import Hydro2VesselError
+from ..transforms import dispersion_parameters
 from ..simulation.spectra import make_spectrum
 from .coefficients import coefficients, require
 
@@ -62,7 +63,7 @@ def equivalent_matrices(ds: xr.Dataset, peak_frequencies, spectrum: str = "pm", 
         raise Hydro2VesselError("peak frequencies must be positive numbers (rad/s)")
     if np.unique(peaks).size != peaks.size:
         raise Hydro2VesselError("peak frequencies must be distinct")
-    g = float(ds["g"].values) if "g" in ds else 9.80665
+    g = dispersion_parameters(ds)[1]
     n = ds.sizes[INFLUENCED]
     nspeed = ds.sizes[SPEED]
     A_eq = np.full((nspeed, peaks.size, n, n), np.nan)
@@ -70,7 +71,7 @@ def equivalent_matrices(ds: xr.Dataset, peak_frequencies, spectrum: str = "pm", 
     outside = np.zeros((nspeed, peaks.size))
     notes: list = []
     for v in range(nspeed):
-        coef = coefficients(ds, v, heading, purpose="the manoeuvring model")
+        coef = coefficients(ds, v, heading, purpose="the manoeuvring model", hydrodynamics_only=True)
         notes += [note for note in coef.notes if note not in notes]
         for k, wp in enumerate(peaks):
             S = weighting_spectrum(spectrum, wp, gamma, g)

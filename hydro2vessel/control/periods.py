@@ -26,6 +26,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
+from ..transforms import dispersion_parameters
 from .coefficients import Coefficients, coefficients
 
 RESTORING_DOFS = ("Heave", "Roll", "Pitch")
@@ -60,8 +61,9 @@ class Mode:
     def as_dict(self) -> dict:
         out = {"omega": _number(self.omega), "period": _number(self.period),
                "damping_ratio": _number(self.damping_ratio), "damped_omega": _number(self.root.real),
-               "damped_period": _number(self.damped_period), "decay_rate": _number(self.root.imag),
-               "converged": self.converged, "in_band": self.in_band}
+               "damped_period": _number(self.damped_period),
+               "decay_rate": _number(self.root.imag if np.isfinite(self.root) else float("nan")),
+               "converged": bool(self.converged), "in_band": bool(self.in_band)}
         if self.shape is not None:
             out["mode_shape"] = [float(v) for v in self.shape]
         if self.note:
@@ -98,7 +100,7 @@ class Periods:
                 "forward_speed": self.forward_speed, "reference_point": self.reference_point,
                 "center_of_gravity": self.center_of_gravity,
                 "added_mass_zero_frequency": self.added_mass_zero_source,
-                "converged": self.converged, "notes": self.notes}
+                "converged": bool(self.converged), "notes": self.notes}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -121,6 +123,8 @@ def complex_root(coef: Coefficients, dofs, i: int, omega_n: float, zeta: float, 
     guess = complex(omega_n * np.sqrt(max(1 - zeta**2, 0.0)), zeta * omega_n)
     root = guess
     for _ in range(iterations):
+        if not (np.isfinite(root) and root.real > 0):
+            return complex("nan")
         w0 = root.real
         h = 1e-6 * w0
         A0, B0, A_x, B_x, C = (x[sub] for x in coef.at(w0))
@@ -419,7 +423,7 @@ def loading_conditions(ds, speed_index: int = 0, heading: float | None = None, g
         raise Hydro2VesselError("the restoring matrix does not include the gravity terms: GM (and its change with "
                                 "KG) cannot be taken from it")
     coef = coefficients(ds, speed_index, heading, purpose="the loading-condition periods")
-    g = float(ds["g"].values) if "g" in ds else 9.80665
+    g = dispersion_parameters(ds)[1]
     rho = float(ds["rho"].values) if "rho" in ds else 1025.0
     T0 = float(ds["draught"].values) if "draught" in ds and np.isfinite(ds["draught"].values) else None
     GM_T0, GM_L0 = design_metacentric_heights(coef, g)

@@ -33,6 +33,7 @@ from .. import dataset as dsm
 from .._version import __version__
 from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
 from ..errors import Hydro2VesselError
+from ..transforms import dispersion_parameters
 from ..io import atomic_path
 from .coefficients import coefficients
 from .periods import low_frequency_added_mass, low_frequency_damping
@@ -312,8 +313,7 @@ def response_spectra(ds: xr.Dataset, sea: SeaState, speed_index: int = 0, n: int
     from ..simulation.loads import DirectionalTable
 
     rao, source = _response_rao(ds, speed_index)
-    g = float(ds["g"].values) if "g" in ds else 9.80665
-    spectrum = sea.make(g)
+    spectrum = sea.make(dispersion_parameters(ds)[1])
     omega = ds[OMEGA].values
     table = DirectionalTable(omega, rao[DIRECTION].values, rao.transpose(OMEGA, DIRECTION, RADIATING).values,
                              low=None, high="taper", name="motion_rao")
@@ -322,9 +322,10 @@ def response_spectra(ds: xr.Dataset, sea: SeaState, speed_index: int = 0, n: int
     S = spectrum(w)
     U = float(ds[SPEED].values[speed_index])
     if U > 0:
-        k = w**2 / g
-        we = w - k * U * np.cos(sea.direction)
-        slope = 1 - 2 * w * U * np.cos(sea.direction) / g
+        from ..transforms import encounter_frequency
+
+        we = encounter_frequency(w, sea.direction, U, *dispersion_parameters(ds))
+        slope = np.gradient(we, w)
         if np.any(slope <= 0):
             raise Hydro2VesselError("following seas at this speed fold the encounter frequency; the wave-frequency "
                                     "model needs a monotonic encounter frequency (choose another direction)")
@@ -340,7 +341,7 @@ def _simulated_spectra(ds, sea: SeaState, speed_index: int, duration: float, see
     from ..simulation.waves import frequency_range
 
     T_seg = 20.0 * sea.Tp
-    g = float(ds["g"].values) if "g" in ds else 9.80665
+    g = dispersion_parameters(ds)[1]
     h = min(sea.Tp / 40.0, 0.45 / frequency_range(sea.make(g))[1])  # the simulator's step guidance
     scenario = {"vessel": {"forward_speed_index": speed_index},
                 "simulation": {"duration": duration, "time_step": h, "load_mode": "motion-rao", "seed": seed},
@@ -435,7 +436,7 @@ def _mean_drift(ds, sea: SeaState, speed_index: int, idx, notes) -> np.ndarray:
     D = ds["mean_drift_force"].isel({SPEED: speed_index}).transpose(OMEGA, DIRECTION, INFLUENCED)
     omega = ds[OMEGA].values
     table = DirectionalTable(omega, D[DIRECTION].values, np.nan_to_num(D.values), high="hold", name="mean_drift_force")
-    g = float(ds["g"].values) if "g" in ds else 9.80665
+    g = dispersion_parameters(ds)[1]
     w = np.linspace(omega[0], omega[-1], 4000)
     S = sea.make(g)(w)
     values = table(w, np.full(w.size, sea.direction))
