@@ -543,4 +543,6 @@ def test_incomplete_vessel_datasets_are_refused_with_what_is_missing():
     with pytest.raises(Hydro2VesselError, match="one rigid body"):
         natural_periods(fixture_dataset("wecsim-rm3-wamit"))
     # the manoeuvring model needs A and B only
-    assert equivalent_matrices(fixture_dataset("capytaine-cylinder-wamit"), [1.0])["added_mass_equivalent"].notnull().any()
+    with pytest.warns(UserWarning, match=r"1\.9 % of the weighting spectrum's energy lies outside"):
+        eq = equivalent_matrices(fixture_dataset("capytaine-cylinder-wamit"), [1.0])
+    assert eq["added_mass_equivalent"].notnull().any()
