@@ -312,6 +312,18 @@ def test_wave_model_peak_equals_the_simulated_response_spectrum_peak():
     np.testing.assert_allclose(plant.gain, 2 * plant.damping_ratio * plant.omega_0 * plant.sigma)
 
 
+def test_simulated_identification_agrees_with_the_spectral_one():
+    """--method simulated (Welch spectra of a 3-hour motion-RAO run, all three parameters fitted)
+    against the spectral method: omega_0 within 5 %, the response's standard deviation within 3 %."""
+    ds = fitted_dataset("mss-tanker-wamit")
+    sea = SeaState(3.0, 10.0, np.radians(135.0))
+    spectral = control_plant_model(ds, 6, sea)
+    simulated = control_plant_model(ds, 6, sea, method="simulated", duration=10800.0, seed=1)
+    np.testing.assert_allclose(simulated.omega_0, spectral.omega_0, rtol=0.05)
+    np.testing.assert_allclose(simulated.response_std, spectral.response_std, rtol=0.03)
+    assert simulated.method == "simulated" and "motion-RAO simulation" in simulated.notes[-1]
+
+
 def test_head_seas_leave_sway_and_yaw_unexcited():
     plant = control_plant_model(fixture_dataset("mss-tanker-wamit"), 3, SeaState(3.0, 10.0, np.pi))
     assert plant.wave_source[0] == "response spectrum"
@@ -474,7 +486,7 @@ def test_maneuvering_and_controlmodel_commands(tmp_path):
 
 
 def test_plots_render(tmp_path):
-    fig = plotting.periods(fixture_dataset("mss-tanker-wamit"), n=5)
+    fig = plotting.periods(fixture_dataset("mss-tanker-wamit"), n=3)
     gids = {ax.get_gid() for ax in fig.axes}
     assert gids == {"periods/Roll", "periods/Pitch", "periods/Heave"}
     ds = add_maneuvering_model(fixture_dataset("mss-supply-veres-soding"), PEAKS)

@@ -272,27 +272,35 @@ def second_order_spectrum(w, omega_0: float, lam: float, sigma: float) -> np.nda
     return num / ((omega_0**2 - w**2) ** 2 + (2 * lam * omega_0 * w) ** 2)
 
 
-def fit_wave_model(w, S) -> tuple[float, float, float]:
+def fit_wave_model(w, S, peak: str = "maximum") -> tuple[float, float, float]:
     """(omega_0, lambda, sigma) of the second-order model fitted to a one-sided spectrum S(w) (rad/s,
-    units^2 s): omega_0 at the maximum (refined by a parabola through the three highest samples),
-    sigma^2 = S(omega_0), lambda by least squares on S."""
+    units^2 s). ``peak="maximum"`` (an exact spectrum): omega_0 at the maximum (refined by a parabola
+    through the three highest samples), sigma^2 = S(omega_0), lambda by least squares on S.
+    ``peak="fit"`` (an estimated, scattered spectrum): all three by least squares, started there."""
+    from scipy.optimize import least_squares
+
     w, S = np.asarray(w, float), np.asarray(S, float)
     k = int(np.argmax(S))
     if S[k] <= 0:
         raise Hydro2VesselError("the response spectrum is zero: nothing to identify")
-    omega_0, peak = w[k], S[k]
+    omega_0, top = w[k], S[k]
     if 0 < k < w.size - 1:
         x, y = w[k - 1:k + 2], S[k - 1:k + 2]
         a, b, c = np.polyfit(x, y, 2)
         if a < 0:
             omega_0 = float(np.clip(-b / (2 * a), x[0], x[-1]))
-            peak = float(np.polyval([a, b, c], omega_0))
-    sigma = float(np.sqrt(peak))
+            top = float(np.polyval([a, b, c], omega_0))
+    sigma = float(np.sqrt(top))
 
     def cost(lam):
         return float(np.sum((S - second_order_spectrum(w, omega_0, lam, sigma)) ** 2))
 
     lam = float(minimize_scalar(cost, bounds=(1e-3, 3.0), method="bounded", options={"xatol": 1e-7}).x)
+    if peak == "fit":
+        scale = np.array([omega_0, max(lam, 1e-2), sigma])
+        sol = least_squares(lambda p: (S - second_order_spectrum(w, *(p * scale))) / top, np.ones(3),
+                            bounds=([0.5, 1e-3, 0.1], [2.0, 300.0, 10.0]))
+        omega_0, lam, sigma = (float(v) for v in sol.x * scale)
     return float(omega_0), lam, sigma
 
 
@@ -340,7 +348,7 @@ def _simulated_spectra(ds, sea: SeaState, speed_index: int, duration: float, see
     from ..simulation import simulate
     from ..simulation.waves import frequency_range
 
-    T_seg = 20.0 * sea.Tp
+    T_seg = min(40.0 * sea.Tp, duration / 8.0)   # resolves lightly damped peaks; >= 8 segments to average
     g = dispersion_parameters(ds)[1]
     h = min(sea.Tp / 40.0, 0.45 / frequency_range(sea.make(g))[1])  # the simulator's step guidance
     scenario = {"vessel": {"forward_speed_index": speed_index},
@@ -407,11 +415,12 @@ def control_plant_model(ds: xr.Dataset, dofs: int = 3, sea: SeaState | None = No
         else:
             w, S_eta, S_zeta = _simulated_spectra(ds, sea, speed_index, duration, seed)
             notes.append(f"wave-frequency response spectra from a {duration:g} s motion-RAO simulation (Welch)")
-        wave_fit = fit_wave_model(w, S_zeta)
+        peak = "maximum" if method == "spectral" else "fit"
+        wave_fit = fit_wave_model(w, S_zeta, peak)
         for k, (i, d) in enumerate(zip(idx, labels)):
             std[k] = float(np.sqrt(np.trapezoid(S_eta[:, i], w)))
             if std[k] > NOT_EXCITED * _reference_std(ds, sea, d):
-                omega_0[k], lam[k], sigma[k] = fit_wave_model(w, S_eta[:, i])
+                omega_0[k], lam[k], sigma[k] = fit_wave_model(w, S_eta[:, i], peak)
                 gain[k] = 2 * lam[k] * omega_0[k] * sigma[k]
                 wave_source[k] = "response spectrum"
             else:
