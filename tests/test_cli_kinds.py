@@ -61,7 +61,7 @@ def files(tmp_path_factory):
 
 # command -> (argv builder (file, output folder, work folder), kinds it accepts)
 PLOTS = {"coefficients": (VESSEL, FITTED), "rao": (VESSEL, FITTED), "drift": (VESSEL, FITTED), "irf": (VESSEL, FITTED),
-         "fit": (FITTED,), "timeseries": (SIMULATION,), "spectrum": (SIMULATION,)}
+         "fit": (FITTED,), "timeseries": (SIMULATION,), "spectrum": (SIMULATION,), "periods": (VESSEL, FITTED)}
 INVOCATIONS = {
     "convert": (lambda f, o, w: ["convert", f, "-o", f"{o}/x.nc"], (HYDRO,)),
     "info": (lambda f, o, w: ["info", f], (VESSEL, FITTED, HYDRO)),
@@ -80,6 +80,9 @@ INVOCATIONS = {
     "batch fit": (lambda f, o, w: ["batch", "fit", f, "-o", f"{o}/fits", "--serial", "-O", "couplings=3-3"],
                   (VESSEL, FITTED)),
     "batch convert": (lambda f, o, w: ["batch", "convert", f, "-o", f"{o}/converted", "--serial"], (HYDRO,)),
+    "periods": (lambda f, o, w: ["periods", f, "--json"], (VESSEL, FITTED)),
+    "maneuvering": (lambda f, o, w: ["maneuvering", f, "-o", f"{o}/x.nc", "--peak-frequencies", "0.6"], (VESSEL, FITTED)),
+    "controlmodel": (lambda f, o, w: ["controlmodel", f, "-o", f"{o}/x.json"], (VESSEL, FITTED)),
 }
 NO_INPUT_FILE = {"template"}
 # how a refusal names each kind (a hydrodynamic code's output by its format)

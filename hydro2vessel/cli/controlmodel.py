@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import report_errors
+from ._common import guard_outputs, report_errors, say
 
 
 def _sea(text):
@@ -47,23 +47,25 @@ def controlmodel(vessel, output, dofs, sea, spectrum, gamma, method, duration, s
     """
     import numpy as np
 
-    import hydro2vessel as h2v
     from ..control.plant import SeaState, control_plant_model
+    from ..kinds import VESSEL, open_input
 
+    guard_outputs("controlmodel", [vessel], {"-o": output},
+                  stdout={"-o": "the file type comes from its extension (.json, .mat, .nc)"})
     parsed = _sea(sea)
     if gamma is not None and spectrum != "jonswap":
         raise click.BadParameter("--gamma applies to --spectrum jonswap only", param_hint="--gamma")
     state = None if parsed is None else SeaState(parsed[0], parsed[1], np.radians(parsed[2]) % (2 * np.pi),
                                                  spectrum, gamma)
-    model = control_plant_model(h2v.load(vessel), int(dofs), state, speed_index=speed_index, method=method,
+    model = control_plant_model(open_input(vessel, "controlmodel", VESSEL), int(dofs), state, speed_index=speed_index, method=method,
                                 bias_time_constants=bias_time_constant, duration=duration, seed=seed)
     model.write(output)
-    click.echo(f"{'DOF':6}{'M':>12}{'D':>12}{'T = M/D s':>11}{'omega_0':>9}{'lambda':>8}{'std':>10}  wave model from")
+    say(f"{'DOF':6}{'M':>12}{'D':>12}{'T = M/D s':>11}{'omega_0':>9}{'lambda':>8}{'std':>10}  wave model from")
     for k, d in enumerate(model.dofs):
         M, D = model.M[k, k], model.D[k, k]
         T = f"{M / D:11.1f}" if D > 0 else f"{'-':>11}"
-        click.echo(f"{d:6}{M:12.4e}{D:12.4e}{T}{model.omega_0[k]:9.4f}{model.damping_ratio[k]:8.4f}"
+        say(f"{d:6}{M:12.4e}{D:12.4e}{T}{model.omega_0[k]:9.4f}{model.damping_ratio[k]:8.4f}"
                    f"{model.response_std[k]:10.4g}  {model.wave_source[k]}")
     for note in model.notes:
-        click.echo(f"note: {note}")
-    click.echo(f"wrote {output}")
+        say(f"note: {note}")
+    say(f"wrote {output}")

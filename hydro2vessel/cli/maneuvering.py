@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import report_errors
+from ._common import guard_outputs, output_path, report_errors, say, shown
 
 
 def _peaks(text: str) -> list[float]:
@@ -41,16 +41,20 @@ def maneuvering(vessel, output, peak_frequencies, spectrum, gamma):
     import hydro2vessel as h2v
     from ..control.maneuvering import add_maneuvering_model
     from ..errors import Hydro2VesselError
+    from ..kinds import VESSEL, open_input
 
     if gamma is not None and spectrum != "jonswap":
         raise Hydro2VesselError("--gamma applies to --spectrum jonswap only")
-    out = add_maneuvering_model(h2v.load(vessel), _peaks(peak_frequencies), spectrum, gamma)
-    h2v.save(out, output)
+    guard_outputs("maneuvering", [vessel], {"-o": output}, stdout={"-o": None})
+    out = add_maneuvering_model(open_input(vessel, "maneuvering", VESSEL), _peaks(peak_frequencies), spectrum,
+                                gamma)
+    with output_path(output, ".nc") as target:
+        h2v.save(out, target)
     dofs = [str(d) for d in out["influenced_dof"].values]
-    click.echo(f"{'U m/s':>6} {'w_p rad/s':>9}  " + "  ".join(f"{'A_eq ' + d[:5]:>12}" for d in dofs)
+    say(f"{'U m/s':>6} {'w_p rad/s':>9}  " + "  ".join(f"{'A_eq ' + d[:5]:>12}" for d in dofs)
                + "   (diagonal; B_eq in the file)")
     for v, U in enumerate(out["forward_speed"].values):
         for k, wp in enumerate(out["peak_frequency"].values):
             diag = np.diag(out["added_mass_equivalent"].values[v, k])
-            click.echo(f"{U:6.3g} {wp:9.4g}  " + "  ".join(f"{x:12.4e}" for x in diag))
-    click.echo(f"wrote {output}")
+            say(f"{U:6.3g} {wp:9.4g}  " + "  ".join(f"{x:12.4e}" for x in diag))
+    say(f"wrote {shown(output)}")

@@ -57,10 +57,10 @@ def periods(vessel, as_json, speed_index, heading):
     """
     import numpy as np
 
-    import hydro2vessel as h2v
     from ..control import natural_periods
+    from ..kinds import VESSEL, open_input
 
-    ds = h2v.load(vessel)
+    ds = open_input(vessel, "periods", VESSEL)
     result = natural_periods(ds, speed_index, np.radians(heading)).as_dict()
     name = str(ds.attrs.get("vessel_name", vessel))
     click.echo(json.dumps(result, indent=2) if as_json else format_periods(result, name))
