@@ -35,6 +35,25 @@ def exact_discretisation(F: np.ndarray, G: np.ndarray, h: float):
     return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
 
 
+def memory_propagators(A: np.ndarray, B: np.ndarray, h: float):
+    """(e^{A h}, h phi1(A h) B, h phi2(A h) B, h phi3(A h) B) for the exponential integration of
+    x' = A x + B u over a step h (phi_j(z) = sum_k z^k / (k + j)!, phi1(z) = (e^z - 1)/z), from one
+    matrix exponential: expm([[A h, B h, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]]) has
+    the four in its first block row. Balanced as in :func:`exact_discretisation`."""
+    if not h > 0:
+        raise Hydro2VesselError(f"time step must be positive, not {h}")
+    n, m = A.shape[0], B.shape[1]
+    Z = np.zeros((n + 3 * m, n + 3 * m))
+    Z[:n, :n] = A * h
+    Z[:n, n:n + m] = B * h
+    Z[n:n + m, n + m:n + 2 * m] = np.eye(m)
+    Z[n + m:n + 2 * m, n + 2 * m:] = np.eye(m)
+    Zb, T = scipy.linalg.matrix_balance(Z, permute=False, separate=True)
+    scale = T[0]
+    E = scipy.linalg.expm(Zb) * (scale[:, None] / scale[None, :])
+    return E[:n, :n], E[:n, n:n + m], E[:n, n + m:n + 2 * m], E[:n, n + 2 * m:]
+
+
 def rk4_step(f, t: float, x: np.ndarray, h: float, sample: int | None = None) -> np.ndarray:
     """One classical RK4 step of x' = f(t, x). With ``sample`` (the step's index on a half-step
     grid of precomputed inputs), f is called as f(t, x, index) with indices sample, sample + 1,

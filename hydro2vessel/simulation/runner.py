@@ -33,9 +33,8 @@ from ._blas import single_threaded_blas
 from .run_checks import warn_about_run
 from . import scenario as scn
 from .controller import rk4_held
-from .integrate import LinearRecursion, exact_discretisation, rk4_step
-from .kinematics import (coriolis_load, current_body, euler_rate_matrix, linear_to_ned, measurement,
-                         moving_equilibrium, pose_function, restoring_displacement, rotation, speed_coupling)
+from .integrate import LinearRecursion, exact_discretisation
+from .kinematics import coriolis_load, current_body, linear_to_ned, measurement, pose_function  # noqa: F401
 from .setup import Setup, build_setup, read_scenario, load_vessel
 
 
@@ -52,7 +51,7 @@ class Record:
     memory_states: np.ndarray | None = None  # (n_out, n_r) when asked for
 
 
-def _feedback_loads(setup, k, eta_ned, nu, nu_r, names_out=None):
+def feedback_loads(setup, k, eta_ned, nu, nu_r, names_out=None):
     total = np.zeros(setup.n)
     for name, f in setup.feedback:
         value = f(k, eta_ned, nu, nu_r)
@@ -149,7 +148,7 @@ def run_exact(setup: Setup, bar=None) -> Record:
                 nu = x[n:2 * n]
                 nu_abs = nu + forward if setup.speed else nu
                 names = {} if m in record_set else None
-                fb = _feedback_loads(setup, k, eta_ned, nu_abs, nu - nu_c, names) if setup.feedback else 0.0
+                fb = feedback_loads(setup, k, eta_ned, nu_abs, nu - nu_c, names) if setup.feedback else 0.0
                 if ctrl is not None:
                     meas = measurement(setup, eta_ned, nu_abs, block["eta_wf"][m] if wf else None,
                                         block["nu_wf"][m] if wf else None)
@@ -182,147 +181,38 @@ def run_exact(setup: Setup, bar=None) -> Record:
 
 
 def run_rk4(setup: Setup, bar=None) -> Record:
-    """Fixed-step RK4 on [eta, nu, x_r, x_c] with all loads at each stage."""
-    model, n, h = setup.model, setup.n, setup.h
-    nr = model.n_memory
-    Minv = np.linalg.inv(model.total_mass)
-    Ar, Br, Cr = model.memory_A, model.memory_B, model.memory_C
-    B_lin, K = model.damping, model.stiffness
-    ctrl = setup.controller
-    nonlinear = setup.kinematics == "nonlinear"
-    N = setup.n_steps
-    chunk = setup.scenario["simulation"]["chunk"]
-    every = setup.scenario["waves"]["update_heading_every"]
-    sampler = None if nonlinear else setup.waves.sampler(h / 2, chunk)
-    cache = {}
+    """Fixed-step RK4 on [eta, nu, x_c] with all loads at each stage and the fluid memory by
+    exponential integration (:mod:`.rk4`)."""
+    from .rk4 import run
 
-    def exogenous(k2):  # k2: index on the half-step grid
-        q = k2 // chunk
-        if q not in cache:
-            if len(cache) > 2:
-                cache.pop(min(cache))
-            cache[q] = sampler.block(q)
-        blk = cache[q]
-        m = k2 - q * chunk
-        return {name: blk[name][m] for name in ("tau_wave1", "tau_drift", "eta_wf", "nu_wf", "wave_elevation")
-                if name in blk}
-
-    x0 = setup.x0.copy()
-    eq = setup.equilibrium
-    eta_ned0 = x0[:n] if nonlinear else linear_to_ned(setup, x0[:n], 0.0)
-    xc0 = ctrl.initial_state(0.0, eta_ned0, x0[n:2 * n]) if ctrl is not None else np.zeros(0)
-    X = np.concatenate([x0, xc0])
-    nx = model.n_states
-    state = {"step": 0}
-
-    def loads_at(t, X, k2=None, names=None):
-        eta, nu, xr, xc = X[:n], X[n:2 * n], X[2 * n:2 * n + nr], X[2 * n + nr:]
-        eta_ned = eta if nonlinear else linear_to_ned(setup, eta, t)
-        nu_c = current_body(setup, eta_ned)
-        nu_r = nu - nu_c
-        if nonlinear:
-            upd = state["step"] % every == 0
-            wave = setup.waves.evaluate(t, eta_ned, update_heading=upd)
-            nu_abs = nu
-        else:
-            wave = exogenous(k2)
-            nu_abs = nu.copy()
-            nu_abs[0::6] += setup.speed
-        tau = wave.get("tau_wave1", 0) + wave.get("tau_drift", 0) + setup.constant_load
-        fb = _feedback_loads(setup, int(round(t / h)), eta_ned, nu_abs, nu_r, names)
-        tau_c, dxc = None, np.zeros(0)
-        if ctrl is not None:
-            meas = measurement(setup, eta_ned, nu_abs, wave.get("eta_wf") if setup.waves.motion is not None else None,
-                                wave.get("nu_wf") if setup.waves.motion is not None else None)
-            tau_c = ctrl.output(t, xc, *meas)
-            dxc = ctrl.derivative(t, xc, *meas)
-        delta = nu_r if setup.memory_input == "nu_r" else nu
-        damping = B_lin @ nu_r
-        if nonlinear:
-            xi = restoring_displacement(setup, eta_ned, moving_equilibrium(setup, t) if setup.speed else eq)
-            restoring = K @ xi
-            corio = coriolis_load(setup, nu, nu_r)
-            if setup.speed:
-                # the straight-course perturbation model: memory and damping see the seakeeping
-                # velocity xi' = nu_r - U e1 + U L xi; the propulsion balances B_lin U e1 (+ d_nl)
-                slip = speed_coupling(setup, xi)
-                delta = delta + slip
-                delta[0::6] -= setup.speed
-                damping = B_lin @ (nu_r + slip) - setup.propulsion
-        else:
-            restoring, corio = K @ eta, 0.0
-        total = tau + fb + (tau_c if tau_c is not None else 0.0) - Cr @ xr - damping - restoring - corio
-        return eta_ned, nu_r, wave, fb, tau_c, dxc, total, delta
-
-    def f(t, X, k2):
-        eta, nu, xr = X[:n], X[n:2 * n], X[2 * n:2 * n + nr]
-        eta_ned, nu_r, wave, fb, tau_c, dxc, total, delta = loads_at(t, X, k2)
-        if nonlinear:
-            eta_dot = np.empty(n)
-            for b in range(setup.n_bodies):
-                i = 6 * b
-                phi, theta, psi = eta[i + 3:i + 6]
-                eta_dot[i:i + 3] = rotation(phi, theta, psi) @ nu[i:i + 3]
-                eta_dot[i + 3:i + 6] = euler_rate_matrix(phi, theta) @ nu[i + 3:i + 6]
-        else:
-            eta_dot = nu
-        return np.concatenate([eta_dot, Minv @ total, Ar @ xr + Br @ delta, dxc])
-
-    steps_out = np.arange(0, N + 1, setup.output_every)
-    n_out = steps_out.size
-    states = np.empty((n_out, X.size))
-    exo_out: dict = {}
-    fb_out: dict = {name: np.zeros((n_out, n)) for name, _ in setup.feedback}
-    if ctrl is not None:
-        fb_out["tau_control"] = np.zeros((n_out, n))
-    reference = []
-    j = 0
-    tick = 0
-    for k in range(N + 1):
-        t = k * h
-        state["step"] = k
-        if k == steps_out[min(j, n_out - 1)] and j < n_out:
-            names = {}
-            eta_ned, nu_r, wave, fb, tau_c, dxc, total, delta = loads_at(t, X, 2 * k, names)
-            states[j] = X
-            for name in ("tau_wave1", "tau_drift", "eta_wf", "nu_wf", "wave_elevation"):
-                if name in wave:
-                    if name not in exo_out:
-                        exo_out[name] = np.zeros((n_out,) + np.shape(wave[name]))
-                    exo_out[name][j] = wave[name]
-            for name, value in names.items():
-                fb_out[name][j] = value
-            if ctrl is not None:
-                fb_out["tau_control"][j] = tau_c
-                if hasattr(ctrl, "record"):
-                    reference.append(ctrl.record(t, X[nx:]))
-            j += 1
-        if k < N:
-            X = rk4_step(f, t, X, h, 2 * k)
-        tick += 1
-        if bar is not None and tick == 256:
-            bar.update(tick)
-            tick = 0
-    if bar is not None and tick:
-        bar.update(tick)
-    if nonlinear and "wave_elevation" not in exo_out:
-        exo_out["wave_elevation"] = _elevation_nonlinear(setup, steps_out * h, states[:, :n])
-    keep_memory = setup.scenario["simulation"]["save_memory_states"]
-    return Record(steps_out, states[:, :2 * n], states[:, 2 * n:nx] @ Cr.T, exo_out, fb_out, reference,
-                  states[:, 2 * n:nx] if keep_memory else None)
+    out = run(setup, bar)
+    exogenous = out["exogenous"]
+    if setup.kinematics == "nonlinear" and "wave_elevation" not in exogenous:
+        exogenous["wave_elevation"] = _elevation_nonlinear(setup, out_times(setup), out["motion"][:, :setup.n])
+    return Record(np.arange(0, setup.n_steps + 1, setup.output_every), out["motion"], out["memory_force"], exogenous,
+                  out["feedback"], out["reference"], out["memory_states"])
 
 
-def _elevation_nonlinear(setup, t, eta_ned):
+def out_times(setup) -> np.ndarray:
+    return np.arange(0, setup.n_steps + 1, setup.output_every) * setup.h
+
+
+def _elevation_nonlinear(setup, t, eta_ned, rows: int = 4096):
+    """Wave elevation at the earth origin and at the phase reference point of the vessel's actual
+    pose (first body), (n_t, 2); in blocks of ``rows`` times."""
     c = setup.components
-    origin = c.elevation(t)
     p = setup.waves.phase_ref[:2] - setup.model.reference_points[0, :2]
-    vessel = np.empty_like(origin)
-    for i, ti in enumerate(t):
-        psi = eta_ned[i, 5]
-        N = eta_ned[i, 0] + np.cos(psi) * p[0] - np.sin(psi) * p[1]
-        E = eta_ned[i, 1] + np.sin(psi) * p[0] + np.cos(psi) * p[1]
-        vessel[i] = c.elevation(ti, N, E)
-    return np.stack([origin, vessel], axis=1)
+    out = np.empty((t.size, 2))
+    cos_chi, sin_chi = np.cos(c.direction), np.sin(c.direction)
+    for start in range(0, t.size, rows):
+        sl = slice(start, start + rows)
+        psi = eta_ned[sl, 5]
+        N = eta_ned[sl, 0] + np.cos(psi) * p[0] - np.sin(psi) * p[1]
+        E = eta_ned[sl, 1] + np.sin(psi) * p[0] + np.cos(psi) * p[1]
+        time = np.multiply.outer(t[sl], c.omega) + c.phase
+        out[sl, 0] = np.cos(time) @ c.amplitude
+        out[sl, 1] = np.cos(time - c.wavenumber * (N[:, None] * cos_chi + E[:, None] * sin_chi)) @ c.amplitude
+    return out
 
 
 # ---------------------------------------------------------------------------------------------

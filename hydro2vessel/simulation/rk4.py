@@ -1,0 +1,802 @@
+"""Fixed-step RK4 of the simulator (simulation.md §1.2, §5, §7.1): nonlinear kinematics at the
+cost of the linear path.
+
+One step from t_k to t_k + h:
+
+* **Vessel states** X = [eta, nu, x_c] (6 N_bodies pose and velocity, controller states): the
+  classical RK4 with every load at each stage (t_k, t_k + h/2 twice, t_k + h).
+* **Fluid memory** x_r' = A_r x_r + B_r delta(t) (linear, possibly stiff): exponential
+  Runge-Kutta of Cox & Matthews (ETDRK4) with the same four stages. The homogeneous part e^{A_r h}
+  is exact; the input delta (the memory's velocity) enters through the exact integrals of the
+  quadratic through the stage inputs delta_1, (delta_2 + delta_3)/2, delta_4:
+
+      x_r,k+1 = Phi x_r,k + W1 delta_1 + W2 (delta_2 + delta_3) + W3 delta_4,
+      W1 = h (phi1 - 3 phi2 + 4 phi3) B_r,  W2 = 2 h (phi2 - 2 phi3) B_r,  W3 = h (4 phi3 - phi2) B_r,
+
+  phi_j = phi_j(A_r h) (:func:`.integrate.memory_propagators`); the stage memory states are
+  exponential-Euler predictions (Phi_1/2 x_r + h/2 phi1(A_r h/2) B_r delta). With A_r -> 0 this
+  is the classical RK4 itself, so the scheme keeps RK4's 4th order for smooth inputs; it is exact
+  for inputs that are quadratic over a step (a fast memory mode keeps its static gain) and stable
+  for any memory pole. The memory poles therefore no longer limit the step (:func:`step_rules`).
+  Cost: one (3n x n_r) and one (n_r x n_r) product per step instead of four (n_r x n_r) products.
+* **Waves** (§5.1, §5.3, §5.4): a_j e^{i(omega_j t + eps_j)} is advanced by a rotation per half
+  step (recomputed exactly every :data:`ANCHOR` steps, so the values depend on the step index
+  only, never on the run's length); the spatial phase -k_j (N cos chi_j + E sin chi_j) is
+  evaluated exactly at each stage; the force, motion and drift tables, stored per component on
+  the data headings, are interpolated linearly in the relative heading of each distinct wave
+  direction (exact, no tolerance); Newman's drift is Re{conj(sum_j e_j) sum_j e_j D_j}, O(N).
+
+The kernels are written once in the numpy subset that numba compiles (:mod:`._jit`): compiled
+when numba is installed, plain numpy otherwise. A run without Python-level loads (controller,
+wind, mooring lines, current coefficients, nonlinear damping, user callbacks) runs its whole time
+loop compiled; with them, the loop runs in Python and calls the same compiled kernels per stage.
+
+Step size (:func:`step_rules`): RK4's relative frequency (phase) error on an oscillation of
+frequency w is (w h)^4 / 120 per radian and its amplitude error (w h)^5 / 144 per radian. The
+default step keeps the frequency error below ``1e-4`` (``1e-5`` with ``verification``) for the
+vessel's fastest mode (its restoring modes and every eigenvalue of the linearised model in which
+the vessel states participate most) and for the highest encounter frequency with significant wave
+energy: w h <= (120 eps)^(1/4) = 0.331 (0.186), and h |lambda| <= 2.5 for RK4's stability on the
+vessel's modes. Memory poles are exempt (integrated exponentially).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from . import _jit
+
+TWO_PI = 2.0 * np.pi
+ANCHOR = 64  # steps between exact recomputations of the wave components' time factors
+
+# The kernels take a few packed arrays (numba compiles and calls those much faster than tuples
+# of many arrays). Vessel: vm (6, n, n) = [M^-1, B_lin, C + C_ext + E_U, M_RB, A_inf, frame mass],
+# vv (3, n) = [propulsion, constant load, equilibrium pose], vp = the scalars below.
+# Memory: Phi (n_r, n_r), Wm (3, n_r, n) = [W1, W2, W3], Mo (3 n, n_r) = [C_r; C_r Phi_1/2;
+# C_r Phi], Md (2, n, n) = [C_r G_1/2, C_r Phi_1/2 G_1/2 - C_r G_1/2].
+# Waves: comp (4, n_c) = [a, omega, eps, k], dix (n_c,) the component's distinct direction,
+# dirs (3, n_d) = [chi, cos chi, sin chi], hd (3, n_h + 1) = [headings, headings + 2 pi wrap,
+# gap after heading], tables (n_b, n_c n_h, 6): force and motion (complex), drift (real);
+# now (2, n_b, n_c, 6) complex = the interpolated force and motion, dnow (n_b, n_c, 7) = the
+# interpolated drift and omega_e; wp = [drift mode, U, T_ramp, status, beta].
+NB, NONLINEAR, NU_R, SPEED, PSI0, VN, VE, CORIOLIS, MUNK = range(9)
+MINV, DAMPING, STIFFNESS, MASS, ADDED, FRAME = range(6)
+PROPULSION, CONSTANT, EQUILIBRIUM = range(3)
+AMPLITUDE, OMEGA, PHASE, WAVENUMBER = range(4)
+DRIFT_MODE, WAVE_SPEED, T_RAMP, STATUS, STATUS_BETA = range(5)
+
+
+# ---------------------------------------------------------------------------------------------
+# kinematics, row-wise over (m, n) arrays (one row in the time loop, all rows for the output)
+# ---------------------------------------------------------------------------------------------
+def wrap_angle(x):
+    return np.mod(x + np.pi, TWO_PI) - np.pi
+
+
+def wrap_scalar(x):
+    return (x + math.pi) % TWO_PI - math.pi
+
+
+def restoring_row(eta, eq, nb, out):
+    """[Rz2(psi)^T ([N, E] - [N, E]_eq); D - D_eq; phi; theta; wrap(psi - psi_eq)] per body into
+    out (simulation.md §2.1): the displacement the restoring matrix multiplies."""
+    for b in range(nb):
+        i = 6 * b
+        c, s = math.cos(eta[i + 5]), math.sin(eta[i + 5])
+        dN, dE = eta[i] - eq[i], eta[i + 1] - eq[i + 1]
+        out[i] = c * dN + s * dE
+        out[i + 1] = -s * dN + c * dE
+        out[i + 2] = eta[i + 2] - eq[i + 2]
+        out[i + 3] = eta[i + 3]
+        out[i + 4] = eta[i + 4]
+        out[i + 5] = wrap_scalar(eta[i + 5] - eq[i + 5])
+
+
+def speed_coupling_row(xi, U, out):
+    """U L xi, L xi = [0, psi, -theta, 0, 0, 0] per body into out (Fossen's unified model): the
+    part of the seakeeping velocity nu - U e1 + U L xi that a pitch or yaw angle adds at speed U."""
+    out[:] = 0.0
+    for i in range(0, xi.size, 6):
+        out[i + 1] = U * xi[i + 5]
+        out[i + 2] = -U * xi[i + 4]
+
+
+def current_row(eta, current, nonlinear, psi0, nb, out):
+    """nu_c = R(Theta)^T [V_N, V_E, 0] per body into out; linear kinematics: heading psi0, no roll
+    or pitch."""
+    VN, VE = current[0], current[1]
+    out[:] = 0.0
+    for b in range(nb):
+        i = 6 * b
+        phi, theta, psi = (eta[i + 3], eta[i + 4], eta[i + 5]) if nonlinear else (0.0, 0.0, psi0)
+        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+        cp, sp = math.cos(psi), math.sin(psi)
+        out[i] = cp * ct * VN + sp * ct * VE
+        out[i + 1] = (-sp * cf + cp * st * sf) * VN + (cp * cf + sf * st * sp) * VE
+        out[i + 2] = (sp * sf + cp * cf * st) * VN + (-cp * sf + st * sp * cf) * VE
+
+
+def _cross_add(out, i, sign, a0, a1, a2, b0, b1, b2):
+    """out[i:i+3] += sign (a x b)."""
+    out[i] += sign * (a1 * b2 - a2 * b1)
+    out[i + 1] += sign * (a2 * b0 - a0 * b2)
+    out[i + 2] += sign * (a0 * b1 - a1 * b0)
+
+
+def coriolis_row(nu, nu_r, mass, added_mass, frame_mass, U, coriolis, added_mass_coriolis, nb, out):
+    """C_RB(nu) nu + C_A(nu_r) nu_r (simulation.md §2.1) per body into out, as on the left-hand
+    side, plus the frame term U M L nu of a straight course at speed U (L nu = [0, r, -q, 0, 0, 0]
+    per body; U = 0 without it).
+
+    C_RB(nu) nu = [m w x v + w x (M12 w);  M21 (w x v) - (I_o w) x w] (Fossen's
+    linear-velocity-independent form), C_A(nu_r) nu_r = [-a1 x w_r;  -a1 x v_r - a2 x w_r] with
+    [a1; a2] = A_inf nu_r (the Munk terms)."""
+    n = 6 * nb
+    out[:] = 0.0
+    if U != 0.0:
+        for row in range(n):
+            total = 0.0
+            for b in range(nb):
+                total += frame_mass[row, 6 * b + 1] * nu[6 * b + 5] - frame_mass[row, 6 * b + 2] * nu[6 * b + 4]
+            out[row] = U * total
+    for b in range(nb):
+        i = 6 * b
+        if coriolis:
+            u, v, w, p, q, r = nu[i], nu[i + 1], nu[i + 2], nu[i + 3], nu[i + 4], nu[i + 5]
+            m = mass[i, i]
+            wv0, wv1, wv2 = q * w - r * v, r * u - p * w, p * v - q * u   # w x v
+            out[i] += m * wv0
+            out[i + 1] += m * wv1
+            out[i + 2] += m * wv2
+            c0 = mass[i, i + 3] * p + mass[i, i + 4] * q + mass[i, i + 5] * r              # M12 w
+            c1 = mass[i + 1, i + 3] * p + mass[i + 1, i + 4] * q + mass[i + 1, i + 5] * r
+            c2 = mass[i + 2, i + 3] * p + mass[i + 2, i + 4] * q + mass[i + 2, i + 5] * r
+            _cross_add(out, i, 1.0, p, q, r, c0, c1, c2)
+            for a in range(3):
+                out[i + 3 + a] += mass[i + 3 + a, i] * wv0 + mass[i + 3 + a, i + 1] * wv1 + mass[i + 3 + a, i + 2] * wv2
+            I0 = mass[i + 3, i + 3] * p + mass[i + 3, i + 4] * q + mass[i + 3, i + 5] * r  # I_o w
+            I1 = mass[i + 4, i + 3] * p + mass[i + 4, i + 4] * q + mass[i + 4, i + 5] * r
+            I2 = mass[i + 5, i + 3] * p + mass[i + 5, i + 4] * q + mass[i + 5, i + 5] * r
+            _cross_add(out, i + 3, -1.0, I0, I1, I2, p, q, r)
+        if added_mass_coriolis:
+            a = np.zeros(6)
+            for row in range(6):
+                for col in range(6):
+                    a[row] += added_mass[i + row, i + col] * nu_r[i + col]
+            _cross_add(out, i, -1.0, a[0], a[1], a[2], nu_r[i + 3], nu_r[i + 4], nu_r[i + 5])
+            _cross_add(out, i + 3, -1.0, a[0], a[1], a[2], nu_r[i], nu_r[i + 1], nu_r[i + 2])
+            _cross_add(out, i + 3, -1.0, a[3], a[4], a[5], nu_r[i + 3], nu_r[i + 4], nu_r[i + 5])
+
+
+def restoring_rows(eta, eq, nb):
+    """:func:`restoring_row` of every row of eta, eq (m, n)."""
+    out = np.empty_like(eta)
+    for row in range(eta.shape[0]):
+        restoring_row(eta[row], eq[row], nb, out[row])
+    return out
+
+
+def speed_coupling_rows(xi, U):
+    out = np.empty_like(xi)
+    for row in range(xi.shape[0]):
+        speed_coupling_row(xi[row], U, out[row])
+    return out
+
+
+def current_rows(eta, current, nonlinear, psi0, nb):
+    out = np.empty((eta.shape[0], 6 * nb))
+    for row in range(eta.shape[0]):
+        current_row(eta[row], current, nonlinear, psi0, nb, out[row])
+    return out
+
+
+def coriolis_rows(nu, nu_r, mass, added_mass, frame_mass, U, coriolis, added_mass_coriolis, nb):
+    out = np.empty_like(nu)
+    for row in range(nu.shape[0]):
+        coriolis_row(nu[row], nu_r[row], mass, added_mass, frame_mass, U, coriolis, added_mass_coriolis, nb,
+                     out[row])
+    return out
+
+
+def pose_rates(eta, nu, nb):
+    """eta' = J(Theta) nu per body: R(Theta) [u, v, w] and T(Theta) [p, q, r] (simulation.md §1.2)."""
+    out = np.empty_like(nu)
+    for b in range(nb):
+        i = 6 * b
+        cf, sf = math.cos(eta[i + 3]), math.sin(eta[i + 3])
+        ct, st = math.cos(eta[i + 4]), math.sin(eta[i + 4])
+        cp, sp = math.cos(eta[i + 5]), math.sin(eta[i + 5])
+        u, v, w, p, q, r = nu[i], nu[i + 1], nu[i + 2], nu[i + 3], nu[i + 4], nu[i + 5]
+        out[i] = cp * ct * u + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
+        out[i + 1] = sp * ct * u + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
+        out[i + 2] = -st * u + ct * sf * v + ct * cf * w
+        out[i + 3] = p + sf * st / ct * q + cf * st / ct * r
+        out[i + 4] = cf * q - sf * r
+        out[i + 5] = sf / ct * q + cf / ct * r
+    return out
+
+
+def matvec(A, x):
+    """A x in plain loops (numba compiles these far faster than np.dot, and they are as fast at
+    these sizes)."""
+    m, n = A.shape
+    if m * n > 1024:
+        return np.dot(A, x)
+    out = np.zeros(m)
+    for i in range(m):
+        total = 0.0
+        for j in range(n):
+            total += A[i, j] * x[j]
+        out[i] = total
+    return out
+
+
+def moving_equilibrium_row(vv, vp, t):
+    """NED poses of the equilibrium at time t: carried along the course psi0 at U."""
+    eq = vv[EQUILIBRIUM].copy()
+    U = vp[SPEED]
+    if U != 0.0:
+        eq[0::6] += U * t * math.cos(vp[PSI0])
+        eq[1::6] += U * t * math.sin(vp[PSI0])
+    return eq
+
+
+# ---------------------------------------------------------------------------------------------
+# the right-hand side
+# ---------------------------------------------------------------------------------------------
+def ramp_value(t, T_ramp):
+    if T_ramp <= 0.0 or t >= T_ramp:
+        return 1.0
+    return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T_ramp))
+
+
+def heading_interval(beta, hd):
+    """(i0, i1, w, ok): periodic linear interpolation between data headings i0 and i1 with weight
+    w on i1; ok is False inside a gap of the heading grid (or off a single heading)."""
+    nh = hd.shape[1] - 1
+    if nh == 1:
+        return 0, 0, 0.0, abs(wrap_scalar(beta - hd[0, 0])) <= 1e-6
+    ext = hd[1]
+    i = np.searchsorted(ext, beta, side="right") - 1
+    if i < 0:
+        i0, i1, lo, hi = nh - 1, 0, ext[nh - 1] - TWO_PI, ext[0]
+    else:
+        i0, i1, lo, hi = i, (i + 1) % nh, ext[i], ext[i + 1]
+    w = (beta - lo) / (hi - lo) if hi > lo else 0.0
+    exact = abs(w) <= 1e-9 or abs(w - 1.0) <= 1e-9
+    return i0, i1, w, hd[2, i0] == 0.0 or exact
+
+
+def _weights(psi, dirs, hd, wp):
+    """Per distinct direction: (i0, i1, w, cos beta) of the relative heading beta = chi - psi, or
+    None after setting the status (beta outside the data's headings)."""
+    nd = dirs.shape[1]
+    i0 = np.empty(nd, np.int64)
+    i1 = np.empty(nd, np.int64)
+    wd = np.empty(nd)
+    cosb = np.empty(nd)
+    for d in range(nd):
+        beta = (dirs[0, d] - psi) % TWO_PI
+        a0, a1, w, ok = heading_interval(beta, hd)
+        if not ok:
+            wp[STATUS] = 1.0
+            wp[STATUS_BETA] = beta
+        i0[d], i1[d], wd[d], cosb[d] = a0, a1, w, math.cos(beta)
+    return i0, i1, wd, cosb
+
+
+def wave_loads(zt, r, eta, update, comp, dix, dirs, hd, force, drift, motion, now, dnow, wp, out, stage=0,
+               spatial=None, base=None):
+    """First-order load, drift, wave-frequency motion and velocity (body axes) at the poses eta,
+    for the time factors zt = a_j e^{i(omega_j t + eps_j)} and ramp r: out rows 0..3 (4, n).
+    With ``update`` False the tables interpolated at the last update are kept
+    (``update_heading_every``). A relative direction inside a gap of the heading grid sets the
+    status wp[STATUS] = 1. Vectorised numpy (the plain path); :func:`wave_loads_compiled` is the
+    same in loops (``stage``, ``spatial`` and ``base`` are its work arrays)."""
+    nb, nc = now.shape[1], comp.shape[1]
+    nh = hd.shape[1] - 1
+    out[:] = 0.0
+    if nc == 0:
+        return
+    a, k = comp[AMPLITUDE], comp[WAVENUMBER]
+    for b in range(nb):
+        i = 6 * b
+        e = zt * np.exp(-1j * k * (eta[i] * dirs[1] + eta[i + 1] * dirs[2])[dix])    # a_j e^{i phi_j}
+        if update:
+            i0, i1, wd, cosb = _weights(eta[i + 5], dirs, hd, wp)
+            if wp[STATUS] != 0.0:
+                return
+            r0 = np.arange(nc) * nh + i0[dix]
+            r1 = np.arange(nc) * nh + i1[dix]
+            wj = wd[dix].reshape(nc, 1)
+            if force.shape[1]:
+                now[0, b] = (1.0 - wj) * force[b][r0] + wj * force[b][r1]
+            if drift.shape[1]:
+                dnow[b, :, :6] = (1.0 - wj) * drift[b][r0] + wj * drift[b][r1]
+            if motion.shape[1]:
+                now[1, b] = (1.0 - wj) * motion[b][r0] + wj * motion[b][r1]
+                # the encounter frequency omega - k U cos(beta) (transforms.encounter_frequency)
+                dnow[b, :, 6] = comp[OMEGA] - k * wp[WAVE_SPEED] * cosb[dix]
+        if force.shape[1]:
+            out[0, i:i + 6] = r * (e @ now[0, b]).real
+        if drift.shape[1]:
+            D = dnow[b, :, :6]
+            if wp[DRIFT_MODE] == 1.0:
+                out[1, i:i + 6] = r * r * ((a * a) @ D)
+            else:
+                total = e.sum()
+                out[1, i:i + 6] = r * r * (total.real * (e.real @ D) + total.imag * (e.imag @ D))
+        if motion.shape[1]:
+            out[2, i:i + 6] = r * (e @ now[1, b]).real
+            out[3, i:i + 6] = r * ((1j * dnow[b, :, 6] * e) @ now[1, b]).real
+
+
+TAYLOR_LIMIT = 0.05  # |k_j ds| below which e^{-i k_j ds} is its 6-term series (error <= x^6/720 = 2.2e-11)
+
+
+def wave_loads_compiled(zt, r, eta, update, comp, dix, dirs, hd, force, drift, motion, now, dnow, wp, out,
+                        stage, spatial, base):
+    """:func:`wave_loads` in scalar loops, for numba (the same arithmetic in another order).
+
+    The spatial factors e^{-i k_j s} (s = N cos chi + E sin chi) are computed exactly at stage 0 of
+    a step (kept in ``spatial`` (n_b, n_c), with s in ``base`` (n_b, n_d)); the later stages move
+    them by e^{-i k_j (s - s_0)} as a 6-term series when |k_j (s - s_0)| <= TAYLOR_LIMIT (relative
+    error <= 2.2e-11), exactly otherwise."""
+    nb, nc = now.shape[1], comp.shape[1]
+    nh = hd.shape[1] - 1
+    nd = dirs.shape[1]
+    out[:] = 0.0
+    if nc == 0:
+        return
+    k = comp[WAVENUMBER]
+    k_max = k.max()
+    e = np.empty(nc, np.complex128)
+    row0 = np.empty(nc, np.int64)
+    row1 = np.empty(nc, np.int64)
+    wj = np.empty(nc)
+    ds = np.empty(nd)
+    for b in range(nb):
+        i = 6 * b
+        small = stage != 0
+        for d in range(nd):
+            sd = eta[i] * dirs[1, d] + eta[i + 1] * dirs[2, d]
+            if stage == 0:
+                base[b, d] = sd
+            ds[d] = sd - base[b, d]
+            if k_max * abs(ds[d]) > TAYLOR_LIMIT:
+                small = False
+        if stage == 0 or not small:
+            for j in range(nc):
+                arg = -k[j] * (base[b, dix[j]] + ds[dix[j]])
+                f = complex(math.cos(arg), math.sin(arg))
+                if stage == 0:
+                    spatial[b, j] = f
+                e[j] = zt[j] * f
+        else:
+            for j in range(nc):
+                x = -k[j] * ds[dix[j]]
+                x2 = x * x
+                f = complex(1.0 - x2 * (0.5 - x2 * (1.0 / 24.0 - x2 / 720.0)),
+                            x * (1.0 - x2 * (1.0 / 6.0 - x2 / 120.0)))
+                e[j] = zt[j] * spatial[b, j] * f
+        total = e.sum()
+        if update:
+            i0, i1, wd, cosb = _weights(eta[i + 5], dirs, hd, wp)
+            if wp[STATUS] != 0.0:
+                return
+            for j in range(nc):
+                d = dix[j]
+                row0[j], row1[j], wj[j] = j * nh + i0[d], j * nh + i1[d], wd[d]
+            if force.shape[1]:
+                _interpolate(force[b], now[0, b], row0, row1, wj)
+            if drift.shape[1]:
+                _interpolate(drift[b], dnow[b], row0, row1, wj)
+            if motion.shape[1]:
+                _interpolate(motion[b], now[1, b], row0, row1, wj)
+                for j in range(nc):
+                    dnow[b, j, 6] = comp[OMEGA, j] - k[j] * wp[WAVE_SPEED] * cosb[dix[j]]
+        if force.shape[1]:
+            acc = _sum6(e, now[0, b])
+            for q in range(6):
+                out[0, i + q] = r * acc[q].real
+        if drift.shape[1]:
+            if wp[DRIFT_MODE] == 1.0:
+                acc = _sum6(comp[AMPLITUDE] * comp[AMPLITUDE] + 0j, dnow[b])
+                for q in range(6):
+                    out[1, i + q] = r * r * acc[q].real
+            else:
+                acc = _sum6(e, dnow[b])
+                for q in range(6):
+                    out[1, i + q] = r * r * (total.real * acc[q].real + total.imag * acc[q].imag)
+        if motion.shape[1]:
+            acc = _sum6(e, now[1, b])
+            for j in range(nc):
+                e[j] *= 1j * dnow[b, j, 6]
+            velocity = _sum6(e, now[1, b])
+            for q in range(6):
+                out[2, i + q] = r * acc[q].real
+                out[3, i + q] = r * velocity[q].real
+
+
+def _sum6(e, T):
+    """sum_j e_j T[j, q] for q = 0 .. 5 (local accumulators: no store per term)."""
+    s0 = s1 = s2 = s3 = s4 = s5 = 0.0 + 0.0j
+    for j in range(e.size):
+        ej = e[j]
+        s0 += ej * T[j, 0]
+        s1 += ej * T[j, 1]
+        s2 += ej * T[j, 2]
+        s3 += ej * T[j, 3]
+        s4 += ej * T[j, 4]
+        s5 += ej * T[j, 5]
+    return (s0, s1, s2, s3, s4, s5)
+
+
+def _interpolate(table, now, row0, row1, w):
+    """now[j] = (1 - w_j) table[row0_j] + w_j table[row1_j] (6 values per component)."""
+    for j in range(now.shape[0]):
+        a, b, c = row0[j], row1[j], w[j]
+        for q in range(6):
+            now[j, q] = table[a, q] + c * (table[b, q] - table[a, q])
+
+
+def rates(t, X, mu, tau, vm, vv, vp, out):
+    """Vessel-state rates for the known loads tau (waves, constant, feedback, control; n) and the
+    memory force mu: out rows eta', nu', delta (the memory input) (3, n)."""
+    n = vm.shape[1]
+    nb = int(vp[NB])
+    nonlinear = vp[NONLINEAR] != 0.0
+    U = vp[SPEED]
+    eta = X[:n]
+    nu = X[n:2 * n]
+    nu_c = np.empty(n)
+    current_row(eta, vp[VN:VE + 1], nonlinear, vp[PSI0], nb, nu_c)
+    nu_r = nu - nu_c
+    delta = out[2]
+    delta[:] = nu_r if vp[NU_R] != 0.0 else nu
+    if nonlinear:
+        xi = np.empty(n)
+        restoring_row(eta, moving_equilibrium_row(vv, vp, t), nb, xi)
+        loads = tau - mu - matvec(vm[STIFFNESS], xi)
+        corio = np.empty(n)
+        coriolis_row(nu, nu_r, vm[MASS], vm[ADDED], vm[FRAME], U, vp[CORIOLIS] != 0.0, vp[MUNK] != 0.0, nb, corio)
+        loads -= corio
+        if U != 0.0:
+            # the straight-course perturbation model: memory and damping see xi' = nu_r - U e1 + U L xi
+            slip = np.empty(n)
+            speed_coupling_row(xi, U, slip)
+            delta += slip
+            delta[0::6] -= U
+            loads -= matvec(vm[DAMPING], nu_r + slip) - vv[PROPULSION]
+        else:
+            loads -= matvec(vm[DAMPING], nu_r)
+        out[0] = pose_rates(eta, nu, nb)
+    else:
+        loads = tau - mu - matvec(vm[STIFFNESS], eta) - matvec(vm[DAMPING], nu_r)
+        out[0] = nu
+    out[1] = matvec(vm[MINV], loads)
+
+
+def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, dix, dirs, hd, force, drift, motion, now, dnow, wp,
+           hook, wv, r_, spatial, base):
+    """One RK4 stage: the loads at (ts, Xs) and the rates into r_; False when the status was set."""
+    if vp[NONLINEAR] != 0.0:
+        wave_loads(zs, ramp_value(ts, wp[T_RAMP]), Xs, update, comp, dix, dirs, hd, force, drift, motion, now,
+                   dnow, wp, wv, s, spatial, base)
+        if wp[STATUS] != 0.0:
+            return False
+    if hook is not None:
+        extra = hook.stage(k, s, ts, Xs, wv)  # fills wv in linear kinematics
+        tau = wv[0] + wv[1] + vv[CONSTANT] + extra
+    else:
+        tau = wv[0] + wv[1] + vv[CONSTANT]
+    rates(ts, Xs, mus, tau, vm, vv, vp, r_)
+    return True
+
+
+def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, dix, dirs, hd, force, drift, motion,
+            now, dnow, wp, rot, every_heading, every_out, states, memory_force, memory_states, waves_out, hook):
+    """Steps k0 .. k1-1 of RK4 (vessel) + ETDRK4 (memory) from X = [eta, nu, x_c], x_r and the
+    time factors zk = a e^{i(omega t_k0 + eps)} (all updated in place), recording every
+    ``every_out`` steps (and step k1 itself when ``final``) into states, memory_force,
+    memory_states (when it has rows) and waves_out. ``hook`` (None when compiled) supplies the
+    Python-level loads, the controller's rates and the linear kinematics' exogenous waves per
+    stage. Returns 0, or 1 when the status was set (a relative heading outside the data)."""
+    n = vm.shape[1]
+    nx = X.size
+    nr = xr.size
+    wv = np.zeros((4, n))
+    r_ = np.zeros((3, n))
+    dX = np.zeros((4, nx))
+    delta = np.zeros((4, n))
+    spatial = np.zeros((now.shape[1], comp.shape[1]), np.complex128)
+    base = np.zeros((now.shape[1], dirs.shape[1]))
+    last = k1 + 1 if final else k1
+    for k in range(k0, last):
+        t = k * h
+        update = k % every_heading == 0
+        if k % ANCHOR == 0:
+            zk[:] = comp[AMPLITUDE] * np.exp(1j * (comp[OMEGA] * t + comp[PHASE]))
+        y = matvec(Mo, xr)
+        zh = zk * rot
+        zf = zh * rot
+        for s in range(4):
+            if s == 0:
+                ts, Xs, zs, mus = t, X, zk, y[:n]
+            elif s == 1:
+                ts, Xs, zs, mus = t + 0.5 * h, X + 0.5 * h * dX[0], zh, y[n:2 * n] + matvec(Md[0], delta[0])
+            elif s == 2:
+                ts, Xs, zs, mus = t + 0.5 * h, X + 0.5 * h * dX[1], zh, y[n:2 * n] + matvec(Md[0], delta[1])
+            else:
+                ts, Xs, zs = t + h, X + h * dX[2], zf
+                mus = y[2 * n:] + matvec(Md[1], delta[0]) + 2.0 * matvec(Md[0], delta[2])
+            if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, dix, dirs, hd, force, drift, motion,
+                          now, dnow, wp, hook, wv, r_, spatial, base):
+                return 1
+            dX[s, :n] = r_[0]
+            dX[s, n:2 * n] = r_[1]
+            if hook is not None and nx > 2 * n:
+                dX[s, 2 * n:] = hook.controller_rate()
+            delta[s] = r_[2]
+            if s == 0:
+                if k % every_out == 0:
+                    j = k // every_out
+                    states[j] = X
+                    memory_force[j] = y[:n]
+                    if memory_states.shape[0]:
+                        memory_states[j] = xr
+                    waves_out[j] = wv
+                    if hook is not None:
+                        hook.record(j, t, X)
+                if k == k1:
+                    return 0
+        X += (h / 6.0) * (dX[0] + 2.0 * dX[1] + 2.0 * dX[2] + dX[3])
+        if nr:
+            xr[:] = matvec(Phi, xr) + matvec(Wm[0], delta[0]) + matvec(Wm[1], delta[1] + delta[2]) \
+                + matvec(Wm[2], delta[3])
+        zk[:] = zf
+    return 0
+
+
+KERNELS = ("wrap_angle", "wrap_scalar", "restoring_row", "speed_coupling_row", "current_row", "_cross_add",
+           "coriolis_row", "restoring_rows", "speed_coupling_rows", "current_rows", "coriolis_rows", "pose_rates",
+           "matvec", "moving_equilibrium_row", "ramp_value", "heading_interval", "_weights", "wave_loads",
+           "wave_loads_compiled", "_sum6", "_interpolate", "rates", "_stage", "advance")
+
+
+_KERNELS = {}
+
+
+def kernels() -> dict:
+    """The kernels, compiled on first use: ``advance`` (whole loop compiled, no hook),
+    ``advance_hooked`` (plain loop and stages calling the compiled wave loads and rates) and the
+    plain functions of :func:`plain_kernels`."""
+    if not _KERNELS:
+        plain = _jit.compile_module(globals(), KERNELS)
+        if _jit.available():  # the scalar-loop wave loads where they are compiled
+            globals()["wave_loads"] = globals()["wave_loads_compiled"]
+        stage = _jit.rebind(plain["_stage"], globals())
+        _KERNELS.update(advance=globals()["advance"], advance_hooked=_jit.rebind(plain["advance"], globals(),
+                                                                                  _stage=stage), plain=plain)
+    return _KERNELS
+
+
+def plain_kernels() -> dict:
+    """Every kernel as plain numpy calling plain numpy (the reference of the compiled ones)."""
+    plain = kernels()["plain"]
+    namespace = dict(globals())
+    for name in KERNELS:
+        namespace[name] = _jit.rebind(plain[name], namespace)
+    return {name: namespace[name] for name in KERNELS}
+
+
+# ---------------------------------------------------------------------------------------------
+# from a setup to the kernels' data
+# ---------------------------------------------------------------------------------------------
+def vessel_data(setup):
+    """(vm, vv, vp) of a setup (the layout at the top of the module)."""
+    model, n = setup.model, setup.n
+    sim = setup.scenario["simulation"]
+    coriolis, munk = bool(sim["coriolis"]), bool(sim["added_mass_coriolis"])
+    propulsion = setup.propulsion if setup.propulsion is not None else np.zeros(n)
+    vm = np.stack([np.linalg.inv(model.total_mass), model.damping, model.stiffness, model.mass, model.added_mass,
+                   model.total_mass - (model.mass if coriolis else 0.0)]).astype(float)
+    vv = np.stack([np.asarray(propulsion, float), np.asarray(setup.constant_load, float),
+                   np.asarray(setup.equilibrium, float)])
+    vp = np.array([setup.n_bodies, setup.kinematics == "nonlinear", setup.memory_input == "nu_r", setup.speed,
+                   setup.psi0, setup.current_ned[0], setup.current_ned[1], coriolis, munk], float)
+    return np.ascontiguousarray(vm), np.ascontiguousarray(vv), vp
+
+
+def memory_data(model, h: float):
+    """(Phi, Wm, Mo, Md): the ETDRK4 matrices of the memory model for step h (module docstring)."""
+    from .integrate import memory_propagators
+
+    n, nr = model.n, model.n_memory
+    A, B, C = model.memory_A, model.memory_B, model.memory_C
+    if nr == 0:
+        return np.zeros((0, 0)), np.zeros((3, 0, n)), np.zeros((3 * n, 0)), np.zeros((2, n, n))
+    Phi, p1, p2, p3 = memory_propagators(A, B, h)      # p_j = h phi_j(A h) B
+    Phi_h, q1, _, _ = memory_propagators(A, B, h / 2)  # q1 = (h/2) phi1(A h/2) B
+    Wm = np.stack([p1 - 3.0 * p2 + 4.0 * p3, 2.0 * (p2 - 2.0 * p3), 4.0 * p3 - p2])
+    Mo = np.concatenate([C, C @ Phi_h, C @ Phi])
+    Da = C @ q1
+    Md = np.stack([Da, C @ Phi_h @ q1 - Da])
+    f = np.ascontiguousarray
+    return f(Phi), f(Wm), f(Mo), f(Md)
+
+
+def wave_data(setup) -> dict:
+    """The kernels' wave arrays by argument name (comp, dix, dirs, hd, force, drift, motion, now,
+    dnow, wp, rot) and ``names``, the tables' names."""
+    loads, c, nb = setup.waves, setup.components, setup.n_bodies
+    nc = c.size
+    entries, heading, gap, names = [{} for _ in range(nb)], np.zeros(1), np.zeros(1), []
+    if setup.kinematics == "nonlinear" and nc:
+        loads.prepare_nonlinear()
+        entries = loads.per_body
+        tables = [t for t, _ in entries[0].values()]
+        names = [t.name for t in tables]
+        if tables:
+            heading, gap = tables[0].heading, tables[0].gap_after.astype(float)
+    nh = heading.size
+
+    def stacked(name, dtype):
+        if name not in entries[0]:
+            return np.zeros((nb, 0, 6), dtype)
+        return np.ascontiguousarray(np.stack([e[name][1].reshape(nc * nh, 6) for e in entries]).astype(dtype))
+
+    chi, index = np.unique(c.direction, return_inverse=True) if nc else (np.zeros(0), np.zeros(0, np.int64))
+    drift_mode = 0 if "drift" not in entries[0] else (2 if loads.drift == "newman" else 1)
+    return {"comp": np.ascontiguousarray(np.stack([c.amplitude, c.omega, c.phase, c.wavenumber]).astype(float)),
+            "dix": np.ascontiguousarray(index, np.int64), "dirs": np.stack([chi, np.cos(chi), np.sin(chi)]),
+            "hd": np.stack([np.append(heading, 0.0), np.append(heading, heading[0] + TWO_PI), np.append(gap, 0.0)]),
+            "force": stacked("force", complex), "drift": stacked("drift", float), "motion": stacked("motion", complex),
+            "now": np.zeros((2, nb, nc, 6), complex), "dnow": np.zeros((nb, nc, 7)),
+            "wp": np.array([drift_mode, setup.speed, setup.T_ramp, 0.0, 0.0]),
+            "rot": np.exp(0.5j * setup.h * c.omega), "names": names}
+
+
+# ---------------------------------------------------------------------------------------------
+# the run
+# ---------------------------------------------------------------------------------------------
+class Hook:
+    """The Python side of a stage: state-dependent loads (wind, current coefficients, mooring
+    lines, nonlinear damping, NED forces, user callbacks), the controller, and in linear
+    kinematics the exogenous wave loads sampled on the half-step grid."""
+
+    def __init__(self, setup, n_out):
+        from .kinematics import current_body, measurement, pose_function
+        from .runner import feedback_loads
+
+        self.setup, self.n = setup, setup.n
+        self.h = setup.h
+        self.nonlinear = setup.kinematics == "nonlinear"
+        self.ctrl = setup.controller
+        self.feedback_loads, self.measurement, self.current_body = feedback_loads, measurement, current_body
+        self.pose = None if self.nonlinear else pose_function(setup)
+        self.forward = np.zeros(self.n)
+        self.forward[0::6] = setup.speed
+        self.motion = setup.waves.motion is not None
+        self.fb_out = {name: np.zeros((n_out, self.n)) for name, _ in setup.feedback}
+        if self.ctrl is not None:
+            self.fb_out["tau_control"] = np.zeros((n_out, self.n))
+        self.reference, self.elevation = [], None
+        self.dxc = np.zeros(0)
+        self.wave_elevation = np.zeros(2)
+        self.names, self.tau_c = {}, None
+        if not self.nonlinear:
+            self.chunk = setup.scenario["simulation"]["chunk"]
+            self.sampler = setup.waves.sampler(self.h / 2, self.chunk)
+            self.cache = {}
+            self.elevation = np.zeros((n_out, 2))
+            self.nu_c = current_body(setup, None)
+
+    def exogenous(self, k2):
+        q = k2 // self.chunk
+        if q not in self.cache:
+            if len(self.cache) > 2:
+                self.cache.pop(min(self.cache))
+            self.cache[q] = self.sampler.block(q)
+        return self.cache[q], k2 - q * self.chunk
+
+    def stage(self, k, s, t, X, wv):
+        n, setup = self.n, self.setup
+        eta, nu, xc = X[:n], X[n:2 * n], X[2 * n:]
+        if self.nonlinear:
+            eta_ned, nu_abs = eta, nu
+            nu_r = nu - self.current_body(setup, eta_ned)
+        else:
+            block, m = self.exogenous(2 * k + (s + 1) // 2)
+            wv[0] = block["tau_wave1"][m]
+            wv[1] = block["tau_drift"][m]
+            if self.motion:
+                wv[2] = block["eta_wf"][m]
+                wv[3] = block["nu_wf"][m]
+            self.wave_elevation = block["wave_elevation"][m]
+            eta_ned, nu_abs, nu_r = self.pose(eta, t), nu + self.forward, nu - self.nu_c
+        self.names = {} if s == 0 else None
+        total = self.feedback_loads(setup, int(round(t / self.h)), eta_ned, nu_abs, nu_r, self.names) \
+            if setup.feedback else np.zeros(n)
+        if self.ctrl is not None:
+            meas = self.measurement(setup, eta_ned, nu_abs, wv[2] if self.motion else None,
+                                    wv[3] if self.motion else None)
+            self.tau_c = self.ctrl.output(t, xc, *meas)
+            self.dxc = self.ctrl.derivative(t, xc, *meas)
+            total = total + self.tau_c
+        return total
+
+    def controller_rate(self):
+        return self.dxc
+
+    def record(self, j, t, X):
+        for name, value in self.names.items():
+            self.fb_out[name][j] = value
+        if self.ctrl is not None:
+            self.fb_out["tau_control"][j] = self.tau_c
+            if hasattr(self.ctrl, "record"):
+                self.reference.append(self.ctrl.record(t, X[2 * self.n:]))
+        if self.elevation is not None:
+            self.elevation[j] = self.wave_elevation
+
+
+def run(setup, bar=None) -> dict:
+    """RK4 of a setup (nonlinear kinematics, or linear with integrator = 'rk4'): the recorded
+    arrays of :class:`.runner.Record` by name."""
+    from ..errors import Hydro2VesselError
+
+    model, n, h, N = setup.model, setup.n, setup.h, setup.n_steps
+    ctrl = setup.controller
+    nonlinear = setup.kinematics == "nonlinear"
+    vm, vv, vp = vessel_data(setup)
+    Phi, Wm, Mo, Md = memory_data(model, h)
+    waves = wave_data(setup)
+    every_out = setup.output_every
+    every_heading = int(setup.scenario["waves"]["update_heading_every"])
+    n_out = N // every_out + 1
+    x0 = setup.x0
+    if ctrl is not None:
+        from .kinematics import linear_to_ned
+        xc0 = ctrl.initial_state(0.0, x0[:n] if nonlinear else linear_to_ned(setup, x0[:n], 0.0), x0[n:2 * n])
+    else:
+        xc0 = np.zeros(0)
+    X = np.ascontiguousarray(np.concatenate([x0[:2 * n], xc0]), float)
+    xr = np.array(x0[2 * n:], float)
+    zk = np.zeros(setup.components.size, complex)
+    states = np.zeros((n_out, X.size))
+    memory_force = np.zeros((n_out, n))
+    keep_memory = setup.scenario["simulation"]["save_memory_states"]
+    memory_states = np.zeros((n_out if keep_memory else 0, model.n_memory))
+    waves_out = np.zeros((n_out, 4, n))
+    hooked = bool(setup.feedback) or ctrl is not None or not nonlinear
+    kernel = kernels()
+    advance_ = kernel["advance_hooked"] if hooked else kernel["advance"]
+    hook = Hook(setup, n_out) if hooked else None
+    w = waves
+    chunk = max(1, int(setup.scenario["simulation"]["chunk"]))
+    for k0 in range(0, N + 1, chunk):
+        k1 = min(k0 + chunk, N)
+        final = k1 == N
+        status = advance_(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, w["comp"], w["dix"], w["dirs"],
+                          w["hd"], w["force"], w["drift"], w["motion"], w["now"], w["dnow"], w["wp"], w["rot"],
+                          every_heading, every_out, states, memory_force, memory_states, waves_out, hook)
+        if status:
+            beta = np.degrees(w["wp"][STATUS_BETA])
+            raise Hydro2VesselError(f"{'/'.join(w['names'])}: relative wave direction {beta:.1f} deg lies outside the "
+                                    "dataset's headings; mirror the headings (symmetric hull) or compute the "
+                                    "full circle")
+        if bar is not None:
+            bar.update(k1 - k0 + (1 if final else 0))
+        if final:
+            break
+    exogenous = {"tau_wave1": waves_out[:, 0], "tau_drift": waves_out[:, 1]}
+    if nonlinear or setup.waves.motion is not None:
+        exogenous.update(eta_wf=waves_out[:, 2], nu_wf=waves_out[:, 3])
+    if hook is not None and hook.elevation is not None:
+        exogenous["wave_elevation"] = hook.elevation
+    return {"motion": states[:, :2 * n], "memory_force": memory_force, "exogenous": exogenous,
+            "feedback": hook.fb_out if hook is not None else {}, "reference": hook.reference if hook else [],
+            "memory_states": memory_states if keep_memory else None}
