@@ -39,7 +39,8 @@ def energy_outside_data(out: xr.Dataset, vessel: xr.Dataset) -> tuple[float, flo
 
 
 def excursions(out: xr.Dataset) -> tuple[float, float]:
-    """(largest horizontal distance from the start, m; largest yaw change, deg) of the first body."""
+    """(largest horizontal distance from the start, or at forward speed from the straight course at U
+    along the initial heading, m; largest yaw change, deg) of the first body."""
     if "eta" not in out or "dof" not in out["eta"].dims:
         return 0.0, 0.0
     eta = out["eta"]
@@ -48,6 +49,11 @@ def excursions(out: xr.Dataset) -> tuple[float, float]:
         x, y, psi = (eta.isel(dof=labels.index(name)).values for name in (labels[0], labels[1], labels[5]))
     except IndexError:
         return 0.0, 0.0
+    # at forward speed the reference is the straight course at U along the initial heading
+    speed = float(out.attrs.get("forward_speed", 0.0) or 0.0)
+    if speed and x.size and "time" in out.coords:
+        run = speed * (np.asarray(out["time"].values, float) - float(out["time"].values[0]))
+        x, y = x - run * np.cos(psi[0]), y - run * np.sin(psi[0])
     drift = float(np.max(np.hypot(x - x[0], y - y[0]))) if x.size else 0.0
     yaw = float(np.degrees(np.max(np.abs(psi - psi[0])))) if psi.size else 0.0
     return drift, yaw
