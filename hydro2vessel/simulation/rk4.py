@@ -220,8 +220,8 @@ def pose_rates(eta, nu, nb):
 
 
 def matvec(A, x):
-    """A x in plain loops (numba compiles these far faster than np.dot, and they are as fast at
-    these sizes)."""
+    """A x: plain loops for small matrices when compiled (numba compiles them faster than np.dot and
+    they run as fast at these sizes), BLAS for large ones; :func:`numpy.dot` in the plain path."""
     m, n = A.shape
     if m * n > 1024:
         return np.dot(A, x)
@@ -270,177 +270,187 @@ def heading_interval(beta, hd):
     return i0, i1, w, hd[2, i0] == 0.0 or exact
 
 
-def _weights(psi, dirs, hd, wp):
-    """Per distinct direction: (i0, i1, w, cos beta) of the relative heading beta = chi - psi, or
-    None after setting the status (beta outside the data's headings)."""
-    nd = dirs.shape[1]
-    i0 = np.empty(nd, np.int64)
-    i1 = np.empty(nd, np.int64)
-    wd = np.empty(nd)
-    cosb = np.empty(nd)
-    for d in range(nd):
+def _weights(psi, dirs, hd, wp, held):
+    """Per distinct direction d: held[d] = (i0, i1, w, cos beta) of the relative heading
+    beta = chi_d - psi; sets the status when beta lies outside the data's headings."""
+    for d in range(dirs.shape[1]):
         beta = (dirs[0, d] - psi) % TWO_PI
-        a0, a1, w, ok = heading_interval(beta, hd)
+        i0, i1, w, ok = heading_interval(beta, hd)
         if not ok:
             wp[STATUS] = 1.0
             wp[STATUS_BETA] = beta
-        i0[d], i1[d], wd[d], cosb[d] = a0, a1, w, math.cos(beta)
-    return i0, i1, wd, cosb
+        held[d, 0], held[d, 1], held[d, 2], held[d, 3] = i0, i1, w, math.cos(beta)
 
 
-def wave_loads(zt, r, eta, update, comp, dix, dirs, hd, force, drift, motion, now, dnow, wp, out, stage=0,
-               spatial=None, base=None):
+def wave_loads(zt, r, eta, stage, anchor, update, comp, groups, dirs, hd, force, drift, motion, mean, held, spatial,
+               base, wp, out):
     """First-order load, drift, wave-frequency motion and velocity (body axes) at the poses eta,
     for the time factors zt = a_j e^{i(omega_j t + eps_j)} and ramp r: out rows 0..3 (4, n).
-    With ``update`` False the tables interpolated at the last update are kept
-    (``update_heading_every``). A relative direction inside a gap of the heading grid sets the
-    status wp[STATUS] = 1. Vectorised numpy (the plain path); :func:`wave_loads_compiled` is the
-    same in loops (``stage``, ``spatial`` and ``base`` are its work arrays)."""
-    nb, nc = now.shape[1], comp.shape[1]
-    nh = hd.shape[1] - 1
+
+    The tables hold each component (grouped by distinct direction, ``groups``) at every data
+    heading, real and imaginary parts side by side; the loads are interpolated linearly in the
+    relative heading of each direction, which for sums of components of one direction is the
+    interpolation of the two bracketing headings' sums. With ``update`` False the heading weights
+    of the last update are kept (``update_heading_every``). A relative direction inside a gap of
+    the heading grid sets the status wp[STATUS] = 1. Vectorised numpy (the plain path; ``stage``,
+    ``anchor``, ``spatial`` and ``base`` serve :func:`wave_loads_compiled`, the same in loops)."""
+    nb, nc, nd = held.shape[0], comp.shape[1], dirs.shape[1]
     out[:] = 0.0
     if nc == 0:
         return
-    a, k = comp[AMPLITUDE], comp[WAVENUMBER]
+    k = comp[WAVENUMBER]
     for b in range(nb):
         i = 6 * b
-        e = zt * np.exp(-1j * k * (eta[i] * dirs[1] + eta[i + 1] * dirs[2])[dix])    # a_j e^{i phi_j}
+        s = np.repeat(eta[i] * dirs[1] + eta[i + 1] * dirs[2], np.diff(groups))
+        e = zt * np.exp(-1j * k * s)                                   # a_j e^{i phi_j}
         if update:
-            i0, i1, wd, cosb = _weights(eta[i + 5], dirs, hd, wp)
+            _weights(eta[i + 5], dirs, hd, wp, held[b])
             if wp[STATUS] != 0.0:
                 return
-            r0 = np.arange(nc) * nh + i0[dix]
-            r1 = np.arange(nc) * nh + i1[dix]
-            wj = wd[dix].reshape(nc, 1)
+        total = e.sum()
+        er, ei = e.real, e.imag
+        for d in range(nd):
+            g = slice(groups[d], groups[d + 1])
+            i0, i1, w, cosb = int(held[b, d, 0]), int(held[b, d, 1]), held[b, d, 2], held[b, d, 3]
+            lerp = np.array([1.0 - w, w])
+            pair = [i0, i1]
             if force.shape[1]:
-                now[0, b] = (1.0 - wj) * force[b][r0] + wj * force[b][r1]
+                F = force[b][pair][:, g]                                     # (2, n_g, 12)
+                out[0, i:i + 6] += r * (lerp @ (er[g] @ F[:, :, :6] - ei[g] @ F[:, :, 6:]))
             if drift.shape[1]:
-                dnow[b, :, :6] = (1.0 - wj) * drift[b][r0] + wj * drift[b][r1]
+                if wp[DRIFT_MODE] == 1.0:
+                    out[1, i:i + 6] += r * r * (lerp @ mean[b, d][pair])
+                else:
+                    D = drift[b][pair][:, g]                                 # (2, n_g, 6)
+                    out[1, i:i + 6] += r * r * (lerp @ (total.real * (er[g] @ D) + total.imag * (ei[g] @ D)))
             if motion.shape[1]:
-                now[1, b] = (1.0 - wj) * motion[b][r0] + wj * motion[b][r1]
-                # the encounter frequency omega - k U cos(beta) (transforms.encounter_frequency)
-                dnow[b, :, 6] = comp[OMEGA] - k * wp[WAVE_SPEED] * cosb[dix]
-        if force.shape[1]:
-            out[0, i:i + 6] = r * (e @ now[0, b]).real
-        if drift.shape[1]:
-            D = dnow[b, :, :6]
-            if wp[DRIFT_MODE] == 1.0:
-                out[1, i:i + 6] = r * r * ((a * a) @ D)
-            else:
-                total = e.sum()
-                out[1, i:i + 6] = r * r * (total.real * (e.real @ D) + total.imag * (e.imag @ D))
-        if motion.shape[1]:
-            out[2, i:i + 6] = r * (e @ now[1, b]).real
-            out[3, i:i + 6] = r * ((1j * dnow[b, :, 6] * e) @ now[1, b]).real
+                M = motion[b][pair][:, g]
+                we = comp[OMEGA, g] - k[g] * wp[WAVE_SPEED] * cosb      # the encounter frequency
+                out[2, i:i + 6] += r * (lerp @ (er[g] @ M[:, :, :6] - ei[g] @ M[:, :, 6:]))
+                # Re(i omega_e e X) = -omega_e Im(e X)
+                out[3, i:i + 6] -= r * (lerp @ ((we * er[g]) @ M[:, :, 6:] + (we * ei[g]) @ M[:, :, :6]))
 
 
 TAYLOR_LIMIT = 0.05  # |k_j ds| below which e^{-i k_j ds} is its 6-term series (error <= x^6/720 = 2.2e-11)
 
 
-def wave_loads_compiled(zt, r, eta, update, comp, dix, dirs, hd, force, drift, motion, now, dnow, wp, out,
-                        stage, spatial, base):
-    """:func:`wave_loads` in scalar loops, for numba (the same arithmetic in another order).
+def wave_loads_compiled(zt, r, eta, stage, anchor, update, comp, groups, dirs, hd, force, drift, motion, mean, held,
+                        spatial, base, wp, out):
+    """:func:`wave_loads` in loops, for numba (the same sums in another order).
 
-    The spatial factors e^{-i k_j s} (s = N cos chi + E sin chi) are computed exactly at stage 0 of
-    a step (kept in ``spatial`` (n_b, n_c), with s in ``base`` (n_b, n_d)); the later stages move
-    them by e^{-i k_j (s - s_0)} as a 6-term series when |k_j (s - s_0)| <= TAYLOR_LIMIT (relative
-    error <= 2.2e-11), exactly otherwise."""
-    nb, nc = now.shape[1], comp.shape[1]
-    nh = hd.shape[1] - 1
-    nd = dirs.shape[1]
+    The spatial factors e^{-i k_j s} (s = N cos chi + E sin chi) are kept in ``spatial`` (n_b, n_c)
+    with the s they belong to in ``base`` (n_b, n_d): computed exactly at every ``anchor`` (stage 0
+    of every ANCHOR-th step) and whenever |k_j (s - s_base)| > TAYLOR_LIMIT, and otherwise moved by
+    e^{-i k_j (s - s_base)} as its 6-term series (relative error <= 2.2e-11 per move; at most
+    4 ANCHOR moves between anchors: <= 6e-9), and re-based at stage 0."""
+    nb, nc, nd = held.shape[0], comp.shape[1], dirs.shape[1]
     out[:] = 0.0
     if nc == 0:
         return
     k = comp[WAVENUMBER]
     k_max = k.max()
-    e = np.empty(nc, np.complex128)
-    row0 = np.empty(nc, np.int64)
-    row1 = np.empty(nc, np.int64)
-    wj = np.empty(nc)
+    er = np.empty(nc)
+    ei = np.empty(nc)
     ds = np.empty(nd)
     for b in range(nb):
         i = 6 * b
-        small = stage != 0
+        exact = anchor
         for d in range(nd):
-            sd = eta[i] * dirs[1, d] + eta[i + 1] * dirs[2, d]
-            if stage == 0:
-                base[b, d] = sd
-            ds[d] = sd - base[b, d]
+            ds[d] = eta[i] * dirs[1, d] + eta[i + 1] * dirs[2, d] - base[b, d]
             if k_max * abs(ds[d]) > TAYLOR_LIMIT:
-                small = False
-        if stage == 0 or not small:
-            for j in range(nc):
-                arg = -k[j] * (base[b, dix[j]] + ds[dix[j]])
-                f = complex(math.cos(arg), math.sin(arg))
-                if stage == 0:
+                exact = True
+        for d in range(nd):
+            for j in range(groups[d], groups[d + 1]):
+                if exact:
+                    arg = -k[j] * (base[b, d] + ds[d])
+                    f = complex(math.cos(arg), math.sin(arg))
+                else:
+                    x = -k[j] * ds[d]
+                    x2 = x * x
+                    f = spatial[b, j] * complex(1.0 - x2 * (0.5 - x2 * (1.0 / 24.0 - x2 / 720.0)),
+                                                x * (1.0 - x2 * (1.0 / 6.0 - x2 / 120.0)))
+                if stage == 0 or exact:
                     spatial[b, j] = f
-                e[j] = zt[j] * f
-        else:
-            for j in range(nc):
-                x = -k[j] * ds[dix[j]]
-                x2 = x * x
-                f = complex(1.0 - x2 * (0.5 - x2 * (1.0 / 24.0 - x2 / 720.0)),
-                            x * (1.0 - x2 * (1.0 / 6.0 - x2 / 120.0)))
-                e[j] = zt[j] * spatial[b, j] * f
-        total = e.sum()
+                e = zt[j] * f
+                er[j], ei[j] = e.real, e.imag
+            if stage == 0 or exact:
+                base[b, d] += ds[d]
         if update:
-            i0, i1, wd, cosb = _weights(eta[i + 5], dirs, hd, wp)
+            _weights(eta[i + 5], dirs, hd, wp, held[b])
             if wp[STATUS] != 0.0:
                 return
-            for j in range(nc):
-                d = dix[j]
-                row0[j], row1[j], wj[j] = j * nh + i0[d], j * nh + i1[d], wd[d]
+        tr, ti = er.sum(), ei.sum()
+        for d in range(nd):
+            j0, j1 = groups[d], groups[d + 1]
+            i0, i1, w, cosb = int(held[b, d, 0]), int(held[b, d, 1]), held[b, d, 2], held[b, d, 3]
             if force.shape[1]:
-                _interpolate(force[b], now[0, b], row0, row1, wj)
-            if drift.shape[1]:
-                _interpolate(drift[b], dnow[b], row0, row1, wj)
+                lo = _real_sums(er, ei, force[b, i0], j0, j1)
+                hi = _real_sums(er, ei, force[b, i1], j0, j1)
+                for q in range(6):
+                    out[0, i + q] += r * ((1.0 - w) * lo[q] + w * hi[q])
+            if drift.shape[1] and wp[DRIFT_MODE] == 1.0:
+                for q in range(6):
+                    out[1, i + q] += r * r * ((1.0 - w) * mean[b, d, i0, q] + w * mean[b, d, i1, q])
+            elif drift.shape[1]:
+                lo_r, lo_i = _drift_sums(er, ei, drift[b, i0], j0, j1)
+                hi_r, hi_i = _drift_sums(er, ei, drift[b, i1], j0, j1)
+                for q in range(6):
+                    out[1, i + q] += r * r * (tr * ((1.0 - w) * lo_r[q] + w * hi_r[q])
+                                              + ti * ((1.0 - w) * lo_i[q] + w * hi_i[q]))
             if motion.shape[1]:
-                _interpolate(motion[b], now[1, b], row0, row1, wj)
-                for j in range(nc):
-                    dnow[b, j, 6] = comp[OMEGA, j] - k[j] * wp[WAVE_SPEED] * cosb[dix[j]]
-        if force.shape[1]:
-            acc = _sum6(e, now[0, b])
-            for q in range(6):
-                out[0, i + q] = r * acc[q].real
-        if drift.shape[1]:
-            if wp[DRIFT_MODE] == 1.0:
-                acc = _sum6(comp[AMPLITUDE] * comp[AMPLITUDE] + 0j, dnow[b])
+                lo = _real_sums(er, ei, motion[b, i0], j0, j1)
+                hi = _real_sums(er, ei, motion[b, i1], j0, j1)
+                vlo = _velocity_sums(er, ei, motion[b, i0], comp, cosb * wp[WAVE_SPEED], j0, j1)
+                vhi = _velocity_sums(er, ei, motion[b, i1], comp, cosb * wp[WAVE_SPEED], j0, j1)
                 for q in range(6):
-                    out[1, i + q] = r * r * acc[q].real
-            else:
-                acc = _sum6(e, dnow[b])
-                for q in range(6):
-                    out[1, i + q] = r * r * (total.real * acc[q].real + total.imag * acc[q].imag)
-        if motion.shape[1]:
-            acc = _sum6(e, now[1, b])
-            for j in range(nc):
-                e[j] *= 1j * dnow[b, j, 6]
-            velocity = _sum6(e, now[1, b])
-            for q in range(6):
-                out[2, i + q] = r * acc[q].real
-                out[3, i + q] = r * velocity[q].real
+                    out[2, i + q] += r * ((1.0 - w) * lo[q] + w * hi[q])
+                    out[3, i + q] += r * ((1.0 - w) * vlo[q] + w * vhi[q])
 
 
-def _sum6(e, T):
-    """sum_j e_j T[j, q] for q = 0 .. 5 (local accumulators: no store per term)."""
-    s0 = s1 = s2 = s3 = s4 = s5 = 0.0 + 0.0j
-    for j in range(e.size):
-        ej = e[j]
-        s0 += ej * T[j, 0]
-        s1 += ej * T[j, 1]
-        s2 += ej * T[j, 2]
-        s3 += ej * T[j, 3]
-        s4 += ej * T[j, 4]
-        s5 += ej * T[j, 5]
+def _real_sums(er, ei, T, j0, j1):
+    """Re sum_j e_j T_j,q for q = 0..5, T (n_c, 12) = [Re, Im] (local accumulators)."""
+    s0 = s1 = s2 = s3 = s4 = s5 = 0.0
+    for j in range(j0, j1):
+        a, b = er[j], ei[j]
+        s0 += a * T[j, 0] - b * T[j, 6]
+        s1 += a * T[j, 1] - b * T[j, 7]
+        s2 += a * T[j, 2] - b * T[j, 8]
+        s3 += a * T[j, 3] - b * T[j, 9]
+        s4 += a * T[j, 4] - b * T[j, 10]
+        s5 += a * T[j, 5] - b * T[j, 11]
     return (s0, s1, s2, s3, s4, s5)
 
 
-def _interpolate(table, now, row0, row1, w):
-    """now[j] = (1 - w_j) table[row0_j] + w_j table[row1_j] (6 values per component)."""
-    for j in range(now.shape[0]):
-        a, b, c = row0[j], row1[j], w[j]
+def _drift_sums(er, ei, D, j0, j1):
+    """(Re, Im) of sum_j e_j D_j,q for q = 0..5, D (n_c, 6) real."""
+    r0 = r1 = r2 = r3 = r4 = r5 = 0.0
+    i0 = i1 = i2 = i3 = i4 = i5 = 0.0
+    for j in range(j0, j1):
+        a, b = er[j], ei[j]
+        r0 += a * D[j, 0]
+        r1 += a * D[j, 1]
+        r2 += a * D[j, 2]
+        r3 += a * D[j, 3]
+        r4 += a * D[j, 4]
+        r5 += a * D[j, 5]
+        i0 += b * D[j, 0]
+        i1 += b * D[j, 1]
+        i2 += b * D[j, 2]
+        i3 += b * D[j, 3]
+        i4 += b * D[j, 4]
+        i5 += b * D[j, 5]
+    return (r0, r1, r2, r3, r4, r5), (i0, i1, i2, i3, i4, i5)
+
+
+def _velocity_sums(er, ei, X, comp, Ucos, j0, j1):
+    """Re sum_j i omega_e,j e_j X_j,q = -sum_j omega_e,j Im(e_j X_j,q), omega_e = omega - k U cos beta."""
+    out = np.zeros(6)
+    for j in range(j0, j1):
+        we = comp[OMEGA, j] - comp[WAVENUMBER, j] * Ucos
+        a, b = we * er[j], we * ei[j]
         for q in range(6):
-            now[j, q] = table[a, q] + c * (table[b, q] - table[a, q])
+            out[q] -= a * X[j, 6 + q] + b * X[j, q]
+    return out
 
 
 def rates(t, X, mu, tau, vm, vv, vp, out):
@@ -480,12 +490,12 @@ def rates(t, X, mu, tau, vm, vv, vp, out):
     out[1] = matvec(vm[MINV], loads)
 
 
-def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, dix, dirs, hd, force, drift, motion, now, dnow, wp,
-           hook, wv, r_, spatial, base):
+def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion, mean, held,
+           spatial, base, wp, hook, wv, r_):
     """One RK4 stage: the loads at (ts, Xs) and the rates into r_; False when the status was set."""
     if vp[NONLINEAR] != 0.0:
-        wave_loads(zs, ramp_value(ts, wp[T_RAMP]), Xs, update, comp, dix, dirs, hd, force, drift, motion, now,
-                   dnow, wp, wv, s, spatial, base)
+        wave_loads(zs, ramp_value(ts, wp[T_RAMP]), Xs, s, s == 0 and k % ANCHOR == 0, update, comp, groups, dirs, hd,
+                   force, drift, motion, mean, held, spatial, base, wp, wv)
         if wp[STATUS] != 0.0:
             return False
     if hook is not None:
@@ -497,8 +507,9 @@ def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, dix, dirs, hd, force
     return True
 
 
-def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, dix, dirs, hd, force, drift, motion,
-            now, dnow, wp, rot, every_heading, every_out, states, memory_force, memory_states, waves_out, hook):
+def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, groups, dirs, hd, force, drift, motion,
+            mean, held, spatial, base, wp, rot, every_heading, every_out, states, memory_force, memory_states,
+            waves_out, hook):
     """Steps k0 .. k1-1 of RK4 (vessel) + ETDRK4 (memory) from X = [eta, nu, x_c], x_r and the
     time factors zk = a e^{i(omega t_k0 + eps)} (all updated in place), recording every
     ``every_out`` steps (and step k1 itself when ``final``) into states, memory_force,
@@ -512,8 +523,6 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, dix,
     r_ = np.zeros((3, n))
     dX = np.zeros((4, nx))
     delta = np.zeros((4, n))
-    spatial = np.zeros((now.shape[1], comp.shape[1]), np.complex128)
-    base = np.zeros((now.shape[1], dirs.shape[1]))
     last = k1 + 1 if final else k1
     for k in range(k0, last):
         t = k * h
@@ -533,8 +542,8 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, dix,
             else:
                 ts, Xs, zs = t + h, X + h * dX[2], zf
                 mus = y[2 * n:] + matvec(Md[1], delta[0]) + 2.0 * matvec(Md[0], delta[2])
-            if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, dix, dirs, hd, force, drift, motion,
-                          now, dnow, wp, hook, wv, r_, spatial, base):
+            if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
+                          mean, held, spatial, base, wp, hook, wv, r_):
                 return 1
             dX[s, :n] = r_[0]
             dX[s, n:2 * n] = r_[1]
@@ -564,7 +573,7 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, dix,
 KERNELS = ("wrap_angle", "wrap_scalar", "restoring_row", "speed_coupling_row", "current_row", "_cross_add",
            "coriolis_row", "restoring_rows", "speed_coupling_rows", "current_rows", "coriolis_rows", "pose_rates",
            "matvec", "moving_equilibrium_row", "ramp_value", "heading_interval", "_weights", "wave_loads",
-           "wave_loads_compiled", "_sum6", "_interpolate", "rates", "_stage", "advance")
+           "wave_loads_compiled", "_real_sums", "_drift_sums", "_velocity_sums", "rates", "_stage", "advance")
 
 
 _KERNELS = {}
@@ -576,8 +585,10 @@ def kernels() -> dict:
     plain functions of :func:`plain_kernels`."""
     if not _KERNELS:
         plain = _jit.compile_module(globals(), KERNELS)
-        if _jit.available():  # the scalar-loop wave loads where they are compiled
+        if _jit.available():  # the loop form of the wave loads where it is compiled
             globals()["wave_loads"] = globals()["wave_loads_compiled"]
+        else:
+            globals()["matvec"] = np.dot
         stage = _jit.rebind(plain["_stage"], globals())
         _KERNELS.update(advance=globals()["advance"], advance_hooked=_jit.rebind(plain["advance"], globals(),
                                                                                   _stage=stage), plain=plain)
@@ -590,6 +601,7 @@ def plain_kernels() -> dict:
     namespace = dict(globals())
     for name in KERNELS:
         namespace[name] = _jit.rebind(plain[name], namespace)
+    namespace["matvec"] = np.dot
     return {name: namespace[name] for name in KERNELS}
 
 
@@ -629,9 +641,13 @@ def memory_data(model, h: float):
     return f(Phi), f(Wm), f(Mo), f(Md)
 
 
+WAVE_ARGUMENTS = ("comp", "groups", "dirs", "hd", "force", "drift", "motion", "mean", "held", "spatial", "base",
+                  "wp")
+
+
 def wave_data(setup) -> dict:
-    """The kernels' wave arrays by argument name (comp, dix, dirs, hd, force, drift, motion, now,
-    dnow, wp, rot) and ``names``, the tables' names."""
+    """The kernels' wave arrays by argument name (:data:`WAVE_ARGUMENTS`, ``rot``) and ``names``,
+    the tables' names. The components are grouped by distinct direction (the order of a sum)."""
     loads, c, nb = setup.waves, setup.components, setup.n_bodies
     nc = c.size
     entries, heading, gap, names = [{} for _ in range(nb)], np.zeros(1), np.zeros(1), []
@@ -643,21 +659,34 @@ def wave_data(setup) -> dict:
         if tables:
             heading, gap = tables[0].heading, tables[0].gap_after.astype(float)
     nh = heading.size
-
-    def stacked(name, dtype):
-        if name not in entries[0]:
-            return np.zeros((nb, 0, 6), dtype)
-        return np.ascontiguousarray(np.stack([e[name][1].reshape(nc * nh, 6) for e in entries]).astype(dtype))
-
     chi, index = np.unique(c.direction, return_inverse=True) if nc else (np.zeros(0), np.zeros(0, np.int64))
+    order = np.argsort(index, kind="stable")
+    groups = np.searchsorted(index[order], np.arange(chi.size + 1)).astype(np.int64)
+
+    def table(name, split):
+        """(n_b, n_h, n_c, 12) [Re, Im] or (n_b, n_h, n_c, 6), components in group order."""
+        if name not in entries[0]:
+            return np.zeros((nb, 0, 0, 12 if split else 6))
+        values = np.stack([e[name][1][order].transpose(1, 0, 2) for e in entries])  # (n_b, n_h, n_c, 6)
+        values = np.concatenate([values.real, values.imag], axis=-1) if split else values.real
+        return np.ascontiguousarray(values, float)
+
+    drift = table("drift", False)
+    amplitude = c.amplitude[order]
+    mean = np.zeros((nb, chi.size, nh, 6))
+    for d in range(chi.size):
+        g = slice(groups[d], groups[d + 1])
+        if drift.shape[1]:
+            mean[:, d] = np.einsum("j,bhjq->bhq", amplitude[g] ** 2, drift[:, :, g])
     drift_mode = 0 if "drift" not in entries[0] else (2 if loads.drift == "newman" else 1)
-    return {"comp": np.ascontiguousarray(np.stack([c.amplitude, c.omega, c.phase, c.wavenumber]).astype(float)),
-            "dix": np.ascontiguousarray(index, np.int64), "dirs": np.stack([chi, np.cos(chi), np.sin(chi)]),
+    comp = np.stack([c.amplitude, c.omega, c.phase, c.wavenumber])[:, order] if nc else np.zeros((4, 0))
+    return {"comp": np.ascontiguousarray(comp, float), "groups": groups,
+            "dirs": np.ascontiguousarray(np.stack([chi, np.cos(chi), np.sin(chi)])),
             "hd": np.stack([np.append(heading, 0.0), np.append(heading, heading[0] + TWO_PI), np.append(gap, 0.0)]),
-            "force": stacked("force", complex), "drift": stacked("drift", float), "motion": stacked("motion", complex),
-            "now": np.zeros((2, nb, nc, 6), complex), "dnow": np.zeros((nb, nc, 7)),
-            "wp": np.array([drift_mode, setup.speed, setup.T_ramp, 0.0, 0.0]),
-            "rot": np.exp(0.5j * setup.h * c.omega), "names": names}
+            "force": table("force", True), "drift": drift, "motion": table("motion", True), "mean": mean,
+            "held": np.zeros((nb, chi.size, 4)), "spatial": np.zeros((nb, nc), complex),
+            "base": np.zeros((nb, chi.size)), "wp": np.array([drift_mode, setup.speed, setup.T_ramp, 0.0, 0.0]),
+            "rot": np.exp(0.5j * setup.h * comp[OMEGA]), "names": names}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -765,7 +794,7 @@ def run(setup, bar=None) -> dict:
         xc0 = np.zeros(0)
     X = np.ascontiguousarray(np.concatenate([x0[:2 * n], xc0]), float)
     xr = np.array(x0[2 * n:], float)
-    zk = np.zeros(setup.components.size, complex)
+    zk = np.zeros(waves["comp"].shape[1], complex)
     states = np.zeros((n_out, X.size))
     memory_force = np.zeros((n_out, n))
     keep_memory = setup.scenario["simulation"]["save_memory_states"]
@@ -780,9 +809,9 @@ def run(setup, bar=None) -> dict:
     for k0 in range(0, N + 1, chunk):
         k1 = min(k0 + chunk, N)
         final = k1 == N
-        status = advance_(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, w["comp"], w["dix"], w["dirs"],
-                          w["hd"], w["force"], w["drift"], w["motion"], w["now"], w["dnow"], w["wp"], w["rot"],
-                          every_heading, every_out, states, memory_force, memory_states, waves_out, hook)
+        status = advance_(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md,
+                          *(w[name] for name in WAVE_ARGUMENTS), w["rot"], every_heading, every_out, states,
+                          memory_force, memory_states, waves_out, hook)
         if status:
             beta = np.degrees(w["wp"][STATUS_BETA])
             raise Hydro2VesselError(f"{'/'.join(w['names'])}: relative wave direction {beta:.1f} deg lies outside the "
