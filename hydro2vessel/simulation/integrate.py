@@ -4,7 +4,10 @@
   x' = F x + G u with u piecewise linear (first-order hold), from one matrix exponential of Van
   Loan's augmented matrix; exact for the linear model whatever the step.
 * :func:`rk4_step` — the classical 4th-order Runge-Kutta step for the nonlinear options.
-* :func:`step_guidance` — the three step-size rules of §7.1, with the binding one.
+* :func:`memory_propagators` — e^{A h} and h phi_j(A h) B (j = 1, 2, 3), the exponential
+  integration of the fluid memory in the RK4 path (:mod:`.rk4`).
+* :func:`step_guidance` — the step-size rules of §7.1 with the binding one;
+  :func:`default_time_step` — the largest step they allow (``time_step = "auto"``).
 """
 
 from __future__ import annotations
@@ -71,34 +74,72 @@ def rk4_step(f, t: float, x: np.ndarray, h: float, sample: int | None = None) ->
     return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
+RK4_FREQUENCY_ERROR = {False: 1e-4, True: 1e-5}  # relative frequency error (production, verification)
+EXACT_DEFAULT_STEP = 0.05  # s: the exact discretisation is exact at any step; this samples the loads
+
+
+def rk4_accuracy_limit(frequency_error: float) -> float:
+    """The largest w h whose RK4 relative frequency (phase) error (w h)^4 / 120 is ``frequency_error``."""
+    return (120.0 * frequency_error) ** 0.25
+
+
 def step_guidance(h: float, *, eigenvalues, omega_max_encounter: float | None, method: str,
                   verification: bool = False, natural_frequencies=None) -> dict:
     """The step-size rules of simulation.md §7.1 and which one binds.
 
-    1. accuracy in waves: omega_max,e h <= 0.2 (verification) or 0.5 (production); for the exact
-       method this bounds the first-order-hold sampling of the loads (amplitude error ~(w h)^2/12);
-    2. RK4 stability: h |lambda|max <= 2.5 (not a limit for the exact method);
-    3. natural periods: h <= T_n,min / 50 (RK4 only; the exact method is exact at any step), with
-       the vessel's ``natural_frequencies`` (rad/s) when given, else the oscillatory eigenvalues.
+    Exact method (the linear model, exact at any step): accuracy in waves omega_max,e h <= 0.2
+    (verification) or 0.5 (production), the first-order-hold sampling of the loads (amplitude
+    error ~(w h)^2/12), with omega_max,e of the wave elevation.
+
+    RK4 (:mod:`.rk4`; the fluid memory is integrated exponentially, so its poles set no limit and
+    ``eigenvalues`` are the vessel's modes, :meth:`CumminsModel.vessel_eigenvalues`). RK4's relative
+    frequency error on an oscillation w is (w h)^4 / 120 (amplitude error (w h)^5 / 144 per radian);
+    with eps = 1e-4 (1e-5 with ``verification``) per rule:
+
+    1. waves: omega_max,e h <= (120 eps)^(1/4) = 0.331 (0.186), omega_max,e the highest encounter
+       frequency of the first-order response (:meth:`WaveLoads.response_frequency`);
+    2. vessel modes: w_max h <= the same, w_max the fastest natural frequency (``natural_frequencies``)
+       or oscillatory vessel eigenvalue;
+    3. stability: h |lambda|max <= 2.5 on the vessel's eigenvalues (RK4's real-axis limit is 2.78).
     """
     lam = np.asarray(eigenvalues)
     rules = {}
-    accuracy = 0.2 if verification else 0.5
+    if method == "rk4":
+        accuracy = rk4_accuracy_limit(RK4_FREQUENCY_ERROR[bool(verification)])
+        text = f"{accuracy:.3g} (RK4 frequency error {RK4_FREQUENCY_ERROR[bool(verification)]:g})"
+    else:
+        accuracy = 0.2 if verification else 0.5
+        text = f"{accuracy}"
     if omega_max_encounter:
         rules["waves"] = {"limit": accuracy / omega_max_encounter, "value": h * omega_max_encounter,
-                          "rule": f"omega_max,e h <= {accuracy}"}
+                          "rule": f"omega_max,e h <= {text}"}
     if method == "rk4":
         lam_max = float(np.abs(lam).max()) if lam.size else 0.0
         if lam_max > 0:
             rules["stability"] = {"limit": 2.5 / lam_max, "value": h * lam_max, "rule": "h |lambda|max <= 2.5"}
-        osc = (np.asarray(natural_frequencies, float) if natural_frequencies is not None
-               else np.abs(lam[np.abs(lam.imag) > 1e-6]))
+        osc = np.abs(lam[np.abs(lam.imag) > 1e-6])
+        if natural_frequencies is not None and len(natural_frequencies):
+            osc = np.concatenate([osc, np.asarray(natural_frequencies, float)])
         if osc.size:
-            Tmin = 2 * np.pi / osc.max()
-            rules["natural_periods"] = {"limit": Tmin / 50, "value": h / Tmin, "rule": "h <= T_n,min / 50"}
+            w = float(osc.max())
+            rules["vessel_modes"] = {"limit": accuracy / w, "value": h * w, "rule": f"omega_n,max h <= {text}"}
     binding = min(rules, key=lambda k: rules[k]["limit"]) if rules else None
     return {"method": method, "time_step": h, "rules": rules, "binding": binding,
             "ok": all(h <= r["limit"] * (1 + 1e-9) for r in rules.values())}
+
+
+def default_time_step(guidance: dict, output_interval: float | None = None) -> float:
+    """``time_step = "auto"``: for RK4 the largest step the rules of ``guidance`` allow, a whole
+    fraction of ``output_interval`` when one is given, else rounded down to two significant
+    digits; for the exact method 0.05 s (it is exact at any step; the step samples the loads)."""
+    if guidance["method"] != "rk4":
+        return EXACT_DEFAULT_STEP
+    limits = [r["limit"] for r in guidance["rules"].values()]
+    h = min(limits) if limits else EXACT_DEFAULT_STEP
+    if output_interval:
+        return float(output_interval) / np.ceil(float(output_interval) / h * (1 - 1e-12))
+    digits = 10.0 ** (np.floor(np.log10(h)) - 1)
+    return float(np.floor(h / digits * (1 + 1e-12)) * digits)
 
 
 class LinearRecursion:

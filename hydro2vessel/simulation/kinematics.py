@@ -1,15 +1,15 @@
-"""Kinematics of the simulator (simulation.md §1, §2.1): NED poses of the linear model, rotation
-and Euler-rate matrices, the current in body axes, the restoring displacement and the Coriolis
-terms of the nonlinear model (with the equilibrium moving at the forward speed, the speed
-coupling U L xi and the frame terms of a straight course at speed), and the controller's
-measurement in motion-RAO mode."""
+"""Kinematics of the simulator (simulation.md §1, §2.1): NED poses of the linear model, the current
+in body axes, the restoring displacement and the Coriolis terms of the nonlinear model (with the
+equilibrium moving at the forward speed, the speed coupling U L xi and the frame terms of a
+straight course at speed), and the controller's measurement in motion-RAO mode.
+
+The nonlinear terms are written once, as the row kernels of :mod:`.rk4` (compiled with numba
+when available); the functions here apply them to one row or to whole records."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..transforms import skew
-from .controller import wrap
 
 
 def body_origin(model, b, psi0, origin):
@@ -63,33 +63,27 @@ def linear_to_ned(setup, eta, t):
     return out
 
 
-def rotation(phi, theta, psi):
-    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    return np.array([[cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-                     [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-                     [-st, ct * sf, ct * cf]])
-
-
-def euler_rate_matrix(phi, theta):
-    cf, sf, ct, tt = np.cos(phi), np.sin(phi), np.cos(theta), np.tan(theta)
-    return np.array([[1, sf * tt, cf * tt], [0, cf, -sf], [0, sf / ct, cf / ct]])
+def _rows(x):
+    x = np.ascontiguousarray(x, float)
+    return x.reshape(1, -1) if x.ndim == 1 else x.reshape(-1, x.shape[-1])
 
 
 def current_body(setup, eta_ned):
-    """nu_c per body (n-vector): R(Theta)^T [V_N, V_E, 0] (linear kinematics: heading psi0, no roll/pitch)."""
+    """nu_c per body (n-vector, or (..., n) for poses (..., n)): R(Theta)^T [V_N, V_E, 0] (linear
+    kinematics: heading psi0, no roll/pitch; ``eta_ned`` may then be None)."""
+    from . import rk4
     n = setup.n
-    out = np.zeros(n)
-    if not np.any(setup.current_ned):
-        return out
-    V = np.array([setup.current_ned[0], setup.current_ned[1], 0.0])
-    for b in range(setup.n_bodies):
-        i = 6 * b
-        if setup.kinematics == "linear":
-            R = rotation(0.0, 0.0, setup.psi0)
-        else:
-            R = rotation(*eta_ned[i + 3:i + 6])
-        out[i:i + 3] = R.T @ V
-    return out
+    nonlinear = setup.kinematics != "linear"
+    if not np.any(setup.current_ned) or eta_ned is None or not nonlinear:
+        shape = (n,) if eta_ned is None else np.shape(eta_ned)
+        if not np.any(setup.current_ned):
+            return np.zeros(shape)
+        row = rk4.current_rows(np.zeros((1, n)), np.asarray(setup.current_ned, float), False, float(setup.psi0),
+                               setup.n_bodies)[0]
+        return np.broadcast_to(row, shape).copy()
+    rows = rk4.current_rows(_rows(eta_ned), np.asarray(setup.current_ned, float), True, float(setup.psi0),
+                            setup.n_bodies)
+    return rows.reshape(np.shape(eta_ned))
 
 
 def moving_equilibrium(setup, t):
@@ -107,66 +101,39 @@ def moving_equilibrium(setup, t):
 def restoring_displacement(setup, eta_ned, eq):
     """[Rz2(psi)^T ([N, E] - [N, E]_eq); D - D_eq; phi; theta; wrap(psi - psi_eq)] per body: the
     displacement that the restoring matrix multiplies in nonlinear kinematics (simulation.md §2.1);
-    ``eq`` (n,) or (..., n), e.g. :func:`moving_equilibrium`. At speed it is the seakeeping
-    displacement xi of the straight-course perturbation model."""
-    eta_ned = np.asarray(eta_ned, float)
-    eq = np.asarray(eq, float)
-    vec = np.zeros_like(eta_ned)
-    for b in range(setup.n_bodies):
-        i = 6 * b
-        psi = eta_ned[..., i + 5]
-        c, s = np.cos(psi), np.sin(psi)
-        dN, dE = eta_ned[..., i] - eq[..., i], eta_ned[..., i + 1] - eq[..., i + 1]
-        vec[..., i] = c * dN + s * dE
-        vec[..., i + 1] = -s * dN + c * dE
-        vec[..., i + 2] = eta_ned[..., i + 2] - eq[..., i + 2]
-        vec[..., i + 3:i + 5] = eta_ned[..., i + 3:i + 5]
-        vec[..., i + 5] = wrap(psi - eq[..., i + 5])
-    return vec
+    ``eta_ned`` (n,) or (..., n), ``eq`` (n,) or like eta_ned, e.g. :func:`moving_equilibrium`. At
+    speed it is the seakeeping displacement xi of the straight-course perturbation model."""
+    from . import rk4
+    shape = np.shape(eta_ned)
+    eq = np.broadcast_to(np.asarray(eq, float), shape)
+    return rk4.restoring_rows(_rows(eta_ned), _rows(eq), setup.n_bodies).reshape(shape)
 
 
 def speed_coupling(setup, xi):
     """U L xi per body, L xi = [0, psi, -theta, 0, 0, 0] (Fossen's unified model): the part of the
     seakeeping velocity xi' = nu - U e1 + U L xi that a pitch or yaw angle adds at forward speed
     (heave velocity of the hull w - U theta, sway v + U psi). Zero at rest."""
-    xi = np.asarray(xi, float)
-    out = np.zeros_like(xi)
-    if setup.speed:
-        out[..., 1::6] = setup.speed * xi[..., 5::6]
-        out[..., 2::6] = -setup.speed * xi[..., 4::6]
-    return out
+    from . import rk4
+    if not setup.speed:
+        return np.zeros(np.shape(xi))
+    return rk4.speed_coupling_rows(_rows(xi), float(setup.speed)).reshape(np.shape(xi))
 
 
 def coriolis_load(setup, nu, nu_r):
     """C_RB(nu) nu + C_A(nu_r) nu_r (options of simulation.md §2.1), as it appears on the left-hand
-    side; at forward speed in nonlinear kinematics also the frame term U M L nu of the
-    straight-course perturbation model (Fossen's unified model: the seakeeping acceleration is
-    xi'' = nu' + U L nu, L nu = [0, r, -q, 0, 0, 0]) with M = A_inf + A_ext, plus M_RB when the
-    rigid-body C_RB(nu) nu (whose linearisation about U e1 it is) is off."""
-    model, out = setup.model, np.zeros(setup.n)
-    sim = setup.scenario["simulation"]
-    if setup.kinematics == "nonlinear" and setup.speed:
-        frame_mass = model.total_mass - (model.mass if sim["coriolis"] else 0.0)
-        rates = np.zeros(setup.n)
-        rates[1::6], rates[2::6] = nu[5::6], -nu[4::6]
-        out += setup.speed * (frame_mass @ rates)
-    for b in range(setup.n_bodies):
-        i = 6 * b
-        w = nu[i + 3:i + 6]
-        if sim["coriolis"]:
-            M = model.mass[i:i + 6, i:i + 6]
-            m, M12, M21, Io = M[0, 0], M[:3, 3:], M[3:, :3], M[3:, 3:]
-            Sw = skew(w)
-            C = np.block([[m * Sw, Sw @ M12], [M21 @ Sw, -skew(Io @ w)]])
-            out[i:i + 6] += C @ nu[i:i + 6]
-        if sim["added_mass_coriolis"]:
-            A = model.added_mass[i:i + 6, i:i + 6]
-            vr, wr = nu_r[i:i + 3], nu_r[i + 3:i + 6]
-            a1 = A[:3, :3] @ vr + A[:3, 3:] @ wr
-            a2 = A[3:, :3] @ vr + A[3:, 3:] @ wr
-            C = np.block([[np.zeros((3, 3)), -skew(a1)], [-skew(a1), -skew(a2)]])
-            out[i:i + 6] += C @ nu_r[i:i + 6]
-    return out
+    side, for nu, nu_r (n,) or (..., n); at forward speed in nonlinear kinematics also the frame
+    term U M L nu of the straight-course perturbation model (Fossen's unified model: the
+    seakeeping acceleration is xi'' = nu' + U L nu, L nu = [0, r, -q, 0, 0, 0]) with
+    M = A_inf + A_ext, plus M_RB when the rigid-body C_RB(nu) nu (whose linearisation about U e1 it
+    is) is off. :func:`.rk4.coriolis_row` has the formulas."""
+    from . import rk4
+    model, sim = setup.model, setup.scenario["simulation"]
+    U = float(setup.speed) if setup.kinematics == "nonlinear" else 0.0
+    frame_mass = model.total_mass - (model.mass if sim["coriolis"] else 0.0)
+    out = rk4.coriolis_rows(_rows(nu), _rows(np.broadcast_to(nu_r, np.shape(nu))), np.ascontiguousarray(model.mass),
+                            np.ascontiguousarray(model.added_mass), np.ascontiguousarray(frame_mass), U,
+                            bool(sim["coriolis"]), bool(sim["added_mass_coriolis"]), setup.n_bodies)
+    return out.reshape(np.shape(nu))
 
 
 def measurement(setup, eta_ned, nu, wf_eta=None, wf_nu=None):

@@ -362,6 +362,25 @@ class WaveLoads:
         j = np.searchsorted(var, 0.999 * var[-1])
         return float(np.abs(self.omega_e)[order][min(j, order.size - 1)])
 
+    def response_frequency(self, model, fraction: float = 0.999) -> float:
+        """Highest |omega_e| below which ``fraction`` of the first-order motion variance of every
+        DOF lies, from the model's own response Z_hat(omega_e)^-1 F to each component (force-RAO
+        mode; for the RK4 step rules: the frequencies the integrated motion actually has). Zero
+        in motion-RAO mode (RK4 does not integrate the wave-frequency motion) or without waves."""
+        if self.force is None or self.c.size == 0:
+            return 0.0
+        we = np.abs(self.omega_e)
+        order = np.argsort(we)
+        xi = np.abs(model.motion_rao(self.omega_e, self.columns["tau_wave1"])) ** 2  # a_j^2 |xi_j|^2
+        top = 0.0
+        for i in range(self.n):
+            weights = xi[order, i]
+            total = weights.sum()
+            if total > 0:
+                j = np.searchsorted(np.cumsum(weights), fraction * total)
+                top = max(top, float(we[order][min(j, order.size - 1)]))
+        return top
+
     # -- nonlinear kinematics: per-body positions and headings at each evaluation --------------
     def prepare_nonlinear(self):
         """Per-body tables evaluated for every data heading at the interpolation frequency of each

@@ -139,6 +139,22 @@ class CumminsModel:
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.system_matrices()[0])
 
+    def vessel_eigenvalues(self) -> np.ndarray:
+        """The eigenvalues of the state matrix whose modes live mostly in the vessel states
+        [eta, nu]: participation factors |l_k,i r_i,k| (left and right eigenvectors, scale-free)
+        summed over the vessel states above one half. The others are the memory's own modes,
+        which the RK4 path integrates exponentially (they set no step limit there)."""
+        F = self.system_matrices()[0]
+        lam, right = np.linalg.eig(F)
+        try:
+            left = np.linalg.inv(right)
+        except np.linalg.LinAlgError:
+            return lam
+        share = np.abs(left * right.T)
+        total = share.sum(axis=1)
+        vessel = share[:, :2 * self.n].sum(axis=1) / np.where(total > 0, total, 1.0)
+        return lam[vessel > 0.5]
+
     def restoring_modes(self) -> list:
         """(dof label, omega_n rad/s, zeta) of every DOF with restoring (C_ii > 0), from the model's
         own frequency response (simulation.md §9.1, decoupled estimate):

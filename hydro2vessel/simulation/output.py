@@ -63,7 +63,7 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
     nonlinear = setup.kinematics == "nonlinear"
     eta = eta_state if nonlinear else linear_to_ned(setup, eta_state, t)
     if nonlinear:
-        nu_c = np.stack([current_body(setup, row) for row in eta])
+        nu_c = current_body(setup, eta)
         disp = restoring_displacement(setup, eta, moving_equilibrium(setup, t) if setup.speed
                                       else setup.equilibrium)
     else:
@@ -106,7 +106,7 @@ def make_output(setup: Setup, record: Record) -> xr.Dataset:
             loads[name] = fb[name]
     sim = setup.scenario["simulation"]
     if nonlinear and (sim["coriolis"] or sim["added_mass_coriolis"] or straight_course):
-        loads["tau_coriolis"] = -np.stack([coriolis_load(setup, a, b) for a, b in zip(nu, nu_r)])
+        loads["tau_coriolis"] = -coriolis_load(setup, nu, nu_r)
     if straight_course:
         loads["tau_propulsion"] = np.broadcast_to(setup.propulsion, shape)
     active = [v for k, v in loads.items() if k in record.exogenous or k in fb or k in

@@ -652,8 +652,7 @@ def wave_data(setup) -> dict:
     nc = c.size
     entries, heading, gap, names = [{} for _ in range(nb)], np.zeros(1), np.zeros(1), []
     if setup.kinematics == "nonlinear" and nc:
-        loads.prepare_nonlinear()
-        entries = loads.per_body
+        entries = loads.per_body  # WaveLoads.prepare_nonlinear (build_setup)
         tables = [t for t, _ in entries[0].values()]
         names = [t.name for t in tables]
         if tables:

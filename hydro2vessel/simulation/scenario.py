@@ -44,7 +44,7 @@ SCHEMA: dict = {
         "linearisation_frequency": (AUTO, _num_or(AUTO)),
     },
     "simulation": {
-        "duration": (600.0, NUM), "time_step": (0.05, NUM), "output_interval": (AUTO, _num_or(AUTO)),
+        "duration": (600.0, NUM), "time_step": (AUTO, _num_or(AUTO)), "output_interval": (AUTO, _num_or(AUTO)),
         "integrator": (AUTO, _choice(AUTO, "exact", "rk4")),
         "kinematics": ("linear", _choice("linear", "nonlinear")),
         "load_mode": ("force-rao", _choice("force-rao", "motion-rao")),
@@ -218,7 +218,7 @@ def validate(data: dict, origin: str = "scenario") -> dict:
         out[section] = resolved
     sim = out["simulation"]
     for key in ("duration", "time_step"):
-        if not (sim[key] > 0 and math.isfinite(sim[key])):
+        if sim[key] != AUTO and not (sim[key] > 0 and math.isfinite(sim[key])):
             raise Hydro2VesselError(f"{origin}: [simulation] {key} must be positive")
     _check_bounds(out, origin)
     if sim["chunk"] < 32 or sim["chunk"] % 32:

@@ -14,7 +14,7 @@ from ..errors import Hydro2VesselError
 from ..transforms import dispersion_parameters
 from . import scenario as scn
 from .controller import ConstantForce, DPController, as_controller
-from .integrate import step_guidance
+from .integrate import default_time_step, step_guidance
 from .kinematics import body_origin, linear_pose
 from .environment import (GUST_SPECTRA, CoefficientTable, CurrentLoad, MooringLines, NonlinearDamping, WindLoad,
                           blendermann_coefficients, default_wind_coefficients, read_coefficient_csv)
@@ -236,10 +236,9 @@ def _first_body(load, n):
     return f
 
 
-def _timing(sim):
-    """(h, n_steps, output_every, notes) from the [simulation] section."""
+def _timing(sim, h):
+    """(h, n_steps, output_every, notes) from the [simulation] section and the step h (s)."""
     notes = []
-    h = float(sim["time_step"])
     n_steps = int(round(sim["duration"] / h))
     if abs(n_steps * h - sim["duration"]) > 1e-9 * sim["duration"]:
         notes.append(f"duration rounded to a whole number of steps: {n_steps * h:.6g} s")
@@ -359,11 +358,10 @@ def _initial_state(sim, model, kinematics, psi0, origin, U):
 def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     """Resolve a validated scenario against a vessel dataset."""
     sim, waves_sc = sc["simulation"], sc["waves"]
-    h, n_steps, output_every, notes = _timing(sim)
+    notes: list = []
     speed_index = sc["vessel"]["forward_speed_index"]
     depth, g = dispersion_parameters(ds)
     components, spectrum, T_ramp_auto, omega_peak = _sea_state(sc, depth, g)
-    components.check_duration(n_steps * h, waves_sc["allow_repetition"])
     psi0 = float(sim["heading"])
     w_lin = sc["vessel"]["linearisation_frequency"]
     w_lin = (omega_peak if omega_peak else None) if w_lin == "auto" else float(w_lin)
@@ -394,6 +392,23 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
                    reference_points=model.reference_points, T_ramp=T_ramp, notes=notes)
     if kinematics == "nonlinear":
         wl.prepare_nonlinear()
+    # the step rules: for RK4 the vessel's own modes (the memory is integrated exponentially) and the
+    # frequencies of its first-order response; for the exact method the wave elevation's
+    if integrator == "rk4":
+        rule_eigenvalues, rule_frequency = model.vessel_eigenvalues(), wl.response_frequency(model)
+    else:
+        rule_eigenvalues, rule_frequency = eigenvalues, wl.omega_max_encounter
+    natural = [w for _, w, _ in modes]
+    h = sim["time_step"]
+    if h == scn.AUTO:
+        guidance = step_guidance(1.0, eigenvalues=rule_eigenvalues, omega_max_encounter=rule_frequency,
+                                 method=integrator, verification=sim["verification"], natural_frequencies=natural)
+        out_dt = None if sim["output_interval"] == scn.AUTO else float(sim["output_interval"])
+        h = default_time_step(guidance, out_dt)
+        notes.append(f"time step {h:.4g} s (auto: {guidance['binding'] or 'default'} rule)")
+    h, n_steps, output_every, timing_notes = _timing(sim, float(h))
+    notes += timing_notes
+    components.check_duration(n_steps * h, waves_sc["allow_repetition"])
     if waves_sc["rao_frequency"] == "wave" and U > 0 and components.size:
         notes.append("zero-speed-style interpolation at the wave frequency with U > 0: valid for small Froude "
                      "numbers (option rao_frequency = 'encounter' for comparison)")
@@ -408,9 +423,8 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
                   psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
                   memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes, water_depth=depth, g=g,
                   propulsion=propulsion)
-    setup.guidance = step_guidance(h, eigenvalues=eigenvalues, omega_max_encounter=wl.omega_max_encounter,
-                                   method=integrator, verification=sim["verification"],
-                                   natural_frequencies=[w for _, w, _ in modes])
+    setup.guidance = step_guidance(h, eigenvalues=rule_eigenvalues, omega_max_encounter=rule_frequency,
+                                   method=integrator, verification=sim["verification"], natural_frequencies=natural)
     if not setup.guidance["ok"]:
         rule = setup.guidance["rules"][setup.guidance["binding"]]
         warnings.warn(f"time step {h} s exceeds the step guidance ({rule['rule']}: h <= {rule['limit']:.4g} s)",
