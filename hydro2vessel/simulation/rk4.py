@@ -220,18 +220,97 @@ def pose_rates(eta, nu, nb):
 
 
 def matvec(A, x):
-    """A x: plain loops for small matrices when compiled (numba compiles them faster than np.dot and
-    they run as fast at these sizes), BLAS for large ones; :func:`numpy.dot` in the plain path."""
+    """A x (BLAS for large matrices)."""
+    out = np.zeros(A.shape[0])
+    accumulate(out, A, x, 1.0)
+    return out
+
+
+def accumulate(out, A, x, scale):
+    """out += scale A x, in loops for small matrices (no array expressions: numba compiles these
+    far faster, and they run as fast at these sizes), BLAS for large ones."""
     m, n = A.shape
     if m * n > 1024:
-        return np.dot(A, x)
-    out = np.zeros(m)
+        product = np.dot(A, x)
+        for i in range(m):
+            out[i] += scale * product[i]
+        return
     for i in range(m):
         total = 0.0
         for j in range(n):
             total += A[i, j] * x[j]
-        out[i] = total
+        out[i] += scale * total
+
+
+def copy_into(dst, src):
+    """dst[...] = src for 1-D or 2-D arrays of one shape, in loops (see :func:`accumulate`)."""
+    flat_dst, flat_src = dst.reshape(-1), src.reshape(-1)
+    for i in range(flat_src.size):
+        flat_dst[i] = flat_src[i]
+
+
+def add_scaled(x, a, y):
+    """x += a y in place."""
+    for i in range(x.size):
+        x[i] += a * y[i]
+
+
+def axpy(x, a, y):
+    """x + a y (a new array)."""
+    out = np.empty_like(x)
+    for i in range(x.size):
+        out[i] = x[i] + a * y[i]
     return out
+
+
+def time_factors(zk, rot, zh, zf, comp, t, anchor):
+    """zh = zk rot, zf = zh rot (the time factors at t + h/2 and t + h); with ``anchor`` first
+    zk = a e^{i(omega t + eps)} exactly."""
+    for j in range(zk.size):
+        if anchor:
+            arg = comp[OMEGA, j] * t + comp[PHASE, j]
+            zk[j] = comp[AMPLITUDE, j] * complex(math.cos(arg), math.sin(arg))
+        zh[j] = zk[j] * rot[j]
+        zf[j] = zh[j] * rot[j]
+
+
+def rk4_combine(X, dX, h):
+    """X += h/6 (k1 + 2 k2 + 2 k3 + k4)."""
+    for i in range(X.size):
+        X[i] += (h / 6.0) * (dX[0, i] + 2.0 * dX[1, i] + 2.0 * dX[2, i] + dX[3, i])
+
+
+# numpy forms of the loop helpers above, for the plain path (loops are slow in Python)
+def _accumulate_numpy(out, A, x, scale):
+    out += scale * np.dot(A, x)
+
+
+def _copy_into_numpy(dst, src):
+    dst[...] = src
+
+
+def _add_scaled_numpy(x, a, y):
+    x += a * y
+
+
+def _axpy_numpy(x, a, y):
+    return x + a * y
+
+
+def _time_factors_numpy(zk, rot, zh, zf, comp, t, anchor):
+    if anchor:
+        zk[:] = comp[AMPLITUDE] * np.exp(1j * (comp[OMEGA] * t + comp[PHASE]))
+    zh[:] = zk * rot
+    zf[:] = zh * rot
+
+
+def _rk4_combine_numpy(X, dX, h):
+    X += (h / 6.0) * (dX[0] + 2.0 * dX[1] + 2.0 * dX[2] + dX[3])
+
+
+PLAIN_HELPERS = {"accumulate": _accumulate_numpy, "copy_into": _copy_into_numpy, "axpy": _axpy_numpy,
+                 "add_scaled": _add_scaled_numpy,
+                 "time_factors": _time_factors_numpy, "rk4_combine": _rk4_combine_numpy}
 
 
 def moving_equilibrium_row(vv, vp, t):
@@ -239,8 +318,10 @@ def moving_equilibrium_row(vv, vp, t):
     eq = vv[EQUILIBRIUM].copy()
     U = vp[SPEED]
     if U != 0.0:
-        eq[0::6] += U * t * math.cos(vp[PSI0])
-        eq[1::6] += U * t * math.sin(vp[PSI0])
+        dN, dE = U * t * math.cos(vp[PSI0]), U * t * math.sin(vp[PSI0])
+        for i in range(0, eq.size, 6):
+            eq[i] += dN
+            eq[i + 1] += dE
     return eq
 
 
@@ -260,7 +341,9 @@ def heading_interval(beta, hd):
     if nh == 1:
         return 0, 0, 0.0, abs(wrap_scalar(beta - hd[0, 0])) <= 1e-6
     ext = hd[1]
-    i = np.searchsorted(ext, beta, side="right") - 1
+    i = -1  # the last heading <= beta (ext is sorted; a short scan)
+    while i + 1 <= nh and ext[i + 1] <= beta:
+        i += 1
     if i < 0:
         i0, i1, lo, hi = nh - 1, 0, ext[nh - 1] - TWO_PI, ext[0]
     else:
@@ -348,7 +431,9 @@ def wave_loads_compiled(zt, r, eta, stage, anchor, update, comp, groups, dirs, h
     if nc == 0:
         return
     k = comp[WAVENUMBER]
-    k_max = k.max()
+    k_max = 0.0
+    for j in range(nc):
+        k_max = max(k_max, k[j])
     er = np.empty(nc)
     ei = np.empty(nc)
     ds = np.empty(nd)
@@ -379,7 +464,10 @@ def wave_loads_compiled(zt, r, eta, stage, anchor, update, comp, groups, dirs, h
             _weights(eta[i + 5], dirs, hd, wp, held[b])
             if wp[STATUS] != 0.0:
                 return
-        tr, ti = er.sum(), ei.sum()
+        tr = ti = 0.0
+        for j in range(nc):
+            tr += er[j]
+            ti += ei[j]
         for d in range(nd):
             j0, j1 = groups[d], groups[d + 1]
             i0, i1, w, cosb = int(held[b, d, 0]), int(held[b, d, 1]), held[b, d, 2], held[b, d, 3]
@@ -462,32 +550,41 @@ def rates(t, X, mu, tau, vm, vv, vp, out):
     U = vp[SPEED]
     eta = X[:n]
     nu = X[n:2 * n]
-    nu_c = np.empty(n)
-    current_row(eta, vp[VN:VE + 1], nonlinear, vp[PSI0], nb, nu_c)
-    nu_r = nu - nu_c
+    nu_r = np.empty(n)
+    current_row(eta, vp[VN:VE + 1], nonlinear, vp[PSI0], nb, nu_r)
+    loads = np.empty(n)
     delta = out[2]
-    delta[:] = nu_r if vp[NU_R] != 0.0 else nu
+    for i in range(n):
+        nu_r[i] = nu[i] - nu_r[i]
+        delta[i] = nu_r[i] if vp[NU_R] != 0.0 else nu[i]
+        loads[i] = tau[i] - mu[i]
     if nonlinear:
         xi = np.empty(n)
         restoring_row(eta, moving_equilibrium_row(vv, vp, t), nb, xi)
-        loads = tau - mu - matvec(vm[STIFFNESS], xi)
+        accumulate(loads, vm[STIFFNESS], xi, -1.0)
         corio = np.empty(n)
         coriolis_row(nu, nu_r, vm[MASS], vm[ADDED], vm[FRAME], U, vp[CORIOLIS] != 0.0, vp[MUNK] != 0.0, nb, corio)
-        loads -= corio
         if U != 0.0:
             # the straight-course perturbation model: memory and damping see xi' = nu_r - U e1 + U L xi
             slip = np.empty(n)
             speed_coupling_row(xi, U, slip)
-            delta += slip
-            delta[0::6] -= U
-            loads -= matvec(vm[DAMPING], nu_r + slip) - vv[PROPULSION]
+            for i in range(n):
+                delta[i] += slip[i] - (U if i % 6 == 0 else 0.0)
+                slip[i] += nu_r[i]
+                loads[i] += vv[PROPULSION, i] - corio[i]
+            accumulate(loads, vm[DAMPING], slip, -1.0)
         else:
-            loads -= matvec(vm[DAMPING], nu_r)
-        out[0] = pose_rates(eta, nu, nb)
+            for i in range(n):
+                loads[i] -= corio[i]
+            accumulate(loads, vm[DAMPING], nu_r, -1.0)
+        copy_into(out[0], pose_rates(eta, nu, nb))
     else:
-        loads = tau - mu - matvec(vm[STIFFNESS], eta) - matvec(vm[DAMPING], nu_r)
-        out[0] = nu
-    out[1] = matvec(vm[MINV], loads)
+        accumulate(loads, vm[STIFFNESS], eta, -1.0)
+        accumulate(loads, vm[DAMPING], nu_r, -1.0)
+        for i in range(n):
+            out[0, i] = nu[i]
+    out[1, :] = 0.0
+    accumulate(out[1], vm[MINV], loads, 1.0)
 
 
 def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion, mean, held,
@@ -498,11 +595,14 @@ def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, fo
                    force, drift, motion, mean, held, spatial, base, wp, wv)
         if wp[STATUS] != 0.0:
             return False
+    tau = np.empty(wv.shape[1])
     if hook is not None:
         extra = hook.stage(k, s, ts, Xs, wv)  # fills wv in linear kinematics
-        tau = wv[0] + wv[1] + vv[CONSTANT] + extra
+        for i in range(tau.size):
+            tau[i] = wv[0, i] + wv[1, i] + vv[CONSTANT, i] + extra[i]
     else:
-        tau = wv[0] + wv[1] + vv[CONSTANT]
+        for i in range(tau.size):
+            tau[i] = wv[0, i] + wv[1, i] + vv[CONSTANT, i]
     rates(ts, Xs, mus, tau, vm, vv, vp, r_)
     return True
 
@@ -524,55 +624,62 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
     dX = np.zeros((4, nx))
     delta = np.zeros((4, n))
     last = k1 + 1 if final else k1
+    nc = zk.size
+    zh = np.empty(nc, np.complex128)
+    zf = np.empty(nc, np.complex128)
     for k in range(k0, last):
         t = k * h
         update = k % every_heading == 0
-        if k % ANCHOR == 0:
-            zk[:] = comp[AMPLITUDE] * np.exp(1j * (comp[OMEGA] * t + comp[PHASE]))
+        time_factors(zk, rot, zh, zf, comp, t, k % ANCHOR == 0)
         y = matvec(Mo, xr)
-        zh = zk * rot
-        zf = zh * rot
         for s in range(4):
             if s == 0:
-                ts, Xs, zs, mus = t, X, zk, y[:n]
+                ts, Xs, zs, mus = t, X, zk, y[:n].copy()
             elif s == 1:
-                ts, Xs, zs, mus = t + 0.5 * h, X + 0.5 * h * dX[0], zh, y[n:2 * n] + matvec(Md[0], delta[0])
+                ts, Xs, zs, mus = t + 0.5 * h, axpy(X, 0.5 * h, dX[0]), zh, y[n:2 * n].copy()
+                accumulate(mus, Md[0], delta[0], 1.0)
             elif s == 2:
-                ts, Xs, zs, mus = t + 0.5 * h, X + 0.5 * h * dX[1], zh, y[n:2 * n] + matvec(Md[0], delta[1])
+                ts, Xs, zs, mus = t + 0.5 * h, axpy(X, 0.5 * h, dX[1]), zh, y[n:2 * n].copy()
+                accumulate(mus, Md[0], delta[1], 1.0)
             else:
-                ts, Xs, zs = t + h, X + h * dX[2], zf
-                mus = y[2 * n:] + matvec(Md[1], delta[0]) + 2.0 * matvec(Md[0], delta[2])
+                ts, Xs, zs, mus = t + h, axpy(X, h, dX[2]), zf, y[2 * n:].copy()
+                accumulate(mus, Md[1], delta[0], 1.0)
+                accumulate(mus, Md[0], delta[2], 2.0)
             if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
                           mean, held, spatial, base, wp, hook, wv, r_):
                 return 1
-            dX[s, :n] = r_[0]
-            dX[s, n:2 * n] = r_[1]
+            copy_into(dX[s, :n], r_[0])
+            copy_into(dX[s, n:2 * n], r_[1])
+            copy_into(delta[s], r_[2])
             if hook is not None and nx > 2 * n:
                 dX[s, 2 * n:] = hook.controller_rate()
-            delta[s] = r_[2]
             if s == 0:
                 if k % every_out == 0:
                     j = k // every_out
-                    states[j] = X
-                    memory_force[j] = y[:n]
+                    copy_into(states[j], X)
+                    copy_into(memory_force[j], y[:n])
                     if memory_states.shape[0]:
-                        memory_states[j] = xr
-                    waves_out[j] = wv
+                        copy_into(memory_states[j], xr)
+                    copy_into(waves_out[j], wv)
                     if hook is not None:
                         hook.record(j, t, X)
                 if k == k1:
                     return 0
-        X += (h / 6.0) * (dX[0] + 2.0 * dX[1] + 2.0 * dX[2] + dX[3])
+        rk4_combine(X, dX, h)
         if nr:
-            xr[:] = matvec(Phi, xr) + matvec(Wm[0], delta[0]) + matvec(Wm[1], delta[1] + delta[2]) \
-                + matvec(Wm[2], delta[3])
-        zk[:] = zf
+            x_new = matvec(Phi, xr)
+            add_scaled(delta[1], 1.0, delta[2])  # delta_2 + delta_3
+            accumulate(x_new, Wm[0], delta[0], 1.0)
+            accumulate(x_new, Wm[1], delta[1], 1.0)
+            accumulate(x_new, Wm[2], delta[3], 1.0)
+            copy_into(xr, x_new)
+        copy_into(zk, zf)
     return 0
 
 
 KERNELS = ("wrap_angle", "wrap_scalar", "restoring_row", "speed_coupling_row", "current_row", "_cross_add",
            "coriolis_row", "restoring_rows", "speed_coupling_rows", "current_rows", "coriolis_rows", "pose_rates",
-           "matvec", "moving_equilibrium_row", "ramp_value", "heading_interval", "_weights", "wave_loads",
+           "matvec", "accumulate", "copy_into", "add_scaled", "axpy", "time_factors", "rk4_combine", "moving_equilibrium_row", "ramp_value", "heading_interval", "_weights", "wave_loads",
            "wave_loads_compiled", "_real_sums", "_drift_sums", "_velocity_sums", "rates", "_stage", "advance")
 
 
@@ -588,7 +695,8 @@ def kernels() -> dict:
         if _jit.available():  # the loop form of the wave loads where it is compiled
             globals()["wave_loads"] = globals()["wave_loads_compiled"]
         else:
-            globals()["matvec"] = np.dot
+            globals().update(PLAIN_HELPERS)
+
         stage = _jit.rebind(plain["_stage"], globals())
         _KERNELS.update(advance=globals()["advance"], advance_hooked=_jit.rebind(plain["advance"], globals(),
                                                                                   _stage=stage), plain=plain)
@@ -601,7 +709,7 @@ def plain_kernels() -> dict:
     namespace = dict(globals())
     for name in KERNELS:
         namespace[name] = _jit.rebind(plain[name], namespace)
-    namespace["matvec"] = np.dot
+    namespace.update(PLAIN_HELPERS)
     return {name: namespace[name] for name in KERNELS}
 
 
@@ -771,9 +879,10 @@ class Hook:
             self.elevation[j] = self.wave_elevation
 
 
-def run(setup, bar=None) -> dict:
+def run(setup, bar=None, plain: bool = False) -> dict:
     """RK4 of a setup (nonlinear kinematics, or linear with integrator = 'rk4'): the recorded
-    arrays of :class:`.runner.Record` by name."""
+    arrays of :class:`.runner.Record` by name. ``plain``: the plain numpy kernels even where numba
+    is installed (the reference of the compiled ones)."""
     from ..errors import Hydro2VesselError
 
     model, n, h, N = setup.model, setup.n, setup.h, setup.n_steps
@@ -801,7 +910,7 @@ def run(setup, bar=None) -> dict:
     waves_out = np.zeros((n_out, 4, n))
     hooked = bool(setup.feedback) or ctrl is not None or not nonlinear
     kernel = kernels()
-    advance_ = kernel["advance_hooked"] if hooked else kernel["advance"]
+    advance_ = plain_kernels()["advance"] if plain else kernel["advance_hooked"] if hooked else kernel["advance"]
     hook = Hook(setup, n_out) if hooked else None
     w = waves
     chunk = max(1, int(setup.scenario["simulation"]["chunk"]))
