@@ -1,20 +1,33 @@
-"""Benchmark of ``hydro2vessel simulate`` (issue 6, item 6).
+"""Benchmarks of ``hydro2vessel simulate`` (issue 6, item 6; issue 18).
 
-A 3-hour, 6-DOF simulation of the fitted tanker with fluid memory and 200 wave components at
-dt = 0.05 s (216 000 steps), timed against a plain Python fixed-step RK4 loop of the same linear
-equations (x' = F x + G tau_wave(t), the 200-component wave sum evaluated at every stage). The
-baseline is timed on a shorter stretch (``--baseline-minutes``, default 20) and scaled to 3 hours;
-both runs are compared over that stretch to show they integrate the same equations.
+``linear``: a 3-hour, 6-DOF simulation of the fitted tanker with fluid memory and 200 wave
+components at dt = 0.05 s (216 000 steps), timed against a plain Python fixed-step RK4 loop of the
+same linear equations (x' = F x + G tau_wave(t), the 200-component wave sum evaluated at every
+stage). The baseline is timed on a shorter stretch (``--baseline-minutes``, default 20) and scaled
+to 3 hours; both runs are compared over that stretch to show they integrate the same equations.
 
-    PYTHONPATH=. python benchmarks/simulate.py [--baseline-minutes 20]
+``nonlinear`` (issue 18): nonlinear kinematics, Newman drift, 200 components, fluid memory, the
+tanker, 600 s, side by side with MCSimPython's own 6-DOF seakeeping loop (its CSAD vessel:
+``CSAD_DP_Seakeeping`` by RK4, ``FluidMemory`` by Euler, ``WaveLoad`` first- and second-order
+loads with its full Newman QTF matrix, the same number of components and the same dt) and with the
+previous RK4 loop of hydro2vessel (``tests/reference_rk4.py``; it also checks that both give the
+same motions). Also the 9-direction short-crested sea (9 x 22 components for both tools, and
+hydro2vessel with 9 x 200). The peer and the previous loop are timed over ``--peer-seconds`` of
+simulated time (default 60) and compared per simulated second.
 
+    PYTHONPATH=. python benchmarks/simulate.py [--case linear|nonlinear|all] [--baseline-minutes 20]
+        [--peer-seconds 60]
+
+MCSimPython is a peer, not a dependency (``pip install MCSimPython`` into the benchmark's venv).
 BLAS is limited to one thread (set before numpy is imported) so that the small matrix products
-of both loops are timed the same way on a shared machine.
+of all loops are timed the same way on a shared machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import os
 import sys
 import time
@@ -92,15 +105,7 @@ def baseline_run(ds, duration):
     return time.perf_counter() - start, states
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline-minutes", type=float, default=20.0,
-                        help="simulated minutes of the RK4 baseline (scaled to 3 hours)")
-    args = parser.parse_args()
-    # the tanker as `hydro2vessel convert` + `hydro2vessel fit` (default settings) give it
-    tanker = h2v.read(sample("mss-tanker-wamit", "tanker.out"),
-                      particulars=sample("mss-tanker-wamit", "particulars.toml"))
-    ds = fitting.fit(tanker)
+def linear_case(ds, args):
     hydro2vessel_run(ds, 60.0, repeat=1)  # warm-up (imports, caches)
     ours, out = hydro2vessel_run(ds, DURATION)
     ours_coarse, _ = hydro2vessel_run(ds, DURATION, output_interval=10 * H)
@@ -121,6 +126,171 @@ def main():
           f"{ours_coarse:8.2f} s   ratio {scaled / ours_coarse:5.1f}x")
     print("max |eta difference| / max |eta| over the baseline stretch: "
           + ", ".join(f"{d:.2e}" for d in (diff / np.where(scale > 0, scale, 1.0))[[2, 3, 4]]) + " (heave, roll, pitch)")
+
+
+# ---------------------------------------------------------------------------------------------
+# issue 18: nonlinear kinematics against MCSimPython's seakeeping loop
+# ---------------------------------------------------------------------------------------------
+NONLINEAR_DURATION, PEER_H = 600.0, 0.05
+
+
+def nonlinear_scenario(duration, time_step, n_frequencies=N_COMPONENTS, n_directions=1, output_interval=0.5):
+    waves = {"spectrum": "jonswap", "Hs": 3.0, "Tp": 10.0, "direction": np.pi, "n_frequencies": n_frequencies,
+             "drift": "newman"}
+    if n_directions > 1:
+        waves.update(spreading="cos2s", spreading_parameter=2.0, n_directions=n_directions)
+    return scn.validate({"waves": waves, "simulation": {"duration": duration, "time_step": time_step,
+                                                         "output_interval": output_interval, "seed": 1,
+                                                         "kinematics": "nonlinear"}})
+
+
+def nonlinear_run(ds, sc, repeat=3):
+    """Best of ``repeat``: setup, integration and output dataset (the library call of `simulate`)."""
+    best = np.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        setup = runner.build_setup(sc, "", ds)
+        out = make_output(setup, runner.execute(setup, False))
+        best = min(best, time.perf_counter() - start)
+    return best, out, setup
+
+
+def cli_run(ds_path, duration, extra=()):
+    """Wall time of the whole CLI process (imports, reading, numba cache, netCDF written)."""
+    import subprocess
+    import tempfile
+
+    scenario = os.path.join(ROOT, "sample_data", "mss-tanker-wamit", "demo_scenario.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        command = [sys.executable, "-m", "hydro2vessel", "simulate", scenario, "--vessel", ds_path, "-o",
+                   os.path.join(tmp, "run.nc"), "--duration", str(duration), "--set", "simulation.kinematics=nonlinear",
+                   "--set", "waves.drift=newman", *extra]
+        start = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        return time.perf_counter() - start
+
+
+def mcsimpython_loop(n_frequencies, n_directions, seconds, dt=PEER_H):
+    """Seconds per simulated second of MCSimPython's 6-DOF seakeeping loop: the CSAD vessel
+    (RK4), its fluid memory (Euler) and WaveLoad's first- and second-order loads, a JONSWAP sea of
+    n_frequencies x n_directions components at model scale (1:90 of Hs 3 m, Tp 10 s), head seas."""
+    from MCSimPython.simulator.csad import CSAD_DP_Seakeeping
+    from MCSimPython.waves.wave_loads import FluidMemory, WaveLoad
+    from MCSimPython.waves.wave_spectra import JONSWAP
+    import MCSimPython.vessel_data.CSAD as csad
+
+    scale = 90.0
+    hs, tp = 3.0 / scale, 10.0 / np.sqrt(scale)
+    wp = 2 * np.pi / tp
+    w = np.linspace(0.4 * wp, 3.0 * wp, n_frequencies)
+    _, S = JONSWAP(w.copy())(hs, tp, gamma=3.3)
+    rng = np.random.default_rng(1)
+    spread = np.linspace(-np.pi / 2, np.pi / 2, n_directions + 2)[1:-1] if n_directions > 1 else np.zeros(1)
+    weights = np.cos(spread) ** 2
+    weights /= weights.sum()
+    amp = np.sqrt(2 * S[:, None] * (w[1] - w[0]) * weights[None, :]).ravel()
+    freqs = np.repeat(w, n_directions)
+    angles = np.mod(np.pi + np.tile(spread, n_frequencies), 2 * np.pi)
+    eps = rng.uniform(0, 2 * np.pi, amp.size)
+    with contextlib.redirect_stdout(io.StringIO()):
+        vessel = CSAD_DP_Seakeeping(dt, method="RK4")
+        waves = WaveLoad(amp, freqs, eps, angles, vessel._config_file, rho=1025, g=9.81, dof=6, qtf_method="Newman",
+                         qtf_interp_angles=True)
+        memory = FluidMemory(dt, os.path.join(os.path.dirname(csad.__file__), "vesselABC_json.json"), "CSAD")
+    steps = int(round(seconds / dt))
+    start = time.perf_counter()
+    for k in range(steps):
+        t = k * dt
+        eta, nu = vessel.get_eta(), vessel.get_nu()
+        tau = waves.first_order_loads(t, eta) + waves.second_order_loads(t, eta[-1])
+        memory.integrate(nu)
+        vessel.integrate(0.0, 0.0, tau - memory.mu)
+    elapsed = time.perf_counter() - start
+    states = sum(x.size for x in memory._xr)
+    return elapsed / (steps * dt), states, amp.size
+
+
+def reference_loop(ds, seconds, time_step):
+    """Seconds per simulated second of the previous RK4 loop and its motions over ``seconds``."""
+    import reference_rk4
+
+    setup = runner.build_setup(nonlinear_scenario(seconds, time_step), "", ds)
+    start = time.perf_counter()
+    ref = reference_rk4.run(setup)
+    return (time.perf_counter() - start) / seconds, ref
+
+
+def nonlinear_case(ds, args):
+    import tempfile
+
+    from hydro2vessel.io import save
+    from hydro2vessel.simulation import _jit
+
+    print(f"\nnonlinear kinematics + Newman drift + {N_COMPONENTS} components + memory, tanker, "
+          f"{NONLINEAR_DURATION:g} s (numba {'on' if _jit.available() else 'off: the plain numpy path'})")
+    nonlinear_run(ds, nonlinear_scenario(10.0, PEER_H), repeat=1)  # warm-up (numba cache, imports)
+    ours, out, setup = nonlinear_run(ds, nonlinear_scenario(NONLINEAR_DURATION, PEER_H))
+    auto, out_auto, setup_auto = nonlinear_run(ds, nonlinear_scenario(NONLINEAR_DURATION, "auto"))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "tanker_fit.nc")
+        save(ds, path)
+        cli_run(path, 10.0)  # warm-up
+        cli = min(cli_run(path, NONLINEAR_DURATION) for _ in range(2))
+    seconds = args.peer_seconds
+    previous, ref = reference_loop(ds, seconds, PEER_H)
+    eta = out["eta"].values[:ref["eta"].shape[0]]  # the same output times
+    diff = np.abs(eta - ref["eta"]).max(axis=0) / np.abs(eta).max(axis=0)
+    per_second = ours / NONLINEAR_DURATION
+    print(f"memory states {setup.model.n_memory}, {setup.components.size} components; times per simulated second, "
+          "real-time factor = simulated / wall")
+    print(f"hydro2vessel, dt = {PEER_H} s (setup, run, output dataset): {ours:7.3f} s for {NONLINEAR_DURATION:g} s = "
+          f"{per_second * 1e3:7.3f} ms/s  ({1 / per_second:6.0f}x real time)")
+    print(f"hydro2vessel, default dt = {setup_auto.h:g} s ({setup_auto.guidance['binding']} rule): {auto:7.3f} s = "
+          f"{auto / NONLINEAR_DURATION * 1e3:7.3f} ms/s  ({NONLINEAR_DURATION / auto:6.0f}x real time)")
+    print(f"hydro2vessel simulate CLI process, dt = {PEER_H} s (imports, read, run, netCDF written): {cli:7.3f} s "
+          f"({NONLINEAR_DURATION / cli:6.0f}x real time)")
+    print(f"previous hydro2vessel RK4 loop, dt = {PEER_H} s, {seconds:g} s timed: {previous * 1e3:7.3f} ms/s  "
+          f"({1 / previous:6.1f}x real time)   ratio {previous / per_second:6.1f}x")
+    print("  max |eta difference| / max |eta| against it (N, E, D, roll, pitch, yaw): "
+          + ", ".join(f"{d:.1e}" for d in diff))
+    try:
+        import MCSimPython  # noqa: F401
+    except ImportError:
+        print("MCSimPython is not installed: pip install MCSimPython (benchmark only, a peer)")
+        return
+    peer, states, count = mcsimpython_loop(N_COMPONENTS, 1, seconds)
+    print(f"MCSimPython CSAD_DP_Seakeeping + FluidMemory + WaveLoad ({count} components, {states} memory states), "
+          f"dt = {PEER_H} s, {seconds:g} s timed: {peer * 1e3:7.3f} ms/s  ({1 / peer:6.1f}x real time)")
+    print(f"  ratio MCSimPython / hydro2vessel per simulated second: {peer / per_second:6.1f}x at the same dt, "
+          f"{peer / (auto / NONLINEAR_DURATION):6.1f}x at hydro2vessel's default dt   (target >= 70x)")
+    # the 9-direction short-crested sea
+    n_f = 22  # 9 x 22 = 198 components: MCSimPython's QTF matrix (6 x 360 x N x N) stays at 0.7 GB
+    short, _, setup9 = nonlinear_run(ds, nonlinear_scenario(NONLINEAR_DURATION, PEER_H, n_f, 9), repeat=2)
+    full, _, setup_full = nonlinear_run(ds, nonlinear_scenario(NONLINEAR_DURATION, PEER_H, N_COMPONENTS, 9), repeat=1)
+    peer9, _, count9 = mcsimpython_loop(n_f, 9, min(seconds, 20.0))
+    print(f"9 directions x {n_f} frequencies ({count9} components), dt = {PEER_H} s: hydro2vessel "
+          f"{short / NONLINEAR_DURATION * 1e3:7.3f} ms/s ({NONLINEAR_DURATION / short:6.0f}x real time), MCSimPython "
+          f"{peer9 * 1e3:8.2f} ms/s ({1 / peer9:6.2f}x real time): ratio {peer9 / (short / NONLINEAR_DURATION):6.1f}x")
+    print(f"9 directions x {N_COMPONENTS} frequencies ({setup_full.components.size} components), hydro2vessel only: "
+          f"{full:7.3f} s for {NONLINEAR_DURATION:g} s ({NONLINEAR_DURATION / full:6.0f}x real time)")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--case", choices=("linear", "nonlinear", "all"), default="all")
+    parser.add_argument("--baseline-minutes", type=float, default=20.0,
+                        help="simulated minutes of the RK4 baseline (scaled to 3 hours)")
+    parser.add_argument("--peer-seconds", type=float, default=60.0,
+                        help="simulated seconds of MCSimPython's loop and of the previous RK4 loop")
+    args = parser.parse_args()
+    # the tanker as `hydro2vessel convert` + `hydro2vessel fit` (default settings) give it
+    tanker = h2v.read(sample("mss-tanker-wamit", "tanker.out"),
+                      particulars=sample("mss-tanker-wamit", "particulars.toml"))
+    ds = fitting.fit(tanker)
+    if args.case in ("linear", "all"):
+        linear_case(ds, args)
+    if args.case in ("nonlinear", "all"):
+        nonlinear_case(ds, args)
 
 
 if __name__ == "__main__":

@@ -284,3 +284,22 @@ def test_memory_poles_are_exempt_from_the_step_rules():
     assert setup.guidance["rules"]["stability"]["limit"] == pytest.approx(2.5 / lam_vessel)
     exact = runner.build_setup(scn.validate({"simulation": {"duration": 10.0}}), "", fitted_tanker())
     assert exact.h == 0.05 and exact.guidance["method"] == "exact"
+
+
+def test_a_heading_outside_the_data_is_a_clear_error():
+    """Half the heading circle (0-180 deg, no mirroring): a vessel that turns its relative wave
+    direction from 170 deg into the missing half is stopped naming the direction, compiled or
+    plain (and a run that starts there is refused at setup)."""
+    from hydro2vessel.errors import Hydro2VesselError
+
+    half = fitted_tanker().sel(wave_direction=slice(0.0, np.pi + 1e-9))
+    sc = {"simulation": {"kinematics": "nonlinear", "duration": 30.0, "heading_deg": 10.0,
+                         "initial_velocity": [0, 0, 0, 0, 0, -0.02]},
+          "waves": {"spectrum": "regular", "omega": 0.5, "direction_deg": 180.0, "drift": "none"}}
+    setup = runner.build_setup(scn.validate(sc), "", half)
+    for plain in (False, True):
+        with pytest.raises(Hydro2VesselError, match=r"relative wave direction 18\d\.\d deg lies outside"):
+            rk4.run(setup, plain=plain)
+    sc["simulation"]["heading_deg"] = -60.0
+    with pytest.raises(Hydro2VesselError, match="relative wave direction 240.0 deg lies outside"):
+        runner.build_setup(scn.validate(sc), "", half)

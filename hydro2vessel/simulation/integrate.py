@@ -3,7 +3,6 @@
 * :func:`exact_discretisation` — x_{k+1} = Phi x_k + Gamma0 u_k + Gamma1 (u_{k+1} - u_k) for
   x' = F x + G u with u piecewise linear (first-order hold), from one matrix exponential of Van
   Loan's augmented matrix; exact for the linear model whatever the step.
-* :func:`rk4_step` — the classical 4th-order Runge-Kutta step for the nonlinear options.
 * :func:`memory_propagators` — e^{A h} and h phi_j(A h) B (j = 1, 2, 3), the exponential
   integration of the fluid memory in the RK4 path (:mod:`.rk4`).
 * :func:`step_guidance` — the step-size rules of §7.1 with the binding one;
@@ -55,23 +54,6 @@ def memory_propagators(A: np.ndarray, B: np.ndarray, h: float):
     scale = T[0]
     E = scipy.linalg.expm(Zb) * (scale[:, None] / scale[None, :])
     return E[:n, :n], E[:n, n:n + m], E[:n, n + m:n + 2 * m], E[:n, n + 2 * m:]
-
-
-def rk4_step(f, t: float, x: np.ndarray, h: float, sample: int | None = None) -> np.ndarray:
-    """One classical RK4 step of x' = f(t, x). With ``sample`` (the step's index on a half-step
-    grid of precomputed inputs), f is called as f(t, x, index) with indices sample, sample + 1,
-    sample + 1, sample + 2 for the four stages."""
-    if sample is None:
-        k1 = f(t, x)
-        k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
-        k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
-        k4 = f(t + h, x + h * k3)
-    else:
-        k1 = f(t, x, sample)
-        k2 = f(t + 0.5 * h, x + 0.5 * h * k1, sample + 1)
-        k3 = f(t + 0.5 * h, x + 0.5 * h * k2, sample + 1)
-        k4 = f(t + h, x + h * k3, sample + 2)
-    return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 RK4_FREQUENCY_ERROR = {False: 1e-4, True: 1e-5}  # relative frequency error (production, verification)

@@ -405,38 +405,26 @@ class WaveLoads:
             if self.motion is not None:
                 entry["motion"] = (self.motion[b], evaluated(self.motion[b]))
             self.per_body.append(entry)
-        self._cache = {}
+        self._kernel_data = None
 
     def evaluate(self, t: float, eta_ned: np.ndarray, update_heading: bool = True) -> dict:
-        """Loads (body axes) and wave-frequency motions at time t for the actual per-body poses."""
-        c = self.c
-        r = float(ramp(t, self.T_ramp))
-        out = {"tau_wave1": np.zeros(self.n), "tau_drift": np.zeros(self.n), "eta_wf": np.zeros(self.n),
-               "nu_wf": np.zeros(self.n)}
-        for b, entry in enumerate(self.per_body):
-            pose = eta_ned[6 * b:6 * b + 6]
-            e = c.amplitude * np.exp(1j * (c.omega * t + c.spatial_phase(pose[0], pose[1])))
-            rows = slice(6 * b, 6 * b + 6)
-            if update_heading or (b, "beta") not in self._cache:
-                self._cache[(b, "beta")] = np.mod(c.direction - pose[5], TWO_PI)
-            beta = self._cache[(b, "beta")]
-            for name, (table, per_heading) in entry.items():
-                if update_heading or (b, name) not in self._cache:
-                    self._cache[(b, name)] = table.interpolate_heading(per_heading, beta)
-                values = self._cache[(b, name)]
-                if name == "force":
-                    out["tau_wave1"][rows] = r * np.real(e @ values)
-                elif name == "motion":
-                    # the phase advances at the encounter frequency: nu_wf = i omega_e eta_wf
-                    if (b, "omega_e") not in self._cache or update_heading:
-                        self._cache[(b, "omega_e")] = self._encounter(beta)
-                    out["eta_wf"][rows] = r * np.real(e @ values)
-                    out["nu_wf"][rows] = r * np.real((1j * self._cache[(b, "omega_e")] * e) @ values)
-                elif self.drift == "mean":
-                    out["tau_drift"][rows] = r**2 * (c.amplitude**2) @ values
-                else:
-                    out["tau_drift"][rows] = r**2 * np.real(np.conj(e.sum()) * (e @ values))
-        return out
+        """Loads (body axes) and wave-frequency motions at time t for the actual per-body poses:
+        the RK4 path's wave kernel (:func:`.rk4.wave_loads`, plain numpy) at one instant."""
+        from . import rk4
+
+        if getattr(self, "_kernel_data", None) is None:
+            self._kernel_data = rk4.wave_data(self, 1.0)
+        data = self._kernel_data
+        comp = data["comp"]
+        zt = comp[0] * np.exp(1j * (comp[1] * t + comp[2]))
+        out = np.zeros((4, self.n))
+        kernel = rk4.plain_kernels()["wave_loads"]
+        update = update_heading or not data.get("updated")
+        kernel(zt, float(ramp(t, self.T_ramp)), np.asarray(eta_ned, float), 0, True, update,
+               *(data[name] for name in rk4.WAVE_ARGUMENTS), out)
+        data["updated"] = True
+        rk4.check_status(data)
+        return dict(zip(("tau_wave1", "tau_drift", "eta_wf", "nu_wf"), out))
 
 
 class WaveSampler:

@@ -753,14 +753,15 @@ WAVE_ARGUMENTS = ("comp", "groups", "dirs", "hd", "force", "drift", "motion", "m
                   "wp")
 
 
-def wave_data(setup) -> dict:
-    """The kernels' wave arrays by argument name (:data:`WAVE_ARGUMENTS`, ``rot``) and ``names``,
-    the tables' names. The components are grouped by distinct direction (the order of a sum)."""
-    loads, c, nb = setup.waves, setup.components, setup.n_bodies
+def wave_data(loads, h: float, nonlinear: bool = True) -> dict:
+    """The kernels' wave arrays of a :class:`.loads.WaveLoads` by argument name
+    (:data:`WAVE_ARGUMENTS`, ``rot`` for the step h, ``order``) and ``names``, the tables' names.
+    The components are grouped by distinct direction (``order``; the order of the sums)."""
+    c, nb = loads.c, loads.nb
     nc = c.size
     entries, heading, gap, names = [{} for _ in range(nb)], np.zeros(1), np.zeros(1), []
-    if setup.kinematics == "nonlinear" and nc:
-        entries = loads.per_body  # WaveLoads.prepare_nonlinear (build_setup)
+    if nonlinear and nc:
+        entries = loads.per_body  # WaveLoads.prepare_nonlinear
         tables = [t for t, _ in entries[0].values()]
         names = [t.name for t in tables]
         if tables:
@@ -792,8 +793,8 @@ def wave_data(setup) -> dict:
             "hd": np.stack([np.append(heading, 0.0), np.append(heading, heading[0] + TWO_PI), np.append(gap, 0.0)]),
             "force": table("force", True), "drift": drift, "motion": table("motion", True), "mean": mean,
             "held": np.zeros((nb, chi.size, 4)), "spatial": np.zeros((nb, nc), complex),
-            "base": np.zeros((nb, chi.size)), "wp": np.array([drift_mode, setup.speed, setup.T_ramp, 0.0, 0.0]),
-            "rot": np.exp(0.5j * setup.h * comp[OMEGA]), "names": names}
+            "base": np.zeros((nb, chi.size)), "wp": np.array([drift_mode, loads.U, loads.T_ramp, 0.0, 0.0]),
+            "rot": np.exp(0.5j * h * comp[OMEGA]), "order": order, "names": names}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -879,18 +880,28 @@ class Hook:
             self.elevation[j] = self.wave_elevation
 
 
+def check_status(waves: dict) -> None:
+    """Raise the error a kernel signalled in the status of ``waves`` (:func:`wave_data`)."""
+    from ..errors import Hydro2VesselError
+
+    wp = waves["wp"]
+    if wp[STATUS]:
+        wp[STATUS] = 0.0
+        raise Hydro2VesselError(f"{'/'.join(waves['names'])}: relative wave direction "
+                                f"{np.degrees(wp[STATUS_BETA]):.1f} deg lies outside the dataset's headings; mirror "
+                                "the headings (symmetric hull) or compute the full circle")
+
+
 def run(setup, bar=None, plain: bool = False) -> dict:
     """RK4 of a setup (nonlinear kinematics, or linear with integrator = 'rk4'): the recorded
     arrays of :class:`.runner.Record` by name. ``plain``: the plain numpy kernels even where numba
     is installed (the reference of the compiled ones)."""
-    from ..errors import Hydro2VesselError
-
     model, n, h, N = setup.model, setup.n, setup.h, setup.n_steps
     ctrl = setup.controller
     nonlinear = setup.kinematics == "nonlinear"
     vm, vv, vp = vessel_data(setup)
     Phi, Wm, Mo, Md = memory_data(model, h)
-    waves = wave_data(setup)
+    waves = wave_data(setup.waves, h, nonlinear)
     every_out = setup.output_every
     every_heading = int(setup.scenario["waves"]["update_heading_every"])
     n_out = N // every_out + 1
@@ -921,10 +932,7 @@ def run(setup, bar=None, plain: bool = False) -> dict:
                           *(w[name] for name in WAVE_ARGUMENTS), w["rot"], every_heading, every_out, states,
                           memory_force, memory_states, waves_out, hook)
         if status:
-            beta = np.degrees(w["wp"][STATUS_BETA])
-            raise Hydro2VesselError(f"{'/'.join(w['names'])}: relative wave direction {beta:.1f} deg lies outside the "
-                                    "dataset's headings; mirror the headings (symmetric hull) or compute the "
-                                    "full circle")
+            check_status(w)
         if bar is not None:
             bar.update(k1 - k0 + (1 if final else 0))
         if final:
