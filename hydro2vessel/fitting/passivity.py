@@ -127,8 +127,8 @@ def margin(model, grid, b_scale: float) -> float:
 # ---------------------------------------------------------------------------------------------
 # constrained least squares
 # ---------------------------------------------------------------------------------------------
-def constrained_least_squares(M: np.ndarray, g: np.ndarray, E: np.ndarray) -> np.ndarray:
-    """min ||M x - g|| subject to E x >= 0 (Lawson & Hanson: LSI -> LDP -> NNLS).
+def constrained_least_squares(M: np.ndarray, g: np.ndarray, E: np.ndarray, f=None) -> np.ndarray:
+    """min ||M x - g|| subject to E x >= f (default 0) (Lawson & Hanson: LSI -> LDP -> NNLS).
 
     M must have full column rank. Columns are scaled to unit norm, constraint rows too.
     """
@@ -138,8 +138,8 @@ def constrained_least_squares(M: np.ndarray, g: np.ndarray, E: np.ndarray) -> np
     Qm, R = np.linalg.qr(Ms)
     c = Qm.T @ g
     Rinv = np.linalg.solve(R, np.eye(R.shape[0]))
-    G = Es @ Rinv                     # constraints on z = R x:  G z >= 0
-    h = -G @ c                        # y = z - c:               G y >= h
+    G = Es @ Rinv                     # constraints on z = R x:  G z >= f
+    h = (0.0 if f is None else np.asarray(f, float)) - G @ c   # y = z - c:  G y >= h
     rows = np.linalg.norm(G, axis=1)
     rows[rows == 0] = 1.0
     G, h = G / rows[:, None], h / rows
@@ -227,3 +227,109 @@ def matrix_min_eigenvalue(K: np.ndarray, scale: np.ndarray | None = None) -> np.
     if scale is not None:
         H = H * scale[None, :, None] * scale[None, None, :]
     return np.linalg.eigvalsh(H)[:, 0]
+
+
+# ---------------------------------------------------------------------------------------------
+# exact passivity of an assembled (MIMO) model
+# ---------------------------------------------------------------------------------------------
+HERMITIAN_TOLERANCE = 1e-6   # unit-scaled: lambda_min of S (K + K^H)/2 S >= -tolerance
+
+
+def hermitian_min_eigenvalue(A, B, C, omega, scale=None):
+    """lambda_min and its eigenvector of S (K(i w) + K(i w)^H)/2 S per frequency (K = C (sI-A)^-1 B)."""
+    from .statespace import frequency_response
+
+    K = frequency_response(A, B, C, np.atleast_1d(omega))
+    H = 0.5 * (K + np.conj(np.swapaxes(K, 1, 2)))
+    if scale is not None:
+        H = H * scale[None, :, None] * scale[None, None, :]
+    lam, vec = np.linalg.eigh(H)
+    return lam[:, 0], vec[:, :, 0]
+
+
+def hermitian_test(A, B, C, scale=None, tolerance: float = HERMITIAN_TOLERANCE) -> dict:
+    """Exact test of S (K(i w) + K(i w)^H)/2 S >= -tolerance for every w >= 0, K = C (sI - A)^-1 B
+    strictly proper (D = 0), S = diag(scale) the unit scaling.
+
+    Phi(s) = K(s) + K(-s)^T is realised by A_P = diag(A, -A^T), B_P = [B S; -C^T S],
+    C_P = [S C, S B^T]; the frequencies where an eigenvalue of S Phi(i w) S equals -2 tol are the
+    purely imaginary finite generalised eigenvalues of the Rosenbrock pencil
+    [[A_P, B_P], [-C_P, -2 tol I]] - s [[I, 0], [0, 0]] (regular, since Phi(inf) = 0). Between
+    consecutive crossings lambda_min has one sign; it is evaluated at one point of each interval
+    (and below the first, above the last crossing). Not a grid: a violation between two grid
+    points cannot hide. The asymptotes are checked exactly too: w^-2 Re K -> sym(C A^-3 B) at
+    w -> 0 (K(0) = 0) and w^2 Re K -> -sym(C A B) at w -> inf must be PSD (to tolerance).
+
+    Returns {"passive", "min_eigenvalue" (on the intervals' probes), "crossings" (rad/s),
+    "violations" [[w_lo, w_hi, lambda_min]], "worst" [(w, eigenvector)] for the cuts of the
+    enforcement, "asymptotes", "asymptote_vectors"}.
+    """
+    from scipy.linalg import eig
+
+    A, B, C = (np.asarray(x, float) for x in (A, B, C))
+    A0, B0, C0 = A, B, C
+    n, d = A.shape[0], B.shape[1]
+    scale = np.ones(d) if scale is None else np.asarray(scale, float)
+    out = {"tolerance": tolerance, "states": n}
+    if n == 0:
+        out.update(passive=True, min_eigenvalue=0.0, crossings=[], violations=[], worst=[], asymptotes={},
+                   asymptote_vectors=[])
+        return out
+    Bs, Cs = B * scale[None, :], C * scale[:, None]
+    # balance the state coordinates (|B row| = |C column|): the pencil's eigenvalues near the
+    # imaginary axis are then computed to full accuracy
+    nb, nc = np.linalg.norm(Bs, axis=1), np.linalg.norm(Cs, axis=0)
+    t = np.where((nb > 0) & (nc > 0), np.sqrt(np.where(nb > 0, nb, 1.0) / np.where(nc > 0, nc, 1.0)), 1.0)
+    A, Bs, Cs = A * t[None, :] / t[:, None], Bs / t[:, None], Cs * t[None, :]     # x = diag(t) z
+    AP = np.block([[A, np.zeros((n, n))], [np.zeros((n, n)), -A.T]])
+    BP = np.vstack([Bs, -Cs.T])
+    CP = np.hstack([Cs, Bs.T])
+    M = np.block([[AP, BP], [-CP, -2.0 * tolerance * np.eye(d)]])
+    N = np.zeros_like(M)
+    N[:2 * n, :2 * n] = np.eye(2 * n)
+    alpha, beta = eig(M, N, right=False, homogeneous_eigvals=True)
+    finite = np.abs(beta) > 1e-12 * np.abs(alpha)
+    lam = alpha[finite] / beta[finite]
+    wscale = max(float(np.abs(np.linalg.eigvals(A)).max()), 1e-12)
+    # candidates generously: a spurious one only adds a probe; a missed one would hide a violation
+    imag = lam[np.abs(lam.real) <= 1e-4 * np.maximum(np.abs(lam), 1e-3 * wscale)]
+    crossings = np.unique(np.round(np.abs(imag.imag[np.abs(imag.imag) > 0]), 12))
+    if crossings.size:
+        probes = np.concatenate([[crossings[0] / 2], np.sqrt(crossings[:-1] * crossings[1:]),
+                                 [crossings[-1] * 2]])
+        edges = np.concatenate([[0.0], crossings, [np.inf]])
+    else:
+        probes, edges = np.array([wscale]), np.array([0.0, np.inf])
+    A, B, C = A0, B0, C0
+    lmin, _ = hermitian_min_eigenvalue(A, B, C, probes, scale)
+    violations, worst = [], []
+    for j, value in enumerate(lmin):
+        if value < -tolerance:
+            lo, hi = edges[j], edges[j + 1]
+            hi_f = hi if np.isfinite(hi) else 4 * max(lo, wscale)
+            lo_f = lo if lo > 0 else hi_f / 1e3
+            w = np.geomspace(lo_f, hi_f, 41)[1:-1]
+            lv, vv = hermitian_min_eigenvalue(A, B, C, w, scale)
+            i = int(np.argmin(lv))
+            violations.append([float(lo), float(hi), float(lv[i])])
+            # several cuts per interval: the minimum and a few points around it
+            for q in sorted(set([i, max(i - 4, 0), min(i + 4, w.size - 1), 0, w.size - 1])):
+                worst.append((float(w[q]), np.real_if_close(vv[q])))
+    # asymptotes (scaled): w^-2 Re K at 0 and w^2 Re K at infinity
+    S = np.diag(scale)
+    Ainv = np.linalg.inv(A)
+    low = S @ (C @ Ainv @ Ainv @ Ainv @ B) @ S
+    high = -S @ (C @ A @ B) @ S
+    # reported, not judged: a negative asymptote is a violation that stays below the tolerance
+    # (a larger one has a crossing, found above); the values are lambda_min of the scaled
+    # limits times w_ref^2 (low) or / w_ref^2 (high), w_ref the largest |pole|
+    asym, vectors = {}, []
+    for kind, mat, factor in (("low", low, wscale ** 2), ("high", high, 1.0 / wscale ** 2)):
+        ev, evec = np.linalg.eigh(0.5 * (mat + mat.T))
+        asym[kind] = float(ev[0] * factor)
+        if ev[0] * factor < -tolerance:
+            vectors.append((kind, evec[:, 0]))
+    passive = not violations
+    out.update(passive=bool(passive), min_eigenvalue=float(lmin.min()), crossings=crossings.tolist(),
+               violations=violations, worst=worst, asymptotes=asym, asymptote_vectors=vectors)
+    return out

@@ -1,0 +1,869 @@
+"""The default identification (``method="vf"``): the radiation impedance of one forward speed fitted
+by vector fitting with common poles per DOF group, accepted by the vessel's response.
+
+Model (one structure for every speed; docs section "Fluid memory at rest and at speed"):
+
+    H^(s) = s A_inf + B_inf + E / s + K~(s),      K~(s) = sum_p R_p / (s - a_p)  (strictly proper)
+
+* U = 0: B_inf = 0, E = 0, K~(0) = 0 (a linear constraint on the residues), R_p symmetric
+  (reciprocity: the upper triangle is fitted and copied). A_inf from the data, or estimated with
+  the memory (the s-term of the fit) where the source has none, where the data are
+  Kramers-Kronig-inconsistent (``ainf="auto"``) or on request (``ainf="estimate"``).
+* U > 0: A_inf(U), B_inf(U) and E_U are identified with the memory (VF's s, constant and 1/s
+  terms), K~_U(0) is free. Nothing at speed is symmetric; every entry with data is fitted.
+
+Steps for one speed: the band and the cleaned data (``fluid-memory.md`` §3.3–3.4, shared with the
+FDI route); the response problem (:mod:`.response`) built from those data; response-sensitivity
+weights w_jk(omega) (fraction of any DOF's peak response per unit error of H_jk); couplings whose
+removal changes no response by 0.2 % of its peak are dropped (never the diagonal of a DOF with
+restoring); DOF groups = connected components of the kept couplings; per group the number of
+poles is raised until the response error of every DOF (other groups at their data) is below
+``margin * target``; the group is realised (Gilbert), its passivity tested exactly at rest
+(:func:`.passivity.hermitian_test`) and enforced by a weighted residue perturbation
+(:func:`enforce_passivity`); if that costs the target, the next order is tried.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
+from . import passivity, vectorfit
+from .kramers_kronig import ainf_estimate
+from .response import TARGET, ResponseProblem, build_problem
+from .vectorfit import Terms
+
+SIGNIFICANCE = 0.002          # a coupling is dropped when removing it moves no response by 0.2 %
+MARGIN = 0.5                  # a group is accepted at MARGIN * target (the groups' errors add up)
+MAX_POLES = 40
+WEIGHT_FLOOR = 0.05           # an error of 5 % of an entry's magnitude counts like a target-size response error
+COUPLING_NOISE = 1e-3          # a coupling below 0.1 % of its diagonal partners is numerical noise
+KK_INCONSISTENT = 0.1         # |A_inf(KK) - A_inf| > 10 % of the range of A: estimate A_inf
+
+
+@dataclass
+class Settings:
+    target: float = TARGET
+    margin: float = MARGIN
+    max_poles: int = MAX_POLES
+    min_poles: int = 2
+    ainf: str = "auto"
+    significance: float = SIGNIFICANCE
+    weight_floor: float = WEIGHT_FLOOR
+    relocations: int = vectorfit.RELOCATIONS
+    passivity: str = "enforce"      # "enforce" | "check"
+    points: int = 1000
+
+
+@dataclass
+class GroupModel:
+    dofs: list                      # global DOF indices
+    entries: list                   # (j, k) global, j <= k at rest
+    poles: np.ndarray
+    fits: list                      # vectorfit.EntryFit per entry
+    terms: list
+    record: dict = field(default_factory=dict)
+
+    def residue_matrices(self, d: int) -> np.ndarray:
+        """R_p (P, d, d) complex in global DOF indices, symmetric (entries j <= k at rest)."""
+        R = self.residue_matrices_general(d)
+        for j, k in self.entries:
+            R[:, k, j] = R[:, j, k]
+        return R
+
+    def residue_matrices_general(self, d: int) -> np.ndarray:
+        """R_p (P, d, d) with only the fitted entries (every (j, k) at speed)."""
+        R = np.zeros((self.poles.size, d, d), complex)
+        for (j, k), f in zip(self.entries, self.fits):
+            R[:, j, k] = vectorfit.residues(self.poles, f.x)
+        return R
+
+
+# ---------------------------------------------------------------------------------------------
+# realisation
+# ---------------------------------------------------------------------------------------------
+def realise(poles: np.ndarray, R: np.ndarray, rtol: float = 1e-12):
+    """Real state space (A, B, C) of sum_p R_p / (s - a_p), R (P, d, d) complex, poles in
+    :func:`vectorfit.sort_poles` order (pairs adjacent): one state per singular value of each
+    residue matrix (Gilbert), 2 per complex pair."""
+    d = R.shape[1]
+    blocks_A, blocks_B, blocks_C = [], [], []
+    p = 0
+    while p < poles.size:
+        a = poles[p]
+        U, S, Vh = np.linalg.svd(R[p])
+        r = int(np.sum(S > rtol * max(S.max(), 1e-300))) if S.size else 0
+        if r:
+            root = np.sqrt(S[:r])
+            Cc, Bc = U[:, :r] * root, root[:, None] * Vh[:r]       # balanced: |B row| = |C column|
+            if a.imag == 0:
+                blocks_A.append(a.real * np.eye(r))
+                blocks_B.append(Bc.real)
+                blocks_C.append(Cc.real)
+            else:
+                I = np.eye(r)
+                blocks_A.append(np.block([[a.real * I, -a.imag * I], [a.imag * I, a.real * I]]))
+                blocks_B.append(np.vstack([Bc.real, Bc.imag]))
+                blocks_C.append(2.0 * np.hstack([Cc.real, -Cc.imag]))
+        p += 1 if a.imag == 0 else 2
+    if not blocks_A:
+        return np.zeros((0, 0)), np.zeros((0, d)), np.zeros((d, 0))
+    from scipy.linalg import block_diag
+
+    return block_diag(*blocks_A), np.vstack(blocks_B), np.hstack(blocks_C)
+
+
+def stack(models: list, d: int):
+    """Block-diagonal union of realisations (A, B, C) that act on all d DOFs."""
+    from scipy.linalg import block_diag
+
+    models = [m for m in models if m[0].shape[0]]
+    if not models:
+        return np.zeros((0, 0)), np.zeros((0, d)), np.zeros((d, 0))
+    return (block_diag(*[m[0] for m in models]), np.vstack([m[1] for m in models]),
+            np.hstack([m[2] for m in models]))
+
+
+def _sample_weights(sens: np.ndarray, F: np.ndarray, entries, target: float, floor: float):
+    """Weights (N, m) of the fit samples: the response sensitivity S (N, d, d) of each
+    entry, plus a floor that makes an error of ``floor`` of the entry's scale anywhere count like
+    a response error of ``target`` (nothing may drift where the response is insensitive: the
+    simulation sees the whole kernel). The scale of an off-diagonal entry is that of its two
+    diagonal partners, sqrt(max|F_jj| max|F_kk|), so that numerical noise is never fitted
+    closely."""
+    own = {jk: float(np.abs(F[:, e]).max()) for e, jk in enumerate(entries)}
+    cols = []
+    for e, (j, k) in enumerate(entries):
+        w = np.maximum(sens[:, j, k], sens[:, k, j])
+        scale = np.sqrt(own.get((j, j), 0.0) * own.get((k, k), 0.0)) if j != k else own[(j, k)]
+        scale = scale if scale > 0 else own[(j, k)]
+        cols.append(w + (target / (floor * scale) if scale > 0 else 0.0))
+    return np.stack(cols, axis=1)
+
+
+def _ainf_plan(ds_prep, settings, entries):
+    """Per entry: (A_inf known value or NaN, estimated?, note)."""
+    data = ds_prep.data
+    plan = {}
+    for j, k in entries:
+        a = data.ainf[j, k]
+        if settings.ainf == "estimate" or not np.isfinite(a):
+            plan[(j, k)] = (np.nan, True, "estimated (no A_inf in the data)" if settings.ainf != "estimate"
+                            else "estimated (on request)")
+            continue
+        if settings.ainf == "auto" and j == k:
+            w, A, B = data.omega, data.A[:, j, k], data.B[:, j, k]
+            ok = np.isfinite(A) & np.isfinite(B)
+            if ok.sum() >= 6:
+                kk = ainf_estimate(w[ok], A[ok], B[ok])["ainf"]
+                span = float(np.ptp(A[ok]))
+                if span > 0 and abs(kk - a) > KK_INCONSISTENT * span:
+                    plan[(j, k)] = (np.nan, True, f"estimated: the data's A_inf {a:.5g} is Kramers-Kronig-"
+                                    f"inconsistent with A and B (estimate {kk:.5g}, "
+                                    f"{abs(kk - a) / span:.0%} of the range of A)")
+                    continue
+        plan[(j, k)] = (a, False, "data")
+    # an off-diagonal entry whose diagonal partner is estimated is estimated too (one model)
+    for j, k in entries:
+        if j != k and not plan[(j, k)][1] and (plan.get((j, j), (0, False))[1] or plan.get((k, k), (0, False))[1]):
+            plan[(j, k)] = (np.nan, True, "estimated with its diagonal partners")
+    return plan
+
+
+IRREGULAR_CUT = 2          # confirmed irregular frequencies that end the band at the first of them
+IRREGULAR_MARGIN = 0.05    # ... 5 % below it
+
+
+def irregular_band(cleaning, band):
+    """The band ends below the first irregular frequency when the cleaning confirmed at least
+    :data:`IRREGULAR_CUT` of them: a BEM run without irregular-frequency removal is contaminated
+    from the first one on (they grow denser with frequency), and the wild points removed there
+    leave the rest of that range as unreliable as they were. Returns (band, note or None)."""
+    irregular = sorted(r["omega"] for r in cleaning.removed
+                       if r["coupling"] == "all" and r["reason"] == "irregular frequency")
+    note = cleaning.band_note
+    if len(irregular) >= IRREGULAR_CUT:
+        # the glitch of an irregular frequency spreads over a few neighbouring points
+        below = cleaning.omega[cleaning.omega < irregular[0] * (1 - IRREGULAR_MARGIN)]
+        if below.size >= 10 and below[-1] < band[1]:
+            text = (f"upper limit lowered to {below[-1]:.4g} rad/s, below the first of {len(irregular)} irregular "
+                    f"frequencies ({irregular[0]:.4g} rad/s)")
+            return (band[0], float(below[-1])), (note + "; " + text) if note else text
+    return band, note
+
+
+def _jsonable_ptest(p):
+    return {k: v for k, v in p.items() if k not in ("intervals_raw",)}
+
+
+def _restoring(ds, s, i):
+    total = 0.0
+    for name in ("hydrostatic_stiffness", "hydrostatic_stiffness_additional", "external_stiffness"):
+        if name in ds:
+            v = ds[name]
+            v = v.isel(forward_speed=s) if "forward_speed" in v.dims else v
+            vals = np.nan_to_num(np.asarray(v.values, float))
+            while vals.ndim > 2:
+                vals = vals.reshape((-1,) + vals.shape[-2:])[0]
+            total += vals[i, i]
+    return total
+
+
+def _ainf_guess(data, j, k):
+    A = data.A[:, j, k]
+    B = data.B[:, j, k]
+    ok = np.isfinite(A) & np.isfinite(B)
+    if ok.sum() >= 6:
+        return float(ainf_estimate(data.omega[ok], A[ok], B[ok])["ainf"])
+    return float(A[ok][-1]) if ok.any() else 0.0
+
+
+def _unit_scale(data) -> np.ndarray:
+    """1/sqrt(max B_ii) per DOF (0 where a DOF has no damping): the unit-consistent scaling of
+    the passivity test."""
+    Bd = np.nan_to_num(np.abs(np.diagonal(data.B, axis1=1, axis2=2))).max(axis=0)
+    return np.where(Bd > 0, 1.0 / np.sqrt(np.where(Bd > 0, Bd, 1.0)), 0.0)
+
+
+def _components(pairs, d) -> list:
+    parent = list(range(d))
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    used = set()
+    for j, k in pairs:
+        used |= {j, k}
+        parent[find(j)] = find(k)
+    groups = {}
+    for a in sorted(used):
+        groups.setdefault(find(a), []).append(a)
+    return [sorted(g) for g in groups.values()]
+
+
+# ---------------------------------------------------------------------------------------------
+# one forward speed
+# ---------------------------------------------------------------------------------------------
+SAMPLES = 300              # fit samples at rest: every k-th response-grid point (k = points // SAMPLES)
+SWITCH_POLES = 12          # ainf="auto": beyond this many poles with the data's A_inf, estimate it
+
+
+@dataclass
+class SpeedFit:
+    """The outcome of one forward speed."""
+
+    speed: float
+    ainf: np.ndarray                # (d, d) A_inf the model uses
+    binf: np.ndarray                # (d, d) B_inf (0 at rest)
+    restoring: np.ndarray           # (d, d) E (0 at rest)
+    ainf_estimated: np.ndarray      # (d, d) bool
+    model: tuple                    # (A_r, B_r, C_r) of K~
+    groups: list
+    problem: ResponseProblem
+    errors: np.ndarray              # (cases, d)
+    statuses: dict                  # (j, k) -> status text
+    passivity: dict
+    converged: bool
+    record: dict
+
+
+@dataclass
+class Samples:
+    """The fit samples of one speed: oscillation frequencies x (N,) > 0, the data's radiation
+    impedance H (N, d, d) = B + i x A and the response-sensitivity weights S (N, d, d)."""
+
+    x: np.ndarray
+    H: np.ndarray
+    S: np.ndarray
+
+
+def _rest_samples(prob: ResponseProblem, sens, data_omega) -> Samples:
+    """At rest the samples are every k-th point of the response grid (plus the points nearest to
+    the data frequencies): the reference of the metric is that grid."""
+    n = prob.omega.size
+    stride = max(1, n // SAMPLES)
+    idx = np.union1d(np.arange(0, n, stride), np.clip(np.searchsorted(prob.omega, data_omega), 0, n - 1))
+    return Samples(prob.omega[idx], prob.H_data[idx, 0], sens[idx, 0])
+
+
+def _speed_samples(ds, s, prob: ResponseProblem, sens, band) -> Samples:
+    """At U > 0: heading-dependent coefficients give one sample per data point at its |w_e|
+    (pooled over headings); heading-independent ones are sampled on a grid of oscillation
+    frequencies. The weight of a sample is the largest sensitivity, over the headings, at that
+    |w_e| (interpolated along each heading's grid)."""
+    from .response import _interp_rows, _per_heading, _speed_slice
+
+    A = _speed_slice(ds["added_mass"], s)
+    B = _speed_slice(ds["radiation_damping"], s)
+    omega = np.asarray(ds[OMEGA].values, float)
+    d = ds.sizes[INFLUENCED]
+    if _per_heading(A) and _per_heading(B):
+        Av = A.transpose(OMEGA, DIRECTION, INFLUENCED, RADIATING).values
+        Bv = B.transpose(OMEGA, DIRECTION, INFLUENCED, RADIATING).values
+        we = np.abs(_encounter(ds, s))                               # (n_omega, n_beta)
+        x = we.ravel()
+        H = (Bv + 1j * we[..., None, None] * Av).reshape(-1, d, d)
+        ok = (x >= band[0]) & (x <= band[1])
+        order = np.argsort(x[ok])
+        x, H = x[ok][order], np.nan_to_num(H[ok][order])
+    else:
+        x = np.union1d(np.linspace(band[0], band[1], SAMPLES), omega[(omega >= band[0]) & (omega <= band[1])])
+        Av = A.transpose(OMEGA, ..., INFLUENCED, RADIATING).values.reshape(omega.size, -1, d, d).mean(axis=1)
+        Bv = B.transpose(OMEGA, ..., INFLUENCED, RADIATING).values.reshape(omega.size, -1, d, d).mean(axis=1)
+        H = np.nan_to_num(_interp_rows(omega, Bv, x) + 1j * x[:, None, None] * _interp_rows(omega, Av, x))
+    S = np.zeros((x.size, d * d))
+    for c in range(prob.omega_e.shape[1]):
+        we = np.abs(prob.omega_e[:, c])
+        ok = prob.valid[:, c]
+        if ok.sum() < 2:
+            continue
+        order = np.argsort(we[ok])
+        wsorted = we[ok][order]
+        vals = sens[ok][order][:, c if sens.shape[1] > 1 else 0].reshape(wsorted.size, -1)
+        for q in range(vals.shape[1]):
+            S[:, q] = np.maximum(S[:, q], np.interp(x, wsorted, vals[:, q], left=0.0, right=0.0))
+    return Samples(x, H, S.reshape(x.size, d, d))
+
+
+def _encounter(ds, s) -> np.ndarray:
+    """Signed encounter frequency (n_omega, n_beta) of speed index s (conventions §6.3)."""
+    from ..transforms import wavenumber
+
+    omega = np.asarray(ds[OMEGA].values, float)
+    g = float(ds["g"].values) if "g" in ds else 9.81
+    depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+    U = float(ds[SPEED].values[s])
+    beta = np.asarray(ds[DIRECTION].values, float)
+    return omega[:, None] - wavenumber(omega, depth, g)[:, None] * U * np.cos(beta)[None, :]
+
+
+def _grid_values(prob: ResponseProblem, gm: GroupModel) -> np.ndarray:
+    """The group's model on the response grid (n, hz, m), conjugated where w_e < 0."""
+    we = prob.omega_e
+    vals = vectorfit.evaluate(1j * np.abs(we).ravel(), gm.poles, gm.fits)
+    vals = np.where((we.ravel() < 0)[:, None], np.conj(vals), vals)
+    return vals.reshape(we.shape + (len(gm.entries),))
+
+
+def _group_H(prob, base_H, gm: GroupModel, symmetric: bool):
+    """The impedance on the response grid with the group's entries replaced by its model."""
+    H = base_H.copy()
+    vals = _grid_values(prob, gm)
+    for e, (j, k) in enumerate(gm.entries):
+        H[:, :, j, k] = vals[:, :, e]
+        if symmetric:
+            H[:, :, k, j] = vals[:, :, e]
+    return H
+
+
+def _replace(prob, H, pairs, values, symmetric):
+    """H with entries replaced by their constant terms, values[(j, k)] = (A_inf, B_inf, E):
+    i w A_inf + B_inf + E / (i w) on the response grid."""
+    H = H.copy()
+    s = 1j * prob.omega_e
+    for j, k in pairs:
+        a, b, e = values.get((j, k), (0.0, 0.0, 0.0))
+        v = s * a + b + (e / s if e else 0.0)
+        H[:, :, j, k] = v
+        if symmetric:
+            H[:, :, k, j] = v
+    return H
+
+
+def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> SpeedFit:
+    """Fit one forward speed. ``prep`` is :func:`identification.prepare_speed`'s result with
+    every coupling requested (band, cleaned data; A and B symmetrised at rest)."""
+    from .response import model_impedance
+
+    start = time.perf_counter()
+    data = prep.data
+    dofs = prep.dofs
+    d = len(dofs)
+    at_rest = data.speed == 0
+    omega_data = data.omega
+    band = (float(prep.cleaning.omega.min()), float(prep.cleaning.omega.max()))
+    band, band_note = irregular_band(prep.cleaning, band)
+    notes = list(data.notes)
+    heading_dependent = DIRECTION in ds["added_mass"].dims
+    if at_rest or not heading_dependent:
+        keep = _keep_mask(prep, omega_data, band, d, at_rest)
+        kw = dict(keep=keep, data_A=xr.DataArray(data.A, dims=(OMEGA, INFLUENCED, RADIATING)),
+                  data_B=xr.DataArray(data.B, dims=(OMEGA, INFLUENCED, RADIATING))) if at_rest else dict(keep=keep)
+        prob = build_problem(ds, s, band, points=settings.points, **kw)
+    else:
+        # the samples of every heading pooled on |w_e|: the band is that of the oscillation
+        # frequencies; the cleaning of the beta = 90 deg block does not apply to the others
+        we = np.abs(_encounter(ds, s))
+        band = (float(max(we.min(), 1e-3 * we.max())), float(we.max()))
+        notes = [n for n in notes if "heading-dependent" not in n]
+        notes.append("heading-dependent coefficients at speed: the samples of every heading pooled on |omega_e|")
+        prob = build_problem(ds, s, band, points=settings.points)
+    sens = prob.sensitivity()
+    smp = _rest_samples(prob, sens, omega_data) if at_rest else _speed_samples(ds, s, prob, sens, band)
+    C_diag = np.array([_restoring(ds, s, i) for i in range(d)])
+    candidates = [(j, k) for j in range(d) for k in range(d) if (k >= j or not at_rest)
+                  and np.isfinite(data.A[:, j, k]).any() and np.abs(smp.H[:, j, k]).max() > 0]
+    plan = _ainf_plan(prep, settings, candidates)
+    binf_data = data.binf if (not at_rest and data.binf_source == "dataset") else None
+    ref = {}
+    for (j, k), (a, _, _) in plan.items():
+        b = 0.0 if at_rest else (binf_data[j, k] if binf_data is not None else float(smp.H[-1, j, k].real))
+        ref[(j, k)] = (a if np.isfinite(a) else _ainf_guess(data, j, k), b, 0.0)
+    statuses, kept = _significance(prob, prob.H_data, candidates, C_diag, ref, settings, at_rest)
+    for j in range(d):
+        for k in range(d):
+            if (k >= j or not at_rest) and (j, k) not in statuses and (j, k) not in kept:
+                statuses[(j, k)] = "no data" if not np.isfinite(data.A[:, j, k]).any() else "skipped: zero"
+    skipped = [jk for jk, text in statuses.items() if text.startswith("skipped") and jk in ref]
+    H_base = _replace(prob, prob.H_data, skipped, ref, at_rest)
+    models, group_fits = [], []
+    for gdofs in _components(kept, d):
+        entries = [(j, k) for (j, k) in kept if j in gdofs]
+        gm = _fit_group(prob, H_base, smp, entries, plan, binf_data, settings, band, at_rest, d)
+        group_fits.append(gm)
+        models.append(gm.record.pop("_realisation"))
+        for jk in entries:
+            statuses[jk] = "fitted"
+        if bar is not None:
+            bar.update(1, suffix=(f"U={data.speed:g} " if not at_rest else "") + "+".join(dofs[i] for i in gdofs))
+    model = stack(models, d)
+    ainf, binf, E = np.zeros((d, d)), np.zeros((d, d)), np.zeros((d, d))
+    estimated = np.zeros((d, d), bool)
+    for gm in group_fits:
+        for (j, k), f, t in zip(gm.entries, gm.fits, gm.terms):
+            for a, b in ({(j, k), (k, j)} if at_rest else {(j, k)}):
+                ainf[a, b], binf[a, b], E[a, b], estimated[a, b] = f.h, f.d, f.E, bool(t.s)
+    for j, k in skipped:
+        for a, b in ({(j, k), (k, j)} if at_rest else {(j, k)}):
+            ainf[a, b], binf[a, b] = ref[(j, k)][0], ref[(j, k)][1]
+            estimated[a, b] = not np.isfinite(data.ainf[j, k])
+    errors = prob.error_of(model_impedance(prob.omega_e, ainf, binf, E, model))
+    if at_rest:
+        ptest = passivity.hermitian_test(*model, scale=_unit_scale(data))
+        sound = ptest["passive"]
+    else:
+        lam = np.linalg.eigvals(model[0]) if model[0].size else np.zeros(0)
+        ptest = {"passive": None, "stable": bool(np.all(lam.real < 0)),
+                 "note": "passivity is a zero-speed property; at speed the model must be stable"}
+        sound = ptest["stable"]
+    worst = float(np.nanmax(errors)) if np.isfinite(errors).any() else 0.0
+    converged = bool(worst <= settings.target and sound and all(g.record.get("converged") for g in group_fits))
+    record = {"forward_speed": float(data.speed), "band": list(band), "band_note": band_note, "method": "vf",
+              "groups": [g.record for g in group_fits], "response_error_max": worst,
+              "passivity": _jsonable_ptest(ptest), "states": int(model[0].shape[0]),
+              "ainf_plan": {f"{dofs[j]}-{dofs[k]}": note for (j, k), (_, _, note) in plan.items()},
+              "binf_source": ("zero (at rest)" if at_rest else
+                              "dataset" if binf_data is not None else "identified with the memory"),
+              "forcing": prob.forcing, "notes": notes + list(prob.notes), "converged": converged,
+              "time_s": time.perf_counter() - start}
+    return SpeedFit(float(data.speed), ainf, binf, E, estimated, model, group_fits, prob, errors, statuses,
+                    ptest, converged, record)
+
+
+def _keep_mask(prep, omega_data, band, d, symmetric) -> np.ndarray:
+    """(n_data, d, d) points kept by the cleaning (outside the band everything is kept)."""
+    keep = np.ones((omega_data.size, d, d), bool)
+    n_band = prep.cleaning.omega.size
+    band_idx = np.searchsorted(omega_data, prep.cleaning.omega)
+    for c, (j, k) in enumerate(prep.to_fit):
+        mask = np.zeros(omega_data.size, bool)
+        mask[band_idx] = prep.cleaning.keep[c][:n_band]
+        mask |= (omega_data < band[0]) | (omega_data > band[1])
+        keep[:, j, k] &= mask
+        if symmetric:
+            keep[:, k, j] &= mask
+    return keep
+
+
+def _significance(prob, H_data, candidates, C_diag, ref, settings, symmetric):
+    """Drop couplings that no response notices (their model: the constant terms only).
+    Diagonals first; at rest a coupling whose diagonal partner is not in the model is dropped
+    too (a passive model needs |K_jk|^2 <= K_jj K_kk: it would be noise forced to zero)."""
+    statuses, kept = {}, []
+
+    def change(pair):
+        err = prob.error_of(_replace(prob, H_data, [pair], ref, symmetric))
+        return float(np.nanmax(err)) if np.isfinite(err).any() else 0.0
+
+    for j, k in [c for c in candidates if c[0] == c[1]]:
+        if C_diag[j] > 0:
+            kept.append((j, k))
+            continue
+        worst = change((j, k))
+        if worst < settings.significance:
+            statuses[(j, k)] = f"skipped: negligible (response change {worst:.2%})"
+        else:
+            kept.append((j, k))
+    peak = {jk: float(np.abs(H_data[:, :, jk[0], jk[1]] - 1j * prob.omega_e * ref[jk][0]).max()) for jk in candidates}
+    for j, k in [c for c in candidates if c[0] != c[1]]:
+        if symmetric and ((j, j) not in kept or (k, k) not in kept):
+            statuses[(j, k)] = "skipped: a diagonal partner is not in the model"
+            continue
+        partners = np.sqrt(peak.get((j, j), 0.0) * peak.get((k, k), 0.0))
+        if partners > 0 and peak[(j, k)] < COUPLING_NOISE * partners:
+            statuses[(j, k)] = (f"skipped: negligible ({peak[(j, k)] / partners:.1e} of its diagonal partners, "
+                                "numerical noise)")
+            continue
+        worst = change((j, k))
+        if worst < settings.significance:
+            statuses[(j, k)] = f"skipped: negligible (response change {worst:.2%})"
+        else:
+            kept.append((j, k))
+    return statuses, kept
+
+
+STALL = 6                  # a variant stops when 6 more orders did not lower its best error
+
+
+def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, band, at_rest, d) -> GroupModel:
+    """The order loop of one DOF group (see the module docstring): the first order whose
+    response error is below margin x target and that is (made) passive is accepted; failing
+    that, the best candidates below the target are made passive; failing that, the best
+    passive candidate (not converged)."""
+    t0 = time.perf_counter()
+    gdofs = sorted({j for jk in entries for j in jk})
+    sx = 1j * smp.x
+    Bd = np.array([np.abs(smp.H[:, i, i].real).max() for i in range(d)])
+    scale = np.where(Bd > 0, 1.0 / np.sqrt(np.where(Bd > 0, Bd, 1.0)), 0.0)
+    uses_data = [not plan[e][1] for e in entries]
+    variants = [("data", uses_data)] if any(uses_data) else []
+    if not variants or settings.ainf == "auto":
+        variants.append(("estimated", [False] * len(entries)))
+    enforce = at_rest and settings.passivity == "enforce"
+    tried, candidates, notes = [], [], []
+    budget = {"repairs": 0}
+
+    def make_passive(c):
+        """(model, realisation, error) of a candidate made passive, or None."""
+        gm, ctx = c["model"], c["ctx"]
+        real = realise(gm.poles, gm.residue_matrices(d))
+        if passivity.hermitian_test(*real, scale=scale)["passive"]:
+            c["entry"]["passive"] = True
+            return gm, real, c["worst"]
+        c["entry"]["passive"] = False
+        if budget["repairs"] >= 2 * ENFORCE_ATTEMPTS:
+            return None
+        budget["repairs"] += 1
+        enforced = enforce_passivity(gm, ctx["sx"], ctx["F"], ctx["W"], scale, d, band, ctx["real_only"])
+        c["entry"]["enforcement_rounds"] = enforced["rounds"]
+        if enforced["passive"]:
+            fixed, real, how = enforced["model"], enforced["realisation"], "residue perturbation"
+        else:
+            fixed = fit_passive_sections(gm, ctx["sx"], ctx["F"], ctx["W"], d, ctx["real_only"])
+            if fixed is None:
+                return None
+            real, how = realise(fixed.poles, fixed.residue_matrices(d)), "psd sections"
+            if not passivity.hermitian_test(*real, scale=scale)["passive"]:
+                return None
+        _add_known(fixed, ctx["known_a"], ctx["known_b"])
+        worst = float(np.nanmax(prob.error_of(_group_H(prob, H_base, fixed, at_rest))))
+        c["entry"].update(repair=how, response_error_after_repair=worst)
+        return fixed, real, worst
+
+    for name, use in variants:
+        terms = [Terms(s=not u, const=(not at_rest and binf_data is None), inverse=not at_rest,
+                       zero_at_origin=at_rest) for u in use]
+        known_a = {jk: (plan[jk][0] if u else 0.0) for jk, u in zip(entries, use)}
+        known_b = {jk: (float(binf_data[jk]) if binf_data is not None else 0.0) for jk in entries}
+        F = np.stack([smp.H[:, j, k] - sx * known_a[(j, k)] - known_b[(j, k)] for j, k in entries], axis=1)
+        W = _sample_weights(smp.S, F, entries, settings.target, settings.weight_floor)
+        sx_fit, real_only = sx, None
+        if enforce:
+            F, projected = _passive_samples(F, entries, gdofs, scale)
+            if projected:
+                notes.append(f"the data's damping matrix is not positive semidefinite (unit-scaled lambda_min "
+                             f"down to {projected:.2e}); the fit targets its nearest PSD part")
+        ctx = {"sx": sx_fit, "F": F, "W": W, "real_only": real_only, "known_a": known_a, "known_b": known_b}
+        last = SWITCH_POLES if (name == "data" and len(variants) > 1) else settings.max_poles
+        P, best_here, since = max(settings.min_poles, 2), np.inf, 0
+        while P <= last and since < STALL:
+            poles = vectorfit.relocate(sx_fit, F, W, vectorfit.initial_poles(band[0], band[1], P), terms,
+                                       settings.relocations)
+            gm = GroupModel(gdofs, entries, poles, vectorfit.fit_residues(sx_fit, F, W, poles, terms, real_only),
+                            terms)
+            _add_known(gm, known_a, known_b)
+            err = prob.error_of(_group_H(prob, H_base, gm, at_rest))
+            worst = float(np.nanmax(err)) if np.isfinite(err).any() else 0.0
+            entry = {"ainf": name, "poles": int(P), "response_error": worst}
+            tried.append(entry)
+            c = {"model": gm, "worst": worst, "name": name, "ctx": ctx, "entry": entry}
+            candidates.append(c)
+            since = 0 if worst < 0.99 * best_here else since + 1
+            best_here = min(best_here, worst)
+            if worst <= settings.margin * settings.target:
+                if not enforce:
+                    return _finish(gm, None, gdofs, tried, True, t0, name, d, at_rest, notes)
+                if budget["repairs"] < ENFORCE_ATTEMPTS:
+                    done = make_passive(c)
+                    if done is not None and done[2] <= settings.target * max(settings.margin, ENFORCED_MARGIN):
+                        return _finish(done[0], done[1], gdofs, tried, True, t0, name, d, at_rest, notes)
+                    c["repaired"] = done
+            P += 2
+    # no order met the margin: the best candidates below the target, made passive
+    ranked = sorted(candidates, key=lambda c: c["worst"])
+    if not enforce:
+        c = ranked[0]
+        return _finish(c["model"], None, gdofs, tried, c["worst"] <= settings.target, t0, c["name"], d, at_rest, notes)
+    passive = []
+    for c in ranked[:3]:
+        done = c["repaired"] if "repaired" in c else make_passive(c)
+        if done is not None:
+            passive.append((done[2], done, c["name"]))
+            if done[2] <= settings.target:
+                return _finish(done[0], done[1], gdofs, tried, True, t0, c["name"], d, at_rest, notes)
+    for c in candidates:
+        if "repaired" in c and c["repaired"] is not None:
+            passive.append((c["repaired"][2], c["repaired"], c["name"]))
+    if passive:
+        _, done, name = min(passive, key=lambda item: item[0])
+        return _finish(done[0], done[1], gdofs, tried, False, t0, name, d, at_rest, notes)
+    c = ranked[0]
+    return _finish(c["model"], None, gdofs, tried, False, t0, c["name"], d, at_rest, notes)
+
+
+PSD_FLOOR = 1e-3           # unit-scaled: 0.1 % of the largest diagonal damping
+ENFORCED_MARGIN = 0.75     # after a passivity repair a group is accepted up to 0.75 x target
+
+
+SECTION_ROUNDS = 50
+
+
+def fit_passive_sections(gm: GroupModel, s_grid, F, W, d, real_only=None):
+    """The group refitted as a sum of second-order sections s M_p / (s^2 + b_p s + c_p) on its
+    poles, every M_p positive semidefinite: passive by construction (Re of each section is
+    w^2 b_p / |Q_p(i w)|^2 >= 0) and K(0) = 0 exactly. Weighted least squares with the PSD
+    conditions as cuts v^T M_p v >= 0 (a few small matrices: a few rounds); the last round's
+    residual negative eigenvalues are clipped. Returns the GroupModel (pole-residue form, same
+    entries) or None."""
+    secs = vectorfit.sections(gm.poles)
+    nsec = len(secs)
+    gd = gm.dofs
+    local = {g: i for i, g in enumerate(gd)}
+    n = len(gd)
+    Phi = vectorfit.section_basis(s_grid, secs)
+    wi = np.ones(s_grid.size) if real_only is None else np.where(real_only, 0.0, 1.0)
+    m = len(gm.entries)
+    blocks, rhs = [], []
+    for e in range(m):
+        w = W[:, e]
+        Ar = np.vstack([(Phi * w[:, None]).real, (Phi * (w * wi)[:, None]).imag])
+        br = np.concatenate([(F[:, e] * w).real, (F[:, e] * w * wi).imag])
+        Q, R = np.linalg.qr(Ar)
+        blocks.append(R)
+        rhs.append(Q.T @ br)
+    from scipy.linalg import block_diag
+
+    M = block_diag(*blocks)
+    g = np.concatenate(rhs)
+
+    def matrices(z):
+        Ms = np.zeros((nsec, n, n))
+        for e, (j, k) in enumerate(gm.entries):
+            Ms[:, local[j], local[k]] = Ms[:, local[k], local[j]] = z[e * nsec:(e + 1) * nsec]
+        return Ms
+
+    cuts = []
+    for e, (j, k) in enumerate(gm.entries):       # the diagonals first
+        if j == k:
+            for q in range(nsec):
+                row = np.zeros(m * nsec)
+                row[e * nsec + q] = 1.0
+                cuts.append(row)
+    z = None
+    for _ in range(SECTION_ROUNDS):
+        try:
+            z = passivity.constrained_least_squares(M, g, np.vstack(cuts))
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        lam, vec = np.linalg.eigh(matrices(z))
+        scale = np.maximum(np.abs(lam).max(axis=1), 1e-300)
+        bad = np.flatnonzero(lam[:, 0] < -1e-10 * scale)
+        if not bad.size:
+            break
+        for q in bad:
+            v = vec[q, :, 0]
+            row = np.zeros(m * nsec)
+            for e, (j, k) in enumerate(gm.entries):
+                row[e * nsec + q] = v[local[j]] * v[local[k]] * (1.0 if j == k else 2.0)
+            cuts.append(row)
+    if z is None:
+        return None
+    lam, vec = np.linalg.eigh(matrices(z))
+    Ms = np.einsum("qij,qj,qkj->qik", vec, np.maximum(lam, 0.0), vec)      # exactly PSD
+    mvals = np.stack([Ms[:, local[j], local[k]] for j, k in gm.entries])    # (m, nsec)
+    poles, x = vectorfit.section_residues(secs, mvals)
+    fits = [vectorfit.EntryFit(x[e], f.h, f.d, f.E) for e, f in enumerate(gm.fits)]
+    return GroupModel(gm.dofs, gm.entries, poles, fits, gm.terms, {})
+
+
+def _passive_samples(F, entries, gdofs, scale):
+    """The fit samples with the damping part (Re F) replaced by its nearest positive
+    semidefinite part (unit-scaled, eigenvalues clipped at PSD_FLOOR) where the data are not passive:
+    a passive model cannot follow such data, and fitting them first makes the repair large.
+    Returns (F, most negative scaled eigenvalue or 0)."""
+    local = {g: i for i, g in enumerate(gdofs)}
+    n = len(gdofs)
+    Bm = np.zeros((F.shape[0], n, n))
+    for e, (j, k) in enumerate(entries):
+        Bm[:, local[j], local[k]] = Bm[:, local[k], local[j]] = F[:, e].real
+    sc = scale[gdofs]
+    inv = np.where(sc > 0, 1.0 / np.where(sc > 0, sc, 1.0), 0.0)
+    lam, vec = np.linalg.eigh(Bm * sc[None, :, None] * sc[None, None, :])
+    worst = float(lam.min())
+    if worst >= -passivity.HERMITIAN_TOLERANCE:
+        return F, 0.0
+    # clipped at a small positive level, so that a model following them has a margin
+    fixed = np.einsum("wij,wj,wkj->wik", vec, np.maximum(lam, PSD_FLOOR), vec) * inv[None, :, None] * inv[None, None, :]
+    F = F.copy()
+    for e, (j, k) in enumerate(entries):
+        F[:, e] = fixed[:, local[j], local[k]] + 1j * F[:, e].imag
+    return F, worst
+
+
+def _finish(gm, real, gdofs, tried, converged, t0, name, d, at_rest, notes=()):
+    if real is None:
+        real = realise(gm.poles, gm.residue_matrices(d) if at_rest else gm.residue_matrices_general(d))
+    gm.record = {"dofs": gdofs, "poles": int(gm.poles.size), "ainf": name, "tried": tried,
+                 "converged": bool(converged), "states": int(real[0].shape[0]), "notes": list(notes),
+                 "time_s": time.perf_counter() - t0, "_realisation": real}
+    return gm
+
+
+def _add_known(gm: GroupModel, known_a, known_b):
+    """Entries with a known A_inf (B_inf) carry it in h (d), flagged by terms.s (terms.const) =
+    False so that it is not reported as estimated."""
+    for jk, f, t in zip(gm.entries, gm.fits, gm.terms):
+        if not t.s:
+            f.h = float(known_a[jk])
+        if not t.const:
+            f.d = float(known_b[jk])
+
+
+# ---------------------------------------------------------------------------------------------
+# passivity enforcement by residue perturbation
+# ---------------------------------------------------------------------------------------------
+ENFORCE_ROUNDS = 25
+ENFORCE_ATTEMPTS = 4       # passivity repairs tried per group (each at a higher order)
+CUTS_PER_ROUND = 100
+ENFORCE_MARGIN = 10.0   # cuts ask for lambda_min >= 10 x the test's tolerance (the dips between cuts)
+
+
+def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=None):
+    """Perturb the residues of a group (poles fixed) as little as the fit weights allow, so that
+    the unit-scaled Hermitian part of K~ is >= 0 at the frequencies the exact test flags (cuts
+    added round by round until the test passes). K~(0) = 0 stays exact (null-space
+    parametrisation of each entry)."""
+    P = gm.poles.size
+    m = len(gm.entries)
+    Phi = vectorfit.basis(s_grid, gm.poles)
+    # per entry: weighted least-squares factor R_e and null space N_e of the K(0) row
+    g = vectorfit.constraint_row(gm.poles)
+    _, _, Vt = np.linalg.svd(g[None, :])
+    Nmat = Vt[1:].T                                    # (P, P - 1)
+    blocks, rhs = [], []
+    wi = np.ones(s_grid.size) if real_only is None else np.where(real_only, 0.0, 1.0)
+    for e, (f, t) in enumerate(zip(gm.fits, gm.terms)):
+        w = W[:, e]
+        Ar = np.vstack([(Phi * w[:, None]).real, (Phi * (w * wi)[:, None]).imag]) @ Nmat
+        Q, R = np.linalg.qr(Ar)
+        blocks.append(R)
+        rhs.append(R @ (Nmat.T @ f.x))
+    from scipy.linalg import block_diag
+
+    M = block_diag(*blocks)
+    gvec = np.concatenate(rhs)
+    nz = P - 1
+    gd = gm.dofs
+    local = {g: i for i, g in enumerate(gd)}
+    grid = _check_grid(gm.poles, band)
+    RePhi = np.real(vectorfit.basis(1j * grid, gm.poles)) @ Nmat      # (n_grid, nz)
+    cuts, floors = [], []
+    result = {"passive": False, "rounds": 0, "exact_tests": 0}
+    z = np.concatenate([Nmat.T @ f.x for f in gm.fits])
+    margin = ENFORCE_MARGIN * passivity.HERMITIAN_TOLERANCE
+    sc = scale[gd]
+
+    def floor(w0):
+        # the margin decays like Re K itself outside the band (w^2 below, w^-2 above)
+        return margin * min(1.0, (w0 / band[0]) ** 2, (band[1] / w0) ** 2)
+
+    for rnd in range(ENFORCE_ROUNDS + 1):
+        result["rounds"] = rnd
+        # lambda_min of the unit-scaled Re K on the check grid (cheap, in the residue domain)
+        ReK = np.zeros((grid.size, len(gd), len(gd)))
+        for e, (j, k) in enumerate(gm.entries):
+            v = RePhi @ z[e * nz:(e + 1) * nz]
+            ReK[:, local[j], local[k]] = v
+            ReK[:, local[k], local[j]] = v
+        lam, vec = np.linalg.eigh(ReK * sc[None, :, None] * sc[None, None, :])
+        lam, vec = lam[:, 0], vec[:, :, 0]
+        # every violating grid point (thinned to CUTS_PER_ROUND, the local minima first): cuts at
+        # the minima alone only move the minima
+        bad = np.flatnonzero(lam < -0.5 * passivity.HERMITIAN_TOLERANCE)
+        new_cuts = []
+        if bad.size:
+            # and the points about to become violations (the cuts push the curve down elsewhere)
+            near = np.flatnonzero(lam < np.array([floor(w) for w in grid]))
+            bad = np.union1d(bad, near)      # a frequency cut before is cut again with its new eigenvector
+            minima = bad[(lam[bad] <= lam[np.maximum(bad - 1, 0)]) & (lam[bad] <= lam[np.minimum(bad + 1, lam.size - 1)])]
+            rest = np.setdiff1d(bad, minima)
+            step = max(1, rest.size // max(CUTS_PER_ROUND - minima.size, 1))
+            for i in np.concatenate([minima, rest[::step]])[:CUTS_PER_ROUND]:
+                full = np.zeros(d)
+                full[gd] = vec[i]
+                new_cuts.append((grid[i], full))
+        else:
+            trial = _with_x(gm, [Nmat @ z[e * nz:(e + 1) * nz] for e in range(m)])
+            real = realise(trial.poles, trial.residue_matrices(d))
+            test = passivity.hermitian_test(*real, scale=scale)
+            result["exact_tests"] += 1
+            if test["passive"]:
+                result.update(passive=True, model=trial, realisation=real)
+                return result
+            new_cuts = test["worst"]
+        if rnd == ENFORCE_ROUNDS or not new_cuts:
+            break
+        for w0, v in new_cuts:
+            phi = np.real(vectorfit.basis(np.array([1j * w0]), gm.poles)[0])      # Re phi_p(i w)
+            cuts.append(_cut(gm.entries, v, scale, phi @ Nmat, m, nz))
+            floors.append(floor(w0))
+        try:
+            z = passivity.constrained_least_squares(M, gvec, np.vstack(cuts), np.array(floors))
+        except (ValueError, np.linalg.LinAlgError):
+            return result
+    return result
+
+
+def _check_grid(poles, band, n: int = 1500) -> np.ndarray:
+    """Log grid from band/100 to 100 band, with probes around every lightly damped pole."""
+    grid = np.geomspace(band[0] / 100, band[1] * 100, n)
+    return np.union1d(grid, passivity.resonance_probes(poles))
+
+
+def _cut(entries, v, scale, basis_row, m, nz):
+    """The row r with r . z = v^H S Re K S v for the entries' reduced unknowns z."""
+    row = np.zeros(m * nz)
+    for e, (j, k) in enumerate(entries):
+        c = np.real(np.conj(v[j]) * v[k]) * scale[j] * scale[k] * (1.0 if j == k else 2.0)
+        row[e * nz:(e + 1) * nz] += c * basis_row
+    return row
+
+
+def _asymptote_row(poles, kind):
+    """The linear map x -> lim Re K(i w)/w^2 at w -> 0 (``"low"``) or lim w^2 Re K(i w) at
+    infinity (``"high"``) of one entry; passivity needs both >= 0 on the diagonal."""
+    return vectorfit.tail_rows(poles)[0 if kind == "low" else 1]
+
+
+def _with_x(gm: GroupModel, xs) -> GroupModel:
+    fits = [vectorfit.EntryFit(np.asarray(x, float), f.h, f.d, f.E) for x, f in zip(xs, gm.fits)]
+    return GroupModel(gm.dofs, gm.entries, gm.poles, fits, gm.terms, dict(gm.record))
+
+
