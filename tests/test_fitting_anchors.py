@@ -38,7 +38,7 @@ def noisy(tf, seed=0, level=0.01, ainf_value=A33_INF):
 
 # -- issue item 1 -----------------------------------------------------------------------------
 def test_k33_exact_data_order_2_poles_and_zeros():
-    ds = fit(heave_pitch_dataset(OMEGA, {(2, 2): K33_FD}))
+    ds = fit(heave_pitch_dataset(OMEGA, {(2, 2): K33_FD}), method="fdi")
     rec = heave_record(ds)
     assert str(rec["radiation_model_status"].values) == "fitted"
     assert int(rec["radiation_model_order"]) == 2
@@ -59,7 +59,7 @@ def test_k33_one_percent_noise_order_2_and_r2():
     ds = heave_pitch_dataset(OMEGA, {(2, 2): K33_FD})
     ds["added_mass"][0, :, 2, 2] = A
     ds["radiation_damping"][0, :, 2, 2] = B
-    rec = heave_record(fit(ds))
+    rec = heave_record(fit(ds, method="fdi"))
     assert int(rec["radiation_model_order"]) == 2
     assert float(rec["radiation_model_r2_A"]) >= 0.999
     assert float(rec["radiation_model_r2_B"]) >= 0.999

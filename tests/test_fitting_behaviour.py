@@ -81,7 +81,7 @@ def test_negligible_coupling_is_skipped_and_reported():
     A[:, 3, 3], B[:, 3, 3] = samples(K33_FD, OMEGA, 0.0)
     A[:, 3, 3] *= 1e-6 * L ** 2
     B[:, 3, 3] *= 1e-6 * L ** 2
-    ds = fit(dataset(OMEGA, A, B, ainf=ainf, Lpp=L))
+    ds = fit(dataset(OMEGA, A, B, ainf=ainf, Lpp=L), method="fdi")
     roll = record(ds, "Roll-Roll")
     assert roll["status"] == "skipped: negligible"
     assert roll["significance"]["B_relative"] == pytest.approx(1e-6, rel=1e-6)
@@ -93,12 +93,12 @@ def test_negligible_coupling_is_skipped_and_reported():
 
 
 def test_spike_in_A_and_B_is_removed_and_fit_unchanged():
-    clean = fit(heave_pitch_dataset(OMEGA, {(2, 2): K33_FD}))
+    clean = fit(heave_pitch_dataset(OMEGA, {(2, 2): K33_FD}), method="fdi")
     spiked_ds = heave_pitch_dataset(OMEGA, {(2, 2): K33_FD})
     j = 30
     spiked_ds["radiation_damping"][0, j, 2, 2] *= 1.3
     spiked_ds["added_mass"][0, j, 2, 2] += 0.3 * abs(float(spiked_ds["added_mass"][0, j, 2, 2]) - A33_INF)
-    spiked = fit(spiked_ds)
+    spiked = fit(spiked_ds, method="fdi")
     removed = load_report(spiked)["speeds"][0]["removed"]
     assert [r["omega"] for r in removed] == [pytest.approx(OMEGA[j])]
     assert load_report(clean)["speeds"][0]["removed"] == []
@@ -121,7 +121,7 @@ def _strip_times(text: str):
 def test_identical_input_gives_identical_output():
     ds = heave_pitch_dataset(OMEGA, {(2, 2): K33_FD, (2, 4): (1e9 * np.array([1.209, 0.3973, 0.0]),
                                                                 [1.0, 2.954, 1.149, 0.2478])})
-    a, b = fit(ds), fit(ds)
+    a, b = fit(ds, method="fdi"), fit(ds, method="fdi")
     # every number bit-identical; only the wall-clock times of the report (and history) differ
     for name in a.variables:
         assert a[name].dtype == b[name].dtype
@@ -133,7 +133,7 @@ def test_structure_of_every_model():
     ds = fit(heave_pitch_dataset(OMEGA, {(2, 2): K33_FD, (2, 4): (1e9 * np.array([1.209, 0.3973, 0.0]),
                                                                   [1.0, 2.954, 1.149, 0.2478]),
                                          (4, 4): (1e11 * np.array([2.931, 0.902, 0.0]),
-                                                  [1.0, 1.974, 0.8207, 0.2819])}))
+                                                  [1.0, 1.974, 0.8207, 0.2819])}), method="fdi")
     sel = ds.isel(forward_speed=0)
     for label in ("Heave-Heave", "Heave-Pitch", "Pitch-Pitch"):
         n = int(sel["radiation_model_order"].sel(coupling=label))
@@ -173,7 +173,7 @@ def test_every_forward_speed_is_fitted_with_b_infinity():
                        data={"added_mass": A, "radiation_damping": B, "added_mass_infinite_frequency": ainf,
                              "radiation_damping_infinite_frequency": Binf, "Lpp": np.float64(300)},
                        attrs=dict(CANONICAL_ATTRS, reference_point_name="CO"))
-    out = fit(ds)
+    out = fit(ds, method="fdi")
     for s, factor in ((0, 1.0), (1, 0.8)):
         rec = out.isel(forward_speed=s).sel(coupling="Heave-Heave")
         assert int(rec["radiation_model_order"]) == 2
@@ -189,6 +189,6 @@ def test_every_forward_speed_is_fitted_with_b_infinity():
 
 def test_save_load_round_trip(tmp_path):
     import hydro2vessel as h2v
-    ds = fit(heave_pitch_dataset(OMEGA, {(2, 2): K33_FD}))
+    ds = fit(heave_pitch_dataset(OMEGA, {(2, 2): K33_FD}), method="fdi")
     h2v.save(ds, tmp_path / "fit.nc")
     xr.testing.assert_identical(h2v.load(tmp_path / "fit.nc"), ds)

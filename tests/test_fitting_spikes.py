@@ -10,7 +10,7 @@ from hydro2vessel.fitting.statespace import frequency_response
 
 @pytest.fixture(scope="module")
 def clean_fit(tanker):
-    return fit(tanker)
+    return fit(tanker, method="fdi")
 
 
 def _bumped(tanker, j, height=0.3):
@@ -27,7 +27,7 @@ def test_spike_in_b33_near_the_top_is_detected_and_the_fit_unchanged(tanker, cle
     lo, hi = rep_clean["band"]
     j = 41                                          # 1.96 rad/s; the fitted band ends at 2.94 rad/s
     assert tanker.omega.values[j] > lo + 0.6 * (hi - lo)
-    spiked = fit(_bumped(tanker, j))
+    spiked = fit(_bumped(tanker, j), method="fdi")
     removed = load_report(spiked)["speeds"][0]["removed"]
     assert {"omega": pytest.approx(float(tanker.omega.values[j])), "coupling": "Heave-Heave",
             "reason": "wild point in B"} in removed
@@ -49,7 +49,8 @@ def test_erratic_top_end_cuts_the_band(clean_fit, tanker):
 
 
 def test_user_band_and_exclusions_override_detection(tanker):
-    out = fit(tanker, couplings=["3-3"], omega_range=(0.2, 2.0), exclude_frequencies=[tanker.omega.values[30]])
+    out = fit(tanker, method="fdi", couplings=["3-3"], omega_range=(0.2, 2.0),
+              exclude_frequencies=[tanker.omega.values[30]])
     rep = load_report(out)["speeds"][0]
     heave = next(r for r in rep["couplings"] if r["pair_label"] == "Heave-Heave")
     assert heave["band"][0] >= 0.2 and heave["band"][1] <= 2.0

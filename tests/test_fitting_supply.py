@@ -49,7 +49,7 @@ def check_supply(out, *, surge_estimated, surge_couplings="no data"):
 
 
 def test_supply_from_mss_arrays():
-    out = fit(supply_from_mss(sample("mss-supply-shipx", "mss-reference", "supply.mat")))
+    out = fit(supply_from_mss(sample("mss-supply-shipx", "mss-reference", "supply.mat")), method="fdi")
     ainf = check_supply(out, surge_estimated=True)
     # report (not assert) the difference from MSS's own A(inf) estimates
     ma = scipy.io.loadmat(sample("mss-supply-shipx", "mss-reference", "supplyABC.mat"),
@@ -70,7 +70,7 @@ def test_lonely_lowest_frequency_is_dropped_as_mss_did():
     evidence: MSS's own heave model (supplyABC.mat, its interactive FDI) reproduces A33 on
     0.21 .. 3.14 rad/s but not at 0.105 rad/s, i.e. MSS's user left that point out too."""
     ds = supply_from_mss(sample("mss-supply-shipx", "mss-reference", "supply.mat"))
-    out = fit(ds, couplings=["3-3", "4-4", "5-5"])
+    out = fit(ds, method="fdi", couplings=["3-3", "4-4", "5-5"])
     removed = load_report(out)["speeds"][0]["removed"]
     assert removed[0]["omega"] == pytest.approx(0.1047198) and "lonely" in removed[0]["reason"]
     abc = scipy.io.loadmat(sample("mss-supply-shipx", "mss-reference", "supplyABC.mat"),
@@ -89,4 +89,4 @@ def test_supply_from_veres():
     ds = h2v.read(sample("mss-supply-shipx", "input.re7"), surge_estimate="soding")
     assert np.isfinite(ds["radiation_damping"].isel(forward_speed=0).values[..., 0, 0]).all()
     # the surge estimate sets A13 = A15 = 0 (a recorded model assumption, as MSS): nothing to fit
-    check_supply(fit(ds), surge_estimated=True, surge_couplings="skipped: negligible")
+    check_supply(fit(ds, method="fdi"), surge_estimated=True, surge_couplings="skipped: negligible")

@@ -21,7 +21,7 @@ DIAGONAL = [c for c in MSS_COUPLINGS if c.split("-")[0] == c.split("-")[1]]
 
 @pytest.fixture(scope="module")
 def fitted(tanker):
-    return fit(tanker)
+    return fit(tanker, method="fdi")
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,7 @@ def test_ainf_withheld_is_estimated_within_3_percent(tanker):
     withheld = tanker.copy(deep=True)
     withheld["added_mass_infinite_frequency"][:] = np.nan
     withheld.attrs["added_mass_infinite_frequency_source"] = "missing"
-    out = fit(withheld, couplings=["1-1", "2-2", "3-3", "4-4", "5-5", "6-6"])
+    out = fit(withheld, method="fdi", couplings=["1-1", "2-2", "3-3", "4-4", "5-5", "6-6"])
     est = out["added_mass_infinite_frequency"].values[0]
     true = tanker["added_mass_infinite_frequency"].values[0]
     for i in range(6):
@@ -165,7 +165,7 @@ def test_cli_fit(tanker, tmp_path):
 
     src, out, rep = tmp_path / "tanker.nc", tmp_path / "out.nc", tmp_path / "report.json"
     h2v.save(tanker, src)
-    result = CliRunner().invoke(main, ["fit", str(src), "-o", str(out), "--report", str(rep),
+    result = CliRunner().invoke(main, ["fit", str(src), "-o", str(out), "--report", str(rep), "--method", "fdi",
                                        "--couplings", "3-3,3-5,5-5"])
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
@@ -185,7 +185,7 @@ def test_mss_compat_reproduces_mss_choices(tanker):
     """mss_compat: the 'either' rule, no removal, no stabilisation or passivity repair (MSS only
     checks); the resulting frequency responses are compared with tankerABC.mat by
     benchmarks/fit.py (a report, not an assertion: MSS's band was chosen by hand)."""
-    out = fit(tanker, mss_compat=True, omega_range=(0.03, 3.0))
+    out = fit(tanker, method="fdi", mss_compat=True, omega_range=(0.03, 3.0))
     rep = load_report(out)
     speed = rep["speeds"][0]
     assert speed["removed"] == [] and speed["band_note"] is None

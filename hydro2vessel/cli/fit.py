@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import sys
+
 import click
 
-from ._common import report_errors
+from ._common import parse_options, report_errors
 
 
 def _omega_range(text: str):
@@ -30,47 +32,78 @@ def _r2(text: str):
 @click.command()
 @click.argument("input_file", metavar="IN.nc", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output netCDF file: the dataset with the fitted models (written atomically).")
-@click.option("--method", type=click.Choice(["fdi", "hankel"]), default="fdi", show_default=True,
-              help="fdi: frequency-domain identification (stable, passive); hankel: impulse response + "
+              help="Output netCDF file: the dataset with the fitted models (written atomically, also when "
+                   "the target is missed, with the figures recorded).")
+@click.option("--method", type=click.Choice(["vf", "fdi", "hankel"]), default="vf", show_default=True,
+              help="vf: vector fitting with common poles per DOF group, accepted by the vessel's response; "
+                   "fdi: per-coupling Perez-Fossen FDI with the R^2 order rule; hankel: impulse response + "
                    "Hankel-SVD realisation, for comparison.")
+@click.option("--target", type=float, default=None,
+              help="vf: largest response error accepted per DOF, heading and speed, as a fraction of the "
+                   "DOF's peak RAO (default 0.02).")
+@click.option("--ainf", type=click.Choice(["auto", "data", "estimate"]), default="auto", show_default=True,
+              help="A(inf): auto = the data's where it is consistent and suffices, estimated with the memory "
+                   "otherwise; data = always the data's (where it has one); estimate = always estimated.")
 @click.option("--max-order", type=click.IntRange(2, 40), default=20, show_default=True,
-              help="Highest model order tried per coupling.")
+              help="fdi/hankel: highest model order tried per coupling.")
 @click.option("--r2", "r2", default="0.99", show_default=True,
-              help="R^2 threshold on A and B (one value, or R_A,R_B).")
+              help="fdi/hankel: R^2 threshold on A and B (one value, or R_A,R_B).")
 @click.option("--omega-range", default="auto", show_default=True,
               help="Frequency band, auto or MIN,MAX in rad/s.")
 @click.option("--couplings", default="auto", show_default=True,
-              help="auto (negligible couplings skipped), all, or a list such as 3-3,3-5,5-5 "
+              help="fdi/hankel: auto (negligible couplings skipped), all, or a list such as 3-3,3-5,5-5 "
                    "(1-based DOF numbers) or Heave-Pitch.")
+@click.option("-O", "--option", "fit_options", multiple=True, metavar="KEY=VALUE",
+              help="Any option of hydro2vessel.fitting.fit (repeatable), as in 'batch fit', e.g. "
+                   "-O max_poles=30 -O passivity=check.")
 @click.option("--report", "report_file", type=click.Path(dir_okay=False), default=None,
               help="Also write the full quality report as JSON.")
 @click.option("--all", "show_all", is_flag=True, help="List every coupling in the table (copies, skipped).")
 @report_errors
-def fit(input_file, output, method, max_order, r2, omega_range, couplings, report_file, show_all):
+def fit(input_file, output, method, target, ainf, max_order, r2, omega_range, couplings, fit_options,
+        report_file, show_all):
     """Identify fluid-memory (radiation) models K(s) for every coupling and forward speed of a
     vessel dataset, and store them with the assembled state-space model for simulation.
 
-    Non-interactive: the band, wild points, irregular frequencies, negligible couplings and the
-    orders are chosen automatically; every model is stable, and passive (FDI).
+    Non-interactive: band, wild points, irregular frequencies, negligible couplings and orders are
+    chosen automatically. The default (vf) accepts a model when the vessel's motion RAOs with it
+    match the frequency-domain solution of the data within the target for every DOF, heading and
+    speed, and the model is passive at rest (exact test) and stable at speed. Exit status 1 when
+    the target is missed or anything did not converge (the dataset is written all the same).
     """
     import hydro2vessel as h2v
     from ..fitting import fit as fit_dataset
     from ..fitting.report import dumps, load_report, table
     from ..io import write_text_atomic
 
+    options = parse_options(fit_options)
+    if method == "vf":
+        if target is not None:
+            options.setdefault("target", target)
+        options.setdefault("ainf", ainf)
+    else:
+        options = {"max_order": max_order, "r2": _r2(r2), "couplings": couplings,
+                   "ainf": "estimate" if ainf == "estimate" else "auto", **options}
+    options.setdefault("omega_range", _omega_range(omega_range))
     ds = h2v.load(input_file)
-    out = fit_dataset(ds, method, max_order=max_order, r2=_r2(r2), omega_range=_omega_range(omega_range),
-                      couplings=couplings)
+    try:
+        out = fit_dataset(ds, method, **options)
+    except TypeError as why:
+        raise click.BadParameter(f"-O: {why}") from None
     h2v.save(out, output)
     rep = load_report(out)
     if report_file:
         write_text_atomic(report_file, dumps(rep, indent=2) + "\n")
-    click.echo(table(rep, all_couplings=show_all))
+    errors = out["radiation_model_response_error"] if "radiation_model_response_error" in out else None
+    click.echo(table(rep, all_couplings=show_all, errors=errors))
     for speed in rep["speeds"]:
-        for rec in speed["couplings"]:
+        for rec in speed.get("couplings", []):
             for text in rec.get("warnings", []) or []:
                 click.echo(f"warning: {rec['pair_label']}: {text}", err=True)
-        for text in speed.get("warnings", []):
+        for text in speed.get("warnings", []) + [n for g in speed.get("groups", []) for n in g.get("notes", [])]:
             click.echo(f"warning: {text}", err=True)
     click.echo(f"wrote {output}" + (f" and {report_file}" if report_file else ""))
+    if method == "vf" and not rep.get("converged", False):
+        click.echo("error: the fluid-memory model does not meet the target (see NO / NOT CONVERGED / NOT PASSIVE "
+                   "above); the dataset was written with the figures recorded", err=True)
+        sys.exit(1)

@@ -456,7 +456,8 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     worst = float(np.nanmax(errors)) if np.isfinite(errors).any() else 0.0
     converged = bool(worst <= settings.target and sound and all(g.record.get("converged") for g in group_fits))
     record = {"forward_speed": float(data.speed), "band": list(band), "band_note": band_note, "method": "vf",
-              "groups": [g.record for g in group_fits], "response_error_max": worst,
+              "groups": [{**g.record, "dof_labels": [dofs[i] for i in g.dofs]} for g in group_fits],
+              "response_error_max": worst,
               "passivity": _jsonable_ptest(ptest), "states": int(model[0].shape[0]),
               "ainf_plan": {f"{dofs[j]}-{dofs[k]}": note for (j, k), (_, _, note) in plan.items()},
               "binf_source": ("zero (at rest)" if at_rest else

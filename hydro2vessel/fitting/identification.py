@@ -28,7 +28,8 @@ from .kramers_kronig import ainf_estimate
 from .rational import RationalModel, sort_roots
 from .statespace import assemble_mimo, realise_normalised, store_state_space
 
-METHODS = {"fdi": "fdi-sk", "hankel": "realisation-hankel", "realisation-hankel": "realisation-hankel"}
+METHODS = {"vf": "vf-common-poles", "fdi": "fdi-sk", "hankel": "realisation-hankel",
+           "realisation-hankel": "realisation-hankel"}
 MIMO_GRID_POINTS = 600
 
 
@@ -627,15 +628,24 @@ def _mimo_record(results, data, cleaning, d, states) -> dict:
 # ---------------------------------------------------------------------------------------------
 # the entry point
 # ---------------------------------------------------------------------------------------------
-def fit(ds: xr.Dataset, method: str = "fdi", *, max_order: int = 20, min_order: int = 2, r2=0.99,
+VF_OPTIONS = ("target", "max_poles", "passivity", "points", "margin")
+
+
+def fit(ds: xr.Dataset, method: str = "vf", *, max_order: int = 20, min_order: int = 2, r2=0.99,
         omega_range="auto", couplings="auto", order_rule: str = "both", order=None, cost_space: str = "F",
         ainf: str = "auto", exclude_frequencies=None, detect_spikes: bool = True,
-        significance=(prepare.EPS_DIAGONAL, prepare.EPS_OFF_DIAGONAL), iterations: int = fdi.SK_ITERATIONS,
-        mss_compat: bool = False, mimo_passivity: str = "repair") -> xr.Dataset:
+        significance=None, iterations: int = fdi.SK_ITERATIONS,
+        mss_compat: bool = False, mimo_passivity: str = "repair", **vf_options) -> xr.Dataset:
     """Identify the fluid-memory model of every coupling and forward speed; return a new dataset.
 
-    method: ``"fdi"`` (default; Perez–Fossen FDI, stable and passive by construction) or
-        ``"hankel"`` (impulse response + Hankel-SVD realisation, for comparison).
+    method: ``"vf"`` (default): vector fitting with common poles per DOF group, orders and
+        acceptance by the vessel's response (:mod:`.engine`; options ``target`` (default 0.02:
+        2 % of each DOF's peak RAO), ``max_poles``, ``passivity`` (``"enforce"``/``"check"``),
+        ``margin``, ``points``; ``ainf`` ``"auto"``/``"data"``/``"estimate"``; ``significance``:
+        the response change below which a coupling is dropped, default 0.002; ``omega_range``,
+        ``exclude_frequencies`` and ``detect_spikes`` as below).
+        ``"fdi"``: Perez–Fossen FDI per coupling, R^2 order rule, or ``"hankel"`` (impulse
+        response + Hankel-SVD realisation), for comparison; the options below.
     max_order, min_order: the order loop (n_max inclusive). r2: R^2 threshold for A and B
         (a number or a pair). order_rule: ``"both"`` (default) or ``"either"`` (MSS).
     omega_range: ``"auto"`` or (lo, hi) in rad/s; the automatic band still removes an erratic
@@ -651,10 +661,21 @@ def fit(ds: xr.Dataset, method: str = "fdi", *, max_order: int = 20, min_order: 
     mimo_passivity: ``"repair"`` (default: the assembled model's Hermitian part made positive
         semidefinite by a joint numerator refit, see :mod:`.mimo`) or ``"check"`` (report only).
     """
+    if method == "vf":
+        unknown = set(vf_options) - set(VF_OPTIONS)
+        if unknown:
+            raise Hydro2VesselError(f"unknown fit option(s) {', '.join(sorted(unknown))} for method vf; "
+                                    f"use {', '.join(VF_OPTIONS)} or the common ones")
+        return _fit_vf(ds, ainf=ainf, omega_range=omega_range, exclude_frequencies=exclude_frequencies,
+                       detect_spikes=detect_spikes, significance=significance, **vf_options)
+    if vf_options:
+        raise Hydro2VesselError(f"option(s) {', '.join(sorted(vf_options))} belong to method vf, not {method}")
+    if significance is None:
+        significance = (prepare.EPS_DIAGONAL, prepare.EPS_OFF_DIAGONAL)
     if mimo_passivity not in ("repair", "check"):
         raise Hydro2VesselError(f"mimo_passivity must be 'repair' or 'check', not {mimo_passivity!r}")
     if method not in METHODS:
-        raise Hydro2VesselError(f"unknown fit method {method!r}; use fdi or hankel")
+        raise Hydro2VesselError(f"unknown fit method {method!r}; use vf, fdi or hankel")
     r2 = (float(r2), float(r2)) if np.isscalar(r2) else tuple(float(v) for v in r2)
     if not (0 < min(r2) <= max(r2) < 1 + 1e-12):
         raise Hydro2VesselError(f"R2 thresholds must lie in (0, 1], not {r2}")
@@ -682,6 +703,91 @@ def fit(ds: xr.Dataset, method: str = "fdi", *, max_order: int = 20, min_order: 
            "speeds": speed_records, "time_s": time.perf_counter() - start,
            "hydro2vessel_version": __version__}
     return store(ds, all_results, models, rep, settings)
+
+
+def _fit_vf(ds, *, ainf, omega_range, exclude_frequencies, detect_spikes, significance, **options):
+    """The default route (:mod:`.engine`): every speed, the stored dataset (:mod:`.storage`)."""
+    from ..simulation._blas import single_threaded_blas
+    from . import engine, storage
+
+    if ainf not in ("auto", "data", "estimate"):
+        raise Hydro2VesselError(f"ainf must be auto, data or estimate, not {ainf!r}")
+    vf = engine.Settings(ainf=ainf, **{k: v for k, v in options.items()})
+    if significance is not None:
+        vf.significance = float(np.atleast_1d(significance)[0])
+    if vf.passivity not in ("enforce", "check"):
+        raise Hydro2VesselError(f"passivity must be enforce or check, not {vf.passivity!r}")
+    if not 0 < vf.target < 1:
+        raise Hydro2VesselError(f"target must lie in (0, 1) (a fraction of each DOF's peak), not {vf.target}")
+    # band and cleaning as the FDI route, every coupling requested; A(inf) chosen by the engine
+    settings = Settings(method="fdi", omega_range=omega_range, couplings="all", ainf="auto",
+                        exclude_frequencies=exclude_frequencies, detect_spikes=detect_spikes)
+    labels, pairs = prepare.coupling_labels(ds)
+    L, L_source = prepare.length_scale(ds)
+    scale = prepare.dof_scale(ds, L)
+    start = time.perf_counter()
+    fits, records = [], []
+    from ..progress import Progress
+
+    bar = Progress(None, "fitting")
+    try:
+        with single_threaded_blas():
+            for s in range(ds.sizes[SPEED]):
+                prep = prepare_speed(ds, s, settings, pairs, "all", scale)
+                f = engine.fit_speed(ds, s, prep, vf, bar)
+                f.record["removed"] = prep.cleaning.removed
+                f.record["couplings"] = _vf_coupling_records(f, prep, pairs)
+                fits.append(f)
+                records.append(f.record)
+    finally:
+        bar.close()
+    rep = {"method": METHODS["vf"], "settings": {**vf.__dict__, "omega_range": omega_range},
+           "length_scale": [L, L_source], "speeds": records, "time_s": time.perf_counter() - start,
+           "converged": all(f.converged for f in fits), "hydro2vessel_version": __version__}
+    return storage.store(ds, fits, rep, vf)
+
+
+def _vf_coupling_records(f, prep, pairs) -> list:
+    """One record per ordered pair (the FDI report's fields where they apply): status, order,
+    R^2 of A and B of the model on the band (report only: the acceptance is the response), A_inf
+    and its source, passivity of diagonal entries on a dense grid, group convergence."""
+    from . import storage
+
+    dofs = prep.dofs
+    data = prep.data
+    lo, hi = f.record["band"]
+    w = data.omega[(data.omega >= lo) & (data.omega <= hi)]
+    inband = (data.omega >= lo) & (data.omega <= hi)
+    grid = np.geomspace(lo / 100, hi * 100, 2000)
+    from .response import model_impedance
+
+    K = model_impedance(np.concatenate([w, grid])[:, None], f.ainf, f.binf, f.restoring, f.model)[:, 0]
+    Kw, Kg = K[:w.size], K[w.size:]
+    groups = {jk: g for g in f.groups for jk in g.entries}
+    out = []
+    for i, k in pairs:
+        key = (i, k) if (i, k) in f.statuses else (k, i)
+        status = f.statuses.get(key, "not in the model")
+        if f.speed == 0 and i > k and status == "fitted":
+            status = f"copied from ({dofs[k]}, {dofs[i]})"
+        rec = {"pair": [dofs[i], dofs[k]], "pair_label": f"{dofs[i]}-{dofs[k]}", "status": status,
+               "diagonal": i == k}
+        g = groups.get(key)
+        if g is not None:
+            num, den, a = storage.coupling_transfer_function(g.poles, g.fits[g.entries.index(key)].x, f.speed == 0)
+            B, A = data.B[inband, i, k], data.A[inband, i, k]
+            Bm, Am = Kw[:, i, k].real, Kw[:, i, k].imag / w
+            rec.update({"order": int(len(den) - 1), "r2_A": fdi.r_squared(A, Am), "r2_B": fdi.r_squared(B, Bm),
+                        "converged": bool(g.record.get("converged")), "stable": bool(np.all(a.real < 0)),
+                        "ainf": float(f.ainf[i, k]),
+                        "ainf_source": "estimated:vf" if f.ainf_estimated[i, k] else "computed",
+                        "group": [dofs[x] for x in g.dofs], "poles": a})
+            if i == k:
+                scale = float(np.abs(B).max()) or 1.0
+                rec["passivity_margin"] = float((Kg[:, i, i].real - (f.binf[i, i] if f.speed else 0.0)).min() / scale)
+                rec["passive"] = rec["passivity_margin"] >= -1e-6
+        out.append(rec)
+    return out
 
 
 class _bar:

@@ -57,8 +57,12 @@ def _fmt(value, spec=".4f"):
     return format(value, spec)
 
 
-def table(report: dict, all_couplings: bool = False) -> str:
-    """The printable table: coupling, order, R2_A, R2_B, stable, passive (and status), per speed."""
+def table(report: dict, all_couplings: bool = False, errors=None) -> str:
+    """The printable table: coupling, order, R2_A, R2_B, stable, passive (and status), per speed;
+    for the default route (vf) the response error per DOF first (``errors``: the dataset's
+    response-error DataArray, or the records)."""
+    if report.get("method", "").startswith("vf"):
+        return _table_vf(report, all_couplings, errors)
     lines = []
     multi = len(report.get("speeds", [])) > 1
     for speed in report.get("speeds", []):
@@ -108,4 +112,58 @@ def table(report: dict, all_couplings: bool = False) -> str:
     if any(s.get("couplings") for s in report.get("speeds", [])) and report.get("method") == "realisation-hankel":
         lines.append("D_tustin: feed-through of the bilinear conversion of the same realisation / max|K|; "
                      "K0: |K(0)| / max|K| before and after the constrained refit of C (FDI: 0 by construction)")
+    return "\n".join(lines)
+
+
+def _table_vf(report: dict, all_couplings: bool, errors) -> str:
+    """Response error per DOF (worst case) and speed, then the DOF groups, then the couplings."""
+    from .response import TARGET
+
+    lines = []
+    target = report.get("settings", {}).get("target", TARGET)
+    for s, speed in enumerate(report.get("speeds", [])):
+        U = speed["forward_speed"]
+        lines.append(f"forward speed {U:g} m/s: band {speed['band'][0]:.4g} .. {speed['band'][1]:.4g} rad/s, "
+                     f"{speed.get('states', 0)} states, forcing: {speed.get('forcing')}")
+        if errors is not None:
+            e = errors.isel(forward_speed=s)
+            case_dim = [dim for dim in e.dims if dim != "radiating_dof"][0]
+            header = f"  {'DOF':<18} {'response error':>14} {'worst case':>14}  ok"
+            lines += [header, "  " + "-" * (len(header) - 2)]
+            for dof in e["radiating_dof"].values:
+                v = e.sel(radiating_dof=dof).values
+                if not np.isfinite(v).any():
+                    lines.append(f"  {str(dof):<18} {'-':>14} {'(noise level)':>14}")
+                    continue
+                j = int(np.nanargmax(v))
+                case = e[case_dim].values[j]
+                case_txt = f"{np.degrees(float(case)):.0f} deg" if case_dim == "wave_direction" else str(case)
+                lines.append(f"  {str(dof):<18} {v[j]:>13.2%} {case_txt:>14}  {'yes' if v[j] <= target else 'NO'}")
+        for g in speed.get("groups", []):
+            dofs = "+".join(str(x) for x in g.get("dof_labels", g["dofs"]))
+            repair = next((t.get("repair") for t in g.get("tried", []) if t.get("repair") and
+                           t["poles"] == g["poles"] and t["ainf"] == g["ainf"]), None)
+            lines.append(f"  group {dofs}: {g['poles']} poles, {g.get('states')} states, A_inf {g['ainf']}"
+                         + (f", passivity repair: {repair}" if repair else "")
+                         + ("" if g.get("converged") else "  NOT CONVERGED"))
+        p = speed.get("passivity", {})
+        if U == 0:
+            lines.append(f"  passivity (exact test of the assembled model): {'passive' if p.get('passive') else 'NOT PASSIVE'}"
+                         + (f"; violations {p.get('violations')}" if p.get("violations") else ""))
+        else:
+            lines.append(f"  stability: {'stable' if p.get('stable') else 'NOT STABLE'} (passivity is a zero-speed "
+                         "property)")
+        fitted = [r for r in speed.get("couplings", []) if r["status"] == "fitted"]
+        skipped = [r for r in speed.get("couplings", []) if r["status"].startswith("skipped")
+                   and (all_couplings or r["diagonal"])]
+        lines.append(f"  {len(fitted)} coupling(s) fitted: " + ", ".join(r["pair_label"] for r in fitted))
+        for r in skipped:
+            lines.append(f"  {r['pair_label']}: {r['status']}")
+        if all_couplings:
+            for r in speed.get("couplings", []):
+                if r["status"] == "fitted" or r["status"].startswith("copied"):
+                    lines.append(f"    {r['pair_label']:<24} order {r.get('order', '-'):>3}  R2_A {_fmt(r.get('r2_A'))}"
+                                 f"  R2_B {_fmt(r.get('r2_B'))}  {r['status']}")
+        if speed.get("band_note"):
+            lines.append(f"  {speed['band_note']}")
     return "\n".join(lines)
