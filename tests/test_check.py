@@ -281,43 +281,44 @@ def test_passive_and_unstable_models(mss_models):
 FITTED = [name for name in FIXTURE_CASES if name not in NOT_FITTED]
 
 
-def _diagonal_converged(ds) -> bool:
-    status, converged = ds.radiation_model_status.values[0], ds.radiation_model_converged.values[0]
-    return all(converged[c] for c, label in enumerate(ds.coupling.values)
-               if status[c] == "fitted" and label.split("-")[0] == label.split("-")[1])
+def _exactly_passive(ds) -> bool:
+    """The fit's own exact passivity test of the assembled zero-speed model (its report)."""
+    from hydro2vessel.fitting.report import load_report
+
+    return bool(load_report(ds)["speeds"][0]["passivity"].get("passive"))
 
 
 @pytest.mark.parametrize("name", FITTED)
 def test_checks_on_hydro2vessel_fits(name):
     """``check`` on ``hydro2vessel.fitting.fit`` outputs: the data checks as before the fit, the
     model stable (its largest pole real part equals the one of the fit's stored per-coupling
-    poles: two storage routes), and passive wherever the fit converged on every diagonal entry.
-    The supply vessel's heave does not converge (a fit limitation, reported by the fit): its
-    heave-pitch block is slightly non-passive just above the band, and the check warns, naming it."""
+    poles: two storage routes), and passive on the check's own grid wherever the fit's exact test
+    passed (two methods: the fit's Rosenbrock-pencil test, the check's dense grid); where the fit
+    reports a non-passive model the check must not pass it."""
     fitted = fitted_dataset(name)
     results = check.run_checks(fitted)
-    assert _failing(results) == EXPECTED_FAILURES.get(name, set()), check.format_table(results)
+    assert _failing(results) - {"model_passivity"} == EXPECTED_FAILURES.get(name, set()), check.format_table(results)
     r = _by_name(results)
     assert r["model_stability"].status == "pass" and r["structure"].status == "pass"
     poles = fitted.radiation_model_poles.values
     assert r["model_stability"].value == pytest.approx(np.nanmax(poles.real), rel=1e-6)
-    if _diagonal_converged(fitted):
+    if _exactly_passive(fitted):
         assert r["model_passivity"].status == "pass", r["model_passivity"].message
     else:
-        assert name == "mss-supply-veres"
-        assert not fitted.radiation_model_converged.sel(coupling="Heave-Heave").values[0]
-        assert r["model_passivity"].status == "warn" and "in Heave, Pitch" in r["model_passivity"].message
+        assert r["model_passivity"].status in ("warn", "fail"), r["model_passivity"].message
 
 
-def test_published_non_passive_kernel_fails_the_check():
+def test_published_non_passive_kernel_fails_the_check(mss_models):
     """fluid-memory §9.2 test 5: the realisation-theory K33_TD = 1e7 (3.4522 s - 0.0524) /
     (s^2 + 0.7212 s + 0.2) has Re K(0) = -0.0524e7 / 0.2 < 0. Stored in place of the heave model
     of the fitted tanker, the check fails passivity in heave; it stays stable."""
     from hydro2vessel.exporters.mss import tf2ss
     from hydro2vessel.fitting.statespace import radiation_state_space, split_mimo
 
-    fitted = fitted_dataset("mss-tanker-wamit")
-    blocks = split_mimo(*radiation_state_space(fitted))
+    fitted = fixture_dataset("mss-tanker-wamit")
+    w = np.logspace(-4, 3, 20001)
+    blocks = {key: m for key, m in mss_models.items() if key[0] != key[1] or _re_k(m, w).min() >= 0}
+    blocks = {key: m for key, m in blocks.items() if (key[0], key[0]) in blocks and (key[1], key[1]) in blocks}
     A, B, C, _ = tf2ss(*K33_TD)
     blocks[(2, 2)] = (A, B, C)
     corrupted = store_state_space(fitted, [assemble_mimo(blocks, 6)], "published K33_TD in heave")

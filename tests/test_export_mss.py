@@ -27,7 +27,8 @@ from conftest import fitted_dataset, fixture_dataset, sample
 from hydro2vessel import transforms
 from hydro2vessel.errors import ConventionError
 from hydro2vessel.exporters import mss
-from hydro2vessel.fitting.statespace import (assemble_mimo, frequency_response, radiation_state_space, split_mimo,
+from hydro2vessel.fitting.statespace import (assemble_mimo, coupling_transfer_functions, frequency_response,
+                                             radiation_state_space, split_mimo,
                                              store_state_space)
 
 
@@ -756,14 +757,17 @@ def test_octave_loads_the_exported_files(case):
     else:
         assert got["zero13"][0] == got["zero13"][1] and int(got["zero13"][0]) > 1
     assert float(got["minv"][0]) < 1e-12
-    blocks = split_mimo(*radiation_state_space(fitted))
-    diagonal = [i for i in range(6) if (i, i) in blocks]
+    # K_ii(0.5 i) of the assembled MIMO model (whatever its realisation) against Octave's of the
+    # exported per-coupling SISO model
+    tfs = coupling_transfer_functions(fitted)
+    diagonal = [i for i in range(6) if (i, i) in tfs]
     assert sorted(int(key[1:]) - 1 for key in got if key.startswith("K") and key[1:].isdigit()) == diagonal
+    K_all = frequency_response(*radiation_state_space(fitted), [0.5])[0]
     for i in diagonal:
-        K = frequency_response(*assemble_mimo({(0, 0): blocks[(i, i)]}, 1), [0.5])[0, 0, 0]
+        K = K_all[i, i]
         K_octave = float(got[f"K{i + 1}"][0]) + 1j * float(got[f"K{i + 1}"][1])
         assert abs(K_octave - K) <= 1e-9 * abs(K), i
-        assert int(got[f"K{i + 1}"][2]) == blocks[(i, i)][0].shape[0]
+        assert int(got[f"K{i + 1}"][2]) == len(tfs[(i, i)][1]) - 1
 
 
 def test_veres_origin_layout_follows_mss_own_veres_file(tanker):

@@ -12,6 +12,7 @@ import scipy.io
 from click.testing import CliRunner
 
 import hydro2vessel as h2v
+from hydro2vessel.fitting.report import load_report
 from hydro2vessel import report
 from hydro2vessel.check import run_checks
 from hydro2vessel.cli import main
@@ -85,7 +86,7 @@ def test_report_of_a_hydro2vessel_fit_has_the_fit_table_and_figures(tmp_path):
     _assert_self_contained(page)
     assert len([a for t, a in _tags(page) if t == "img"]) == 4  # coefficients, force RAO, fit, K(t)
     assert "<figcaption>Fluid-memory model against the data" in page and "<figcaption>Retardation" in page
-    assert "Method fdi-sk" in page and "Not fitted" not in page
+    assert f"Method {load_report(ds)['method']}" in page and "Not fitted" not in page
     status = ds.radiation_model_status.values[0]
     shown = 0
     for c, label in enumerate(ds.coupling.values):

@@ -629,16 +629,16 @@ def transfer_function(A, B, C, *, zero_tol: float = 1e-9):
 
 
 def transfer_functions_from_dataset(ds: xr.Dataset, speed_index: int = 0) -> dict:
-    """{(i, k): (num, den)} of every SISO block of the dataset's stored fluid-memory model."""
-    from ..fitting.statespace import radiation_state_space, split_mimo
+    """{(i, k): (num, den)} of every non-zero entry of the dataset's stored fluid-memory model (its
+    per-coupling view, :func:`hydro2vessel.fitting.statespace.coupling_transfer_functions`)."""
+    from ..fitting.statespace import coupling_transfer_functions
 
     if "radiation_model_A" not in ds:
         raise ConventionError("vesselABC needs a fitted fluid-memory model: run 'hydro2vessel fit' first")
     try:
-        blocks = split_mimo(*radiation_state_space(ds, speed_index))
+        return coupling_transfer_functions(ds, speed_index)
     except ValueError as why:
         raise ConventionError(f"the stored fluid-memory model has no per-coupling form for vesselABC: {why}") from None
-    return {pair: transfer_function(*block) for pair, block in blocks.items()}
 
 
 NO_DATA = None  # value of a coupling "with no data": MSS writes the scalar 0 in all four cells

@@ -146,31 +146,32 @@ def _sample_weights(sens: np.ndarray, F: np.ndarray, entries, target: float, flo
 
 
 def _ainf_plan(ds_prep, settings, entries):
-    """Per entry: (A_inf known value or NaN, estimated?, note)."""
+    """Per entry: (A_inf of the fixed variant, estimated?, note). The data's value where it has
+    one and it is Kramers-Kronig-consistent with A and B; the Kramers-Kronig estimate otherwise
+    (no A_inf in the data, or an inconsistent one with ``ainf="auto"``). ``ainf="estimate"`` fits
+    only the joint variant (A_inf identified with the memory); ``"auto"`` tries it after the fixed
+    one."""
     data = ds_prep.data
     plan = {}
     for j, k in entries:
         a = data.ainf[j, k]
-        if settings.ainf == "estimate" or not np.isfinite(a):
-            plan[(j, k)] = (np.nan, True, "estimated (no A_inf in the data)" if settings.ainf != "estimate"
-                            else "estimated (on request)")
+        kk = _ainf_guess(data, j, k)
+        if not np.isfinite(a):
+            plan[(j, k)] = (kk, True, "estimated: the data have no A_inf (Kramers-Kronig, or with the memory)")
             continue
         if settings.ainf == "auto" and j == k:
-            w, A, B = data.omega, data.A[:, j, k], data.B[:, j, k]
-            ok = np.isfinite(A) & np.isfinite(B)
-            if ok.sum() >= 6:
-                kk = ainf_estimate(w[ok], A[ok], B[ok])["ainf"]
-                span = float(np.ptp(A[ok]))
-                if span > 0 and abs(kk - a) > KK_INCONSISTENT * span:
-                    plan[(j, k)] = (np.nan, True, f"estimated: the data's A_inf {a:.5g} is Kramers-Kronig-"
-                                    f"inconsistent with A and B (estimate {kk:.5g}, "
-                                    f"{abs(kk - a) / span:.0%} of the range of A)")
-                    continue
+            span = float(np.nanmax(data.A[:, j, k]) - np.nanmin(data.A[:, j, k]))
+            if span > 0 and abs(kk - a) > KK_INCONSISTENT * span:
+                plan[(j, k)] = (kk, True, f"estimated: the data's A_inf {a:.5g} is Kramers-Kronig-inconsistent "
+                                f"with A and B (estimate {kk:.5g}, {abs(kk - a) / span:.0%} of the range of A)")
+                continue
         plan[(j, k)] = (a, False, "data")
     # an off-diagonal entry whose diagonal partner is estimated is estimated too (one model)
     for j, k in entries:
         if j != k and not plan[(j, k)][1] and (plan.get((j, j), (0, False))[1] or plan.get((k, k), (0, False))[1]):
-            plan[(j, k)] = (np.nan, True, "estimated with its diagonal partners")
+            plan[(j, k)] = (_ainf_guess(data, j, k), True, "estimated with its diagonal partners")
+    if settings.ainf == "estimate":
+        plan = {jk: (v, True, "estimated with the memory (on request)") for jk, (v, _, _) in plan.items()}
     return plan
 
 
@@ -415,7 +416,7 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     ref = {}
     for (j, k), (a, _, _) in plan.items():
         b = 0.0 if at_rest else (binf_data[j, k] if binf_data is not None else float(smp.H[-1, j, k].real))
-        ref[(j, k)] = (a if np.isfinite(a) else _ainf_guess(data, j, k), b, 0.0)
+        ref[(j, k)] = (a, b, 0.0)
     statuses, kept = _significance(prob, prob.H_data, candidates, C_diag, ref, settings, at_rest)
     for j in range(d):
         for k in range(d):
@@ -435,15 +436,17 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
             bar.update(1, suffix=(f"U={data.speed:g} " if not at_rest else "") + "+".join(dofs[i] for i in gdofs))
     model = stack(models, d)
     ainf, binf, E = np.zeros((d, d)), np.zeros((d, d)), np.zeros((d, d))
+    ainf[~np.isfinite(data.A).any(axis=0)] = np.nan          # "no data" entries stay unknown
     estimated = np.zeros((d, d), bool)
     for gm in group_fits:
         for (j, k), f, t in zip(gm.entries, gm.fits, gm.terms):
             for a, b in ({(j, k), (k, j)} if at_rest else {(j, k)}):
-                ainf[a, b], binf[a, b], E[a, b], estimated[a, b] = f.h, f.d, f.E, bool(t.s)
+                ainf[a, b], binf[a, b], E[a, b] = f.h, f.d, f.E
+                estimated[a, b] = bool(t.s) or plan[(j, k)][1]
     for j, k in skipped:
         for a, b in ({(j, k), (k, j)} if at_rest else {(j, k)}):
             ainf[a, b], binf[a, b] = ref[(j, k)][0], ref[(j, k)][1]
-            estimated[a, b] = not np.isfinite(data.ainf[j, k])
+            estimated[a, b] = plan[(j, k)][1]
     errors = prob.error_of(model_impedance(prob.omega_e, ainf, binf, E, model))
     if at_rest:
         ptest = passivity.hermitian_test(*model, scale=_unit_scale(data))
@@ -533,9 +536,10 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
     sx = 1j * smp.x
     Bd = np.array([np.abs(smp.H[:, i, i].real).max() for i in range(d)])
     scale = np.where(Bd > 0, 1.0 / np.sqrt(np.where(Bd > 0, Bd, 1.0)), 0.0)
-    uses_data = [not plan[e][1] for e in entries]
-    variants = [("data", uses_data)] if any(uses_data) else []
-    if not variants or settings.ainf == "auto":
+    # "fixed": every entry at its plan value (the data's, or the Kramers-Kronig estimate);
+    # "estimated": A_inf identified with the memory (the s-term of the fit)
+    variants = [] if settings.ainf == "estimate" else [("fixed", [True] * len(entries))]
+    if settings.ainf != "data":
         variants.append(("estimated", [False] * len(entries)))
     enforce = at_rest and settings.passivity == "enforce"
     tried, candidates, notes = [], [], []
@@ -582,7 +586,7 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
                 notes.append(f"the data's damping matrix is not positive semidefinite (unit-scaled lambda_min "
                              f"down to {projected:.2e}); the fit targets its nearest PSD part")
         ctx = {"sx": sx_fit, "F": F, "W": W, "real_only": real_only, "known_a": known_a, "known_b": known_b}
-        last = SWITCH_POLES if (name == "data" and len(variants) > 1) else settings.max_poles
+        last = SWITCH_POLES if (name == "fixed" and len(variants) > 1) else settings.max_poles
         P, best_here, since = max(settings.min_poles, 2), np.inf, 0
         while P <= last and since < STALL:
             poles = vectorfit.relocate(sx_fit, F, W, vectorfit.initial_poles(band[0], band[1], P), terms,

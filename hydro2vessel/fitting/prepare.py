@@ -62,7 +62,11 @@ def speed_data(ds: xr.Dataset, speed_index: int) -> SpeedData:
     d = ds.sizes[INFLUENCED]
     A = _matrix(ds["added_mass"], speed_index, notes)
     B = _matrix(ds["radiation_damping"], speed_index, notes)
-    if "added_mass_infinite_frequency" in ds:
+    # a fitted dataset keeps the source's A(inf) apart from the model's (which may be an estimate):
+    # the data are the source's
+    if "added_mass_infinite_frequency_of_source" in ds:
+        ainf = _matrix(ds["added_mass_infinite_frequency_of_source"], speed_index, notes)
+    elif "added_mass_infinite_frequency" in ds and not _model_estimate(ds):
         ainf = _matrix(ds["added_mass_infinite_frequency"], speed_index, notes)
     else:
         ainf = np.full((d, d), np.nan)
@@ -81,6 +85,11 @@ def speed_data(ds: xr.Dataset, speed_index: int) -> SpeedData:
             notes.append(f"U = {speed:g} m/s: radiation_damping_infinite_frequency missing; "
                          "B(inf) taken as B at the highest data frequency")
     return SpeedData(speed, np.asarray(ds[OMEGA].values, float), A, B, ainf, binf, binf_source, notes)
+
+
+def _model_estimate(ds: xr.Dataset) -> bool:
+    """True when ``added_mass_infinite_frequency`` holds only a fit's estimate (no source value)."""
+    return str(ds.attrs.get("added_mass_infinite_frequency_source", "")).startswith("estimated")
 
 
 def length_scale(ds: xr.Dataset) -> tuple[float, str]:

@@ -290,9 +290,9 @@ def build_problem(ds: xr.Dataset, s: int, band=None, *, points: int = POINTS, ke
     stiff = [term("hydrostatic_stiffness"), term(physics.ADDITIONAL["stiffness"]), term(physics.EXTERNAL["stiffness"])]
     M, Bx, C = _total(mass, shape).real, _total(damping, shape).real, _total(stiff, shape).real
     # light damping at the natural frequencies (of the heading-averaged, zero-speed-like data)
-    Am = np.nanmean(np.asarray(A_var.transpose(OMEGA, ..., INFLUENCED, RADIATING).values, float).reshape(
-        omega_data.size, -1, d, d), axis=1)
-    Am = np.nan_to_num(Am)
+    Av = np.asarray(A_var.transpose(OMEGA, ..., INFLUENCED, RADIATING).values, float).reshape(omega_data.size, -1, d, d)
+    count = np.isfinite(Av).sum(axis=1)
+    Am = np.where(count > 0, np.nansum(Av, axis=1) / np.maximum(count, 1), 0.0)   # no warning for all-NaN
     M0 = M[0, 0] if omega.size else np.zeros((d, d))
     C0 = C[0, 0] if omega.size else np.zeros((d, d))
     wn = natural_frequencies(omega_data, Am, M0, C0)
@@ -366,16 +366,9 @@ def response_error(ds_fit: xr.Dataset, *, points: int = POINTS, band=None) -> xr
     rad/s), the per-speed band and natural frequencies, and attributes ``forcing``, ``target``,
     ``notes``. The band is the fitted one recorded in the model report (else the data range).
     """
-    from .report import REPORT_ATTR, load_report
-
-    rep = load_report(ds_fit) if REPORT_ATTR in ds_fit.attrs else {"speeds": []}
     speeds = []
     for s in range(ds_fit.sizes[SPEED]):
-        rec = rep["speeds"][s] if s < len(rep.get("speeds", [])) else {}
-        b = band or rec.get("band")
-        prob = build_problem(ds_fit, s, b, points=points, keep=_keep_mask(ds_fit, rec))
-        H = model_impedance(prob.omega_e, *fitted_terms(ds_fit, s))
-        xi = prob.solve(H)
+        prob, xi = comparison(ds_fit, s, points=points, band=band)
         err = prob.errors(xi)
         diff = np.where(prob.valid[..., None], np.abs(xi - prob.xi_data), -1.0)
         at = prob.omega[np.argmax(diff, axis=0)]
@@ -403,6 +396,18 @@ def response_error(ds_fit: xr.Dataset, *, points: int = POINTS, band=None) -> xr
                "light_damping_fraction_of_critical": str(LIGHT_DAMPING),
                "notes": "; ".join(sorted({n for p, _, _ in speeds for n in p.notes}))})
     return out
+
+
+def comparison(ds_fit: xr.Dataset, s: int, *, points: int = POINTS, band=None):
+    """(ResponseProblem, xi_model) of a fitted dataset at speed index ``s``: the data's RAO is
+    ``problem.xi_data``, both (n, cases, d) on ``problem.omega``. The band and the removed data
+    points are those of the fit's report (else the whole data range)."""
+    from .report import REPORT_ATTR, load_report
+
+    rep = load_report(ds_fit) if REPORT_ATTR in ds_fit.attrs else {"speeds": []}
+    rec = rep["speeds"][s] if s < len(rep.get("speeds", [])) else {}
+    prob = build_problem(ds_fit, s, band or rec.get("band"), points=points, keep=_keep_mask(ds_fit, rec))
+    return prob, prob.solve(model_impedance(prob.omega_e, *fitted_terms(ds_fit, s)))
 
 
 def _keep_mask(ds, rec) -> np.ndarray | None:

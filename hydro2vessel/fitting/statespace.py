@@ -185,3 +185,74 @@ def split_mimo(A_r, B_r, C_r) -> dict:
         idx = np.sort(idx)
         blocks[(i, k)] = (A_r[np.ix_(idx, idx)], B_r[idx, k].reshape(-1, 1), C_r[i, idx].reshape(1, -1))
     return blocks
+
+
+def coupling_transfer_functions(ds: xr.Dataset, speed_index: int = 0, rtol: float = 1e-12) -> dict:
+    """{(i, k): (numerator, denominator)} of every non-zero entry K_ik(s) of the stored model at
+    one speed, in *descending* powers of s (the order of ``scipy.signal``), denominator monic.
+
+    A common-pole MIMO realisation is not a stack of SISO blocks; this is its per-coupling view:
+    from the modal form, K_ik(s) = sum_p (C V)_ip (V^-1 B)_pk / (s - lambda_p) over the modes
+    with a residue in that entry (below ``rtol`` of the entry's largest: left out), with the
+    numerator's constant term set to exactly 0 when |K_ik(0)| is round-off (K(0) = 0 at rest).
+    Any realisation works (the FDI route's block stack included)."""
+    from numpy.polynomial import polynomial as npoly
+
+    stored = _stored_transfer_functions(ds, speed_index)
+    if stored is not None:
+        return stored
+    A_r, B_r, C_r = radiation_state_space(ds, speed_index)
+    out = {}
+    if A_r.shape[0] == 0:
+        return out
+    modal = modal_form(A_r, B_r, C_r)
+    if modal is None:
+        blocks = split_mimo(A_r, B_r, C_r)
+        from scipy.signal import ss2tf
+
+        for key, (A, B, C) in blocks.items():
+            num, den = ss2tf(A, B, C, np.zeros((1, 1)))
+            out[key] = (num[0, 1:] / den[0], den / den[0])
+        return out
+    lam, left, right = modal
+    d = C_r.shape[0]
+    size = np.abs(left[:, :, None] * right[None, :, :]).sum(axis=1)          # (d, d): sum_p |r_p|
+    for i in range(d):
+        for k in range(B_r.shape[1]):
+            r = left[i] * right[:, k]
+            # entries at round-off of their diagonal partners (modes of other blocks mixing in)
+            if not size[i, k] > 1e-9 * np.sqrt(size[i, i] * size[k, k]) or not np.any(np.abs(r) > 0):
+                continue
+            keep = np.abs(r) > rtol * np.abs(r).max()
+            a, rr = lam[keep], r[keep]
+            den = npoly.polyfromroots(a).real
+            num = np.zeros(a.size, complex)
+            for q in range(a.size):
+                num += rr[q] * npoly.polyfromroots(np.delete(a, q))
+            num = num.real
+            K0 = abs(np.sum(rr / -a))
+            if K0 <= 1e-9 * np.abs(rr / np.maximum(np.abs(a.real), 1e-300)).sum():
+                num[0] = 0.0
+            out[(i, k)] = (num[::-1], den[::-1])
+    return out
+
+
+def _stored_transfer_functions(ds: xr.Dataset, speed_index: int):
+    """The fit's own per-coupling transfer functions (``radiation_model_numerator`` etc., both
+    routes store them), descending powers; None when the dataset has none."""
+    names = ("radiation_model_status", "radiation_model_order", "radiation_model_numerator",
+             "radiation_model_denominator")
+    if not all(n in ds for n in names) or "coupling_influenced_dof" not in ds.coords:
+        return None
+    labels = [str(d) for d in ds[INFLUENCED].values]
+    at = {SPEED: speed_index}
+    status, order = ds[names[0]].isel(at).values, ds[names[1]].isel(at).values
+    num, den = ds[names[2]].isel(at).values, ds[names[3]].isel(at).values
+    out = {}
+    for c, (i, k) in enumerate(zip(ds["coupling_influenced_dof"].values, ds["coupling_radiating_dof"].values)):
+        n = int(order[c])
+        text = str(status[c])
+        if n > 0 and (text == "fitted" or text.startswith("copied")):
+            d = den[c, :n + 1][::-1]
+            out[(labels.index(str(i)), labels.index(str(k)))] = (num[c, :n][::-1] / d[0], d / d[0])
+    return out

@@ -146,6 +146,14 @@ def store(ds: xr.Dataset, fits: list, rep: dict, settings) -> xr.Dataset:
         "rad s-1")
     put("added_mass_infinite_frequency", cdims, used, "A(inf) used for this coupling", "SI (see units_by_block)")
     put("converged", cdims, converged, "1 if the coupling's DOF group met the response target and passivity")
+    r2 = {name: np.full((n_s, n_c), np.nan) for name in ("r2_A", "r2_B")}
+    for s, speed in enumerate(rep["speeds"]):
+        for c, rec in enumerate(speed.get("couplings", [])):
+            for name in r2:
+                if rec.get(name) is not None:
+                    r2[name][s, c] = rec[name]
+    put("r2_A", cdims, r2["r2_A"], "R^2 of the added mass on the band (reported; the fit is accepted by the response)")
+    put("r2_B", cdims, r2["r2_B"], "R^2 of the damping on the band (reported; the fit is accepted by the response)")
     put("stable", cdims, stable, "1 if all poles have Re < 0 (a zero model counts as stable)")
     # the response error of the acceptance
     case_dim = fits[0].problem.forcing == "excitation_force" and "wave_direction" or "unit_force_dof"

@@ -14,24 +14,20 @@ import xarray as xr
 
 from ..dataset import INFLUENCED, OMEGA, SPEED
 from ..errors import Hydro2VesselError
-from ._common import finish_axes, matrix_unit, new_figure, select_dofs, select_speed, suptitle
+from ._common import dof_kind, finish_axes, matrix_unit, new_figure, select_dofs, select_speed, suptitle
 from .frequency import _matrix_over_omega, _title, matrix_symbol, significant_pairs
 
 KERNEL_FLOOR = 5e-3  # the automatic time axis ends where |K| stays below this of its peak
 
 
 def _model(ds: xr.Dataset, s: int):
-    """(A_r, B_r, C_r) at speed index s and its SISO blocks ({} when it has no per-coupling form)."""
-    from ..fitting.statespace import radiation_state_space, split_mimo
+    """(A_r, B_r, C_r) at speed index s and its per-coupling transfer functions
+    {(i, k): (num, den)} (:func:`hydro2vessel.fitting.statespace.coupling_transfer_functions`)."""
+    from ..fitting.statespace import coupling_transfer_functions, radiation_state_space
 
     if "radiation_model_A" not in ds:
         raise Hydro2VesselError("the dataset has no fitted radiation model: run 'hydro2vessel fit' first")
-    mimo = radiation_state_space(ds, s)
-    try:
-        blocks = split_mimo(*mimo)
-    except ValueError:
-        blocks = {}
-    return mimo, blocks
+    return radiation_state_space(ds, s), coupling_transfer_functions(ds, s)
 
 
 def _pairs(ds, dofs, s, blocks) -> list[tuple[int, int]]:
@@ -40,6 +36,19 @@ def _pairs(ds, dofs, s, blocks) -> list[tuple[int, int]]:
     if blocks:
         return sorted({(min(i, k), max(i, k)) for i, k in blocks if i in chosen and k in chosen})
     return significant_pairs(ds, [labels[i] for i in sorted(chosen)], s, names=("radiation_damping",))
+
+
+def _coupling_poles(ds, s, i, k, tfs) -> np.ndarray:
+    """The poles of K_ik: the fit's per-coupling record where stored, else of its transfer function."""
+    if "radiation_model_poles" in ds and "coupling" in ds.coords:
+        labels = [str(d) for d in ds[INFLUENCED].values]
+        for key in ((i, k), (k, i)):
+            c = list(ds["coupling"].values).index(f"{labels[key[0]]}-{labels[key[1]]}")
+            poles = ds["radiation_model_poles"].isel({SPEED: s}).values[c]
+            if np.isfinite(poles).any():
+                return poles[np.isfinite(poles)]
+    tf = tfs.get((i, k)) or tfs.get((k, i))
+    return np.roots(tf[1]) if tf is not None else np.zeros(0, complex)
 
 
 def _ainf_used(ds: xr.Dataset, s: int, labels: list[str]) -> np.ndarray:
@@ -58,27 +67,34 @@ def _ainf_used(ds: xr.Dataset, s: int, labels: list[str]) -> np.ndarray:
 
 
 def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> "Figure":  # noqa: F821
-    """Data against the fitted model per coupling: A(w) with A_hat = A(inf) + Im K(iw)/w (the
-    A(inf) the fit used), B(w) with B_hat = Re K(iw), and the poles of the coupling's realisation
-    (rad/s).
+    """Data against the fitted model per coupling: A(w) and A_hat = Im H(iw)/w, B(w) and
+    B_hat = Re H(iw) with H = iw A_inf + B_inf + E/(iw) + K(iw) the model's radiation impedance
+    (the A_inf the fit used), the poles of the coupling (rad/s) and the fitted band shaded; then
+    the response the fit is judged by: |xi| of the data against the model per DOF, at the case
+    (heading or unit force) with the largest difference.
 
     omega: the model's frequency grid (default 0.1 w_min .. 1.5 w_max, 600 points).
     """
-    from ..fitting.statespace import frequency_response
+    from ..fitting.response import comparison, fitted_terms, model_impedance
 
     s = select_speed(ds, speed)
-    mimo, blocks = _model(ds, s)
+    mimo, tfs = _model(ds, s)
     labels = [str(d) for d in ds[INFLUENCED].values]
-    pairs = pairs or _pairs(ds, dofs, s, blocks)
+    pairs = pairs or _pairs(ds, dofs, s, tfs)
     if not pairs:
         raise Hydro2VesselError("no fitted coupling to plot")
     w_data = ds[OMEGA].values
     grid = np.asarray(omega, float) if omega is not None else np.linspace(0.1 * w_data[0], 1.5 * w_data[-1], 600)
-    K = frequency_response(*mimo, grid)
+    ainf_model, binf, E, _ = fitted_terms(ds, s)
+    ainf = _ainf_used(ds, s, labels)
+    H = model_impedance(grid[:, None], np.nan_to_num(ainf), binf, E, mimo)[:, 0]
     A_data, _ = _matrix_over_omega(ds, "added_mass", s) if "added_mass" in ds else (None, "")
     B_data, _ = _matrix_over_omega(ds, "radiation_damping", s)
-    ainf = _ainf_used(ds, s, labels)
-    fig, axes = new_figure(len(pairs), 3, sharex=False)
+    band = _band(ds, s)
+    prob, xi = comparison(ds, s)
+    judged = [i for i in range(len(labels)) if prob.judged[:, i].any()]
+    rao_rows = (len(judged) + 2) // 3
+    fig, axes = new_figure(len(pairs) + rao_rows, 3, sharex=False)
     for row, (i, k) in enumerate(pairs):
         ax_a, ax_b, ax_p = axes[row]
         li, lk = labels[i], labels[k]
@@ -88,29 +104,58 @@ def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> "Fi
             ax.set_ylabel(f"{symbol} [{matrix_unit(name, li, lk)}]")
             ax.set_title(f"{symbol}  {li}–{lk}", fontsize="medium")
             ax.set_xlabel("ω [rad/s]")
+            if band is not None:
+                ax.axvspan(band[0], band[1], color="0.85", alpha=0.5, lw=0, label="fitted band")
         if A_data is not None:
             ax_a.plot(w_data, A_data[:, i, k], "o", ms=3, label="data")
         if np.isfinite(ainf[i, k]):
-            ax_a.plot(grid, ainf[i, k] + K[:, i, k].imag / grid, "-", label="model")
+            ax_a.plot(grid, H[:, i, k].imag / grid, "-", label="model")
             ax_a.axhline(ainf[i, k], ls="--", lw=1.0, color="0.3", label="A(∞)")
         ax_b.plot(w_data, B_data[:, i, k], "o", ms=3, label="data")
-        ax_b.plot(grid, K[:, i, k].real, "-", label="model")
-        block = blocks.get((i, k)) or blocks.get((k, i))
-        poles = np.linalg.eigvals(block[0]) if block is not None else np.linalg.eigvals(mimo[0])
+        ax_b.plot(grid, H[:, i, k].real, "-", label="model")
+        poles = _coupling_poles(ds, s, i, k, tfs)
         ax_p.set_gid(f"fit/{li}/{lk}/poles")
         ax_p.plot(poles.real, poles.imag, "x", ms=6, label=f"{poles.size} poles")
         ax_p.axvline(0.0, color="0.5", lw=0.6)
         ax_p.set_xlabel("Re λ [rad/s]")
         ax_p.set_ylabel("Im λ [rad/s]")
-        ax_p.set_title("poles" + ("" if block is not None else " (whole model)"), fontsize="medium")
+        ax_p.set_title("poles", fontsize="medium")
         if row == 0:
             for ax in (ax_a, ax_b, ax_p):
                 ax.legend(fontsize="small", loc="best")
+    err = prob.errors(xi)
+    for n, i in enumerate(judged):
+        ax = axes[len(pairs) + n // 3, n % 3]
+        c = int(np.nanargmax(np.where(np.isfinite(err[:, i]), err[:, i], -1.0)))
+        case = prob.cases[c]
+        case_txt = (f"β = {np.degrees(case):.0f}°" if prob.forcing == "excitation_force"
+                    else f"unit force in {labels[int(case)]}")
+        ok = prob.valid[:, c]
+        ax.set_gid(f"rao/{labels[i]}")
+        ax.plot(prob.omega[ok], np.abs(prob.xi_data[ok, c, i]), "-", lw=1.6, label="data")
+        ax.plot(prob.omega[ok], np.abs(xi[ok, c, i]), "--", lw=1.2, label="model")
+        ax.set_title(f"|ξ| {labels[i]}, {case_txt}: error {err[c, i]:.2%}", fontsize="medium")
+        ax.set_xlabel("ω [rad/s]")
+        unit = ("rad/m" if dof_kind(labels[i]) == "r" else "m/m") if prob.forcing == "excitation_force" else "SI"
+        ax.set_ylabel(f"|ξ| [{unit}]")
+        ax.legend(fontsize="small", loc="best")
+    for n in range(len(judged), rao_rows * 3):
+        fig.delaxes(axes[len(pairs) + n // 3, n % 3])
     for ax in axes.ravel():
         ax.grid(True, alpha=0.3)
     method = ds.attrs.get("radiation_model", "fitted model")
     suptitle(fig, _title(ds, f"fluid-memory fit ({method})", s))
     return fig
+
+
+def _band(ds, s):
+    """The fitted band of speed index s from the fit's report (None without one)."""
+    from ..fitting.report import REPORT_ATTR, load_report
+
+    if REPORT_ATTR not in ds.attrs:
+        return None
+    speeds = load_report(ds).get("speeds", [])
+    return speeds[s].get("band") if s < len(speeds) else None
 
 
 def impulse_response_from_damping(omega, damping, t, *, tail: bool = True) -> np.ndarray:
