@@ -76,3 +76,32 @@ def supply_from_mss(path):
     ds = dataset(omega, A, B, ainf=None, Lpp=float(vessel["main"]["Lpp"]),
                  attrs={"completion_steps": json.dumps(steps)})
     return ds
+
+
+def stf_speed_dataset(ds0, speeds=(2.5, 5.0, 7.5)):
+    """A zero-speed vessel dataset given the Salvesen-Tuck-Faltinsen heave-pitch speed terms at
+    the forward speeds ``speeds`` (issue 13), indexed by the frequency of oscillation w:
+
+        A35 - U/w^2 B33, A53 + U/w^2 B33, B35 + U A33, B53 - U A33, A55 + U^2/w^2 A33,
+        B55 + U^2/w^2 B33;
+
+    every other coefficient, the excitation (at the wave frequency) and the rest as at rest. The
+    result has the zero speed first, then ``speeds``, and the encounter frequency coordinate."""
+    from hydro2vessel.transforms import add_encounter_frequency
+
+    out = ds0.isel(forward_speed=[0] * (len(speeds) + 1)).assign_coords(forward_speed=[0.0, *speeds])
+    A = out.added_mass.transpose("forward_speed", "omega", "influenced_dof", "radiating_dof").values.copy()
+    B = out.radiation_damping.transpose("forward_speed", "omega", "influenced_dof", "radiating_dof").values.copy()
+    w2 = ds0.omega.values ** 2
+    A33, B33 = A[0, :, 2, 2].copy(), B[0, :, 2, 2].copy()
+    for s, U in enumerate(speeds, start=1):
+        A[s, :, 2, 4] -= U / w2 * B33
+        A[s, :, 4, 2] += U / w2 * B33
+        B[s, :, 2, 4] += U * A33
+        B[s, :, 4, 2] -= U * A33
+        A[s, :, 4, 4] += U ** 2 / w2 * A33
+        B[s, :, 4, 4] += U ** 2 / w2 * B33
+    dims = ("forward_speed", "omega", "influenced_dof", "radiating_dof")
+    out["added_mass"] = (dims, A, ds0.added_mass.attrs)
+    out["radiation_damping"] = (dims, B, ds0.radiation_damping.attrs)
+    return add_encounter_frequency(out)

@@ -389,20 +389,25 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     d = len(dofs)
     at_rest = data.speed == 0
     omega_data = data.omega
-    band = (float(prep.cleaning.omega.min()), float(prep.cleaning.omega.max()))
-    band, band_note = irregular_band(prep.cleaning, band)
     notes = list(data.notes)
     heading_dependent = DIRECTION in ds["added_mass"].dims
-    if at_rest or not heading_dependent:
-        keep = _keep_mask(prep, omega_data, band, d, at_rest)
-        kw = dict(keep=keep, data_A=xr.DataArray(data.A, dims=(OMEGA, INFLUENCED, RADIATING)),
-                  data_B=xr.DataArray(data.B, dims=(OMEGA, INFLUENCED, RADIATING))) if at_rest else dict(keep=keep)
-        prob = build_problem(ds, s, band, points=settings.points, **kw)
+    if at_rest:
+        band = (float(prep.cleaning.omega.min()), float(prep.cleaning.omega.max()))
+        band, band_note = irregular_band(prep.cleaning, band)
+        prob = build_problem(ds, s, band, points=settings.points, keep=_keep_mask(prep, omega_data, band, d, True),
+                             data_A=xr.DataArray(data.A, dims=(OMEGA, INFLUENCED, RADIATING)),
+                             data_B=xr.DataArray(data.B, dims=(OMEGA, INFLUENCED, RADIATING)))
+    elif not heading_dependent:
+        # the wild-point detection reads the speed terms' 1/w^2 rise as glitches: not used at speed
+        inside = omega_data[(omega_data >= prep.omega.min()) & (omega_data <= prep.omega.max())]
+        band, band_note = (float(inside.min()), float(inside.max())), None
+        notes.append("at speed the data are used as they are (no wild-point or irregular-frequency detection)")
+        prob = build_problem(ds, s, band, points=settings.points)
     else:
         # the samples of every heading pooled on |w_e|: the band is that of the oscillation
         # frequencies; the cleaning of the beta = 90 deg block does not apply to the others
         we = np.abs(_encounter(ds, s))
-        band = (float(max(we.min(), 1e-3 * we.max())), float(we.max()))
+        band, band_note = (float(max(we.min(), 1e-3 * we.max())), float(we.max())), None
         notes = [n for n in notes if "heading-dependent" not in n]
         notes.append("heading-dependent coefficients at speed: the samples of every heading pooled on |omega_e|")
         prob = build_problem(ds, s, band, points=settings.points)

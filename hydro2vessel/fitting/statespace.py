@@ -196,12 +196,17 @@ def coupling_transfer_functions(ds: xr.Dataset, speed_index: int = 0, rtol: floa
     with a residue in that entry (below ``rtol`` of the entry's largest: left out), with the
     numerator's constant term set to exactly 0 when |K_ik(0)| is round-off (K(0) = 0 at rest).
     Any realisation works (the FDI route's block stack included)."""
-    from numpy.polynomial import polynomial as npoly
-
     stored = _stored_transfer_functions(ds, speed_index)
     if stored is not None:
         return stored
-    A_r, B_r, C_r = radiation_state_space(ds, speed_index)
+    return modal_transfer_functions(*radiation_state_space(ds, speed_index), rtol=rtol)
+
+
+def modal_transfer_functions(A_r, B_r, C_r, rtol: float = 1e-12) -> dict:
+    """{(i, k): (num, den)} (descending powers) of the non-zero entries of C_r (sI - A_r)^-1 B_r,
+    from its modal form (see :func:`coupling_transfer_functions`)."""
+    from numpy.polynomial import polynomial as npoly
+
     out = {}
     if A_r.shape[0] == 0:
         return out

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 RELOCATIONS = 8
+MAX_POLE_RATIO = 10.0
 
 
 @dataclass(frozen=True)
@@ -105,8 +106,10 @@ def _real_rows(M):
 
 
 def relocate(s: np.ndarray, F: np.ndarray, W: np.ndarray, poles: np.ndarray, terms: list[Terms],
-             iterations: int = RELOCATIONS) -> np.ndarray:
-    """Relocated common poles for samples F (N, m) at s (N,) with weights W (N, m)."""
+             iterations: int = RELOCATIONS, max_ratio: float = MAX_POLE_RATIO) -> np.ndarray:
+    """Relocated common poles for samples F (N, m) at s (N,) with weights W (N, m). Poles beyond
+    ``max_ratio`` times the highest sample frequency are dropped at the end: the data cannot
+    place them (in the band they act like a constant), and they make the model stiff."""
     N, m = F.shape
     poles = sort_poles(poles)
     for _ in range(iterations):
@@ -144,7 +147,9 @@ def relocate(s: np.ndarray, F: np.ndarray, W: np.ndarray, poles: np.ndarray, ter
         new = np.linalg.eigvals(_sigma_matrix(poles, c, c0))
         new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
         poles = sort_poles(new)
-    return poles
+    top = max_ratio * float(np.abs(s).max())
+    kept = poles[np.abs(poles) <= top]
+    return sort_poles(kept) if kept.size else poles
 
 
 def _sigma_matrix(poles, c, c0):
