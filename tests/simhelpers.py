@@ -43,10 +43,9 @@ def fitted_tanker():
 
     tanker = h2v.read(sample("mss-tanker-wamit", "tanker.out"),
                       particulars=sample("mss-tanker-wamit", "particulars.toml"))
-    # R2 >= 0.999 on A and B (the default is MSS's 0.99): near the heave and roll resonances the
-    # simulated RAO then follows the data to 2 % and 3 deg; with 0.99 local errors of the fit reach
-    # 4-13 % in heave and pitch there (measured, see the issue notes).
-    return fitting.fit(tanker, r2=0.999)
+    # the default fit is accepted when the vessel's RAOs follow the data's within 2 % (issue 12);
+    # the FDI route needed R2 >= 0.999 for that near the heave and roll resonances
+    return fitting.fit(tanker)
 
 
 @functools.lru_cache(maxsize=None)

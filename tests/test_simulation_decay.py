@@ -170,7 +170,7 @@ def test_state_space_memory_equals_the_direct_convolution():
     nu = np.zeros((t.size, 6))
     nu[:, 2] = chirp
     mu_ss, _ = memory_work(A_r, B_r[:, [2]], C_r, t, chirp)
-    K = impulse_response(A_r, B_r, C_r, np.arange(0.0, 110.0, h))  # slowest pole -0.09/s
+    K = impulse_response(A_r, B_r, C_r, t)  # over the whole record: the convolution is then exact
     mu_conv = convolution(K, nu, h)
     for i in (2, 4):
         peak = np.abs(mu_ss[:, i]).max()

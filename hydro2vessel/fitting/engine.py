@@ -287,11 +287,13 @@ class Samples:
 
 def _rest_samples(prob: ResponseProblem, sens, data_omega) -> Samples:
     """At rest the samples are every k-th point of the response grid (plus the points nearest to
-    the data frequencies): the reference of the metric is that grid."""
+    the data frequencies): the reference of the metric is that grid. The data's symmetric part
+    (reciprocity, fluid-memory P12)."""
     n = prob.omega.size
     stride = max(1, n // SAMPLES)
     idx = np.union1d(np.arange(0, n, stride), np.clip(np.searchsorted(prob.omega, data_omega), 0, n - 1))
-    return Samples(prob.omega[idx], prob.H_data[idx, 0], sens[idx, 0])
+    H = prob.H_data[idx, 0]
+    return Samples(prob.omega[idx], 0.5 * (H + np.swapaxes(H, 1, 2)), sens[idx, 0])
 
 
 def _speed_samples(ds, s, prob: ResponseProblem, sens, band) -> Samples:
@@ -394,9 +396,8 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     if at_rest:
         band = (float(prep.cleaning.omega.min()), float(prep.cleaning.omega.max()))
         band, band_note = irregular_band(prep.cleaning, band)
-        prob = build_problem(ds, s, band, points=settings.points, keep=_keep_mask(prep, omega_data, band, d, True),
-                             data_A=xr.DataArray(data.A, dims=(OMEGA, INFLUENCED, RADIATING)),
-                             data_B=xr.DataArray(data.B, dims=(OMEGA, INFLUENCED, RADIATING)))
+        # the reference is the data as they are; the fit targets their symmetric part (reciprocity)
+        prob = build_problem(ds, s, band, points=settings.points, keep=_keep_mask(prep, omega_data, band, d, True))
     elif not heading_dependent:
         # the wild-point detection reads the speed terms' 1/w^2 rise as glitches: not used at speed
         inside = omega_data[(omega_data >= prep.omega.min()) & (omega_data <= prep.omega.max())]
@@ -413,6 +414,14 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
         prob = build_problem(ds, s, band, points=settings.points)
     sens = prob.sensitivity()
     smp = _rest_samples(prob, sens, omega_data) if at_rest else _speed_samples(ds, s, prob, sens, band)
+    reciprocity = None
+    if at_rest:
+        sym = 0.5 * (prob.H_data + np.swapaxes(prob.H_data, 2, 3))
+        err = prob.error_of(sym)
+        reciprocity = float(np.nanmax(err)) if np.isfinite(err).any() else 0.0
+        if reciprocity > 0.1 * settings.target:
+            notes.append(f"the data are not reciprocal (A, B asymmetric): their symmetric part alone moves the "
+                         f"response by up to {reciprocity:.2%}; a zero-speed model is symmetric")
     C_diag = np.array([_restoring(ds, s, i) for i in range(d)])
     candidates = [(j, k) for j in range(d) for k in range(d) if (k >= j or not at_rest)
                   and np.isfinite(data.A[:, j, k]).any() and np.abs(smp.H[:, j, k]).max() > 0]
@@ -462,7 +471,7 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
                  "note": "passivity is a zero-speed property; at speed the model must be stable"}
         sound = ptest["stable"]
     worst = float(np.nanmax(errors)) if np.isfinite(errors).any() else 0.0
-    converged = bool(worst <= settings.target and sound and all(g.record.get("converged") for g in group_fits))
+    converged = bool(worst <= settings.target and sound)
     record = {"forward_speed": float(data.speed), "band": list(band), "band_note": band_note, "method": "vf",
               "groups": [{**g.record, "dof_labels": [dofs[i] for i in g.dofs]} for g in group_fits],
               "response_error_max": worst,
@@ -471,6 +480,7 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
               "binf_source": ("zero (at rest)" if at_rest else
                               "dataset" if binf_data is not None else "identified with the memory"),
               "forcing": prob.forcing, "notes": notes + list(prob.notes), "converged": converged,
+              "reciprocity_response_error": reciprocity,
               "time_s": time.perf_counter() - start}
     return SpeedFit(float(data.speed), ainf, binf, E, estimated, model, group_fits, prob, errors, statuses,
                     ptest, converged, record)

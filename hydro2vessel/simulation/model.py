@@ -222,6 +222,9 @@ class CumminsModel:
                                     "modes")
         try:
             A_r, B_r, C_r = radiation_state_space(ds, speed_index)
+            if str(ds.attrs.get("radiation_model_converged", "1")) == "0":
+                warnings.warn("the fluid-memory model did not meet its target (hydro2vessel fit exited 1; see the "
+                              "radiation_model_report): its motions differ from the data's", UserWarning, stacklevel=2)
         except KeyError as why:
             raise Hydro2VesselError(str(why).strip("'\"")) from None
         omega = ds[OMEGA].values

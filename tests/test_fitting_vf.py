@@ -1,0 +1,211 @@
+"""The default identification (vector fitting with common poles, accepted by the vessel's response;
+issue 12, and the fit side of issue 13).
+
+The references are independent of the fit: the motion RAO solved from the data themselves
+(response.build_problem, [-w^2 (M + A(w)) + i w (B(w) + B_v) + C] xi = F), transfer functions
+sampled exactly, and for passivity a dense-grid eigenvalue evaluation next to the exact test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import hydro2vessel as h2v
+from conftest import FIXTURE_CASES, fitted_dataset, fixture_dataset
+from fitting_helpers import K33_FD, K33_TD, K35_FD, K55_FD, heave_pitch_dataset, stf_speed_dataset
+from hydro2vessel.fitting import fit, passivity, radiation_state_space, response
+from hydro2vessel.fitting.report import load_report
+
+TARGET = response.TARGET
+FIXTURES = [n for n in FIXTURE_CASES if n != "mss-supply-seaway"] + ["mss-supply-veres-soding"]
+# Measured, not tuned away (see the issue notes): where the target is not met yet, and why.
+KNOWN = {
+    "wecsim-rm3-wamit": "the data are not reciprocal: their symmetric part alone moves the spar's pitch RAO by "
+                        "32 %, and a zero-speed model is symmetric",
+    "wecsim-sphere-drift-wamit": "no inertia in the data (M_RB = 0): heave is held by A(w) alone, 7 % after "
+                                 "the passivity repair",
+    "wecsim-cylinder-nemoh": "Nemoh's lowest-frequency A11 is 6 % below its neighbours (WAMIT and capytaine "
+                             "of the same body are flat there); surge responds like 1/(w^2 (M + A11)) there",
+}
+
+
+def _table(ds) -> str:
+    err = response.response_error(ds)
+    return response.table(err) + (f"\n({err.attrs['notes']})" if err.attrs["notes"] else "")
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN[n], strict=True))
+                                  if n in KNOWN else n for n in FIXTURES])
+def test_response_error_within_two_percent_on_every_fixture(name, capsys):
+    """Issue 12: per DOF, heading and speed, max_w |xi_model - xi_data| / max_w |xi_data| <= 2 % at
+    default settings; the exact passivity test passes; every DOF with restoring keeps its memory."""
+    fitted = fitted_dataset(name)
+    err = response.response_error(fitted)
+    with capsys.disabled():
+        print(f"\n{name}: {int(fitted.radiation_model_states.max())} states\n{_table(fitted)}")
+    e = err["response_error"].values
+    assert np.isfinite(e).any()
+    rep = load_report(fitted)
+    assert rep["speeds"][0]["passivity"]["passive"]
+    status = dict(zip(fitted.coupling.values, fitted.radiation_model_status.values[0]))
+    C = np.diag(np.nan_to_num(fitted.hydrostatic_stiffness.values.reshape(-1, *fitted.hydrostatic_stiffness.shape[-2:])[0]))
+    for i, dof in enumerate(fitted.influenced_dof.values):
+        if C[i] > 0:
+            assert status[f"{dof}-{dof}"] == "fitted", dof
+    assert np.nanmax(e) <= TARGET, _table(fitted)
+    assert int(fitted.attrs["radiation_model_converged"]) == 1
+
+
+def test_metric_controls():
+    """The metric is 0 for the data's own coefficients as the model, and a 10 % heave memory error
+    of the tanker's model shows up as far more than 2 % in heave (negative control)."""
+    fitted = fitted_dataset("mss-tanker-wamit")
+    prob, xi = response.comparison(fitted, 0)
+    assert np.nanmax(prob.errors(prob.xi_data)) == 0.0
+    ainf, binf, E, (A, B, C) = response.fitted_terms(fitted, 0)
+    C_bad = C.copy()
+    C_bad[2] *= 1.1
+    xi_bad = prob.solve(response.model_impedance(prob.omega_e, ainf, binf, E, (A, B, C_bad)))
+    assert np.nanmax(prob.errors(xi_bad)[:, 2]) > 2 * TARGET
+    assert np.nanmax(prob.errors(xi)[:, 2]) <= TARGET
+
+
+def test_common_poles_recover_a_known_mimo_kernel():
+    """Heave-pitch kernels of Perez & Fossen's container ship (K33, K35, K55) sampled exactly, in
+    a dataset with its mass and restoring: the fit meets the response target, and reproduces
+    K(i w) to a few percent of each entry's peak (the acceptance is the response, not K)."""
+    omega = np.linspace(0.05, 2.5, 120)
+    ds = heave_pitch_dataset(omega, {(2, 2): K33_FD, (2, 4): K35_FD, (4, 4): K55_FD})
+    M = np.diag([1e8, 1e8, 1e8, 1e11, 5e11, 5e11])
+    C = np.zeros((6, 6))
+    C[2, 2], C[4, 4] = 3e8, 4e11
+    ds["inertia_matrix"] = (("influenced_dof", "radiating_dof"), M)
+    ds["hydrostatic_stiffness"] = (("influenced_dof", "radiating_dof"), C)
+    out = fit(ds)
+    assert int(out.attrs["radiation_model_converged"]) == 1
+    A_r, B_r, C_r = radiation_state_space(out, 0)
+    from fitting_helpers import kernel
+    from hydro2vessel.fitting.statespace import frequency_response
+
+    K = frequency_response(A_r, B_r, C_r, omega)
+    for (i, k), tf in {(2, 2): K33_FD, (2, 4): K35_FD, (4, 4): K55_FD}.items():
+        true = kernel(tf, omega)
+        assert np.abs(K[:, i, k] - true).max() <= 0.05 * np.abs(true).max(), (i, k)
+        assert np.abs(K[:, k, i] - K[:, i, k]).max() <= 1e-12 * np.abs(K).max()   # reciprocity
+    assert np.abs(C_r @ np.linalg.solve(A_r, B_r)).max() <= 1e-9 * np.abs(K).max()   # K(0) = 0
+
+
+def _dense_min_eigenvalue(model, scale, lo, hi):
+    w = np.geomspace(lo, hi, 40000)
+    lam, _ = passivity.hermitian_min_eigenvalue(*model, w, scale)
+    return w, lam
+
+
+def test_exact_passivity_test_agrees_with_a_dense_grid_and_fails_a_non_passive_model():
+    """The Rosenbrock-pencil test: passes on the assembled tanker model (and a 40 000-point grid
+    finds no violation beyond its tolerance); made non-passive by hand (the heave residues
+    scaled so that Re K33 < 0 somewhere) it fails, and the violation intervals it reports contain
+    the grid's most negative point. The published non-passive K33_TD fails too."""
+    fitted = fitted_dataset("mss-tanker-wamit")
+    model = radiation_state_space(fitted, 0)
+    B = fitted.radiation_damping.values[0]
+    scale = 1 / np.sqrt(np.nanmax(np.abs(np.diagonal(B, axis1=1, axis2=2)), axis=0))
+    exact = passivity.hermitian_test(*model, scale=scale)
+    w, lam = _dense_min_eigenvalue(model, scale, 1e-4, 1e3)
+    assert exact["passive"] and lam.min() >= -passivity.HERMITIAN_TOLERANCE
+    # negative control: the heave row of C_r doubled breaks the Hermitian part (K33 2x, K35 2x, K53 1x)
+    A, Bm, C = model
+    C_bad = C.copy()
+    C_bad[2] *= 2.0
+    bad = passivity.hermitian_test(A, Bm, C_bad, scale=scale)
+    w, lam = _dense_min_eigenvalue((A, Bm, C_bad), scale, 1e-4, 1e3)
+    assert not bad["passive"] and lam.min() < -passivity.HERMITIAN_TOLERANCE
+    worst = w[np.argmin(lam)]
+    assert any(lo <= worst <= hi for lo, hi, _ in bad["violations"])
+    from hydro2vessel.exporters.mss import tf2ss
+
+    A1, B1, C1, _ = tf2ss(*K33_TD)
+    assert not passivity.hermitian_test(A1, B1, C1)["passive"]
+    A2, B2, C2, _ = tf2ss(*K33_FD)
+    assert passivity.hermitian_test(A2, B2, C2)["passive"]
+
+
+def test_zero_speed_interface_variables():
+    """The simulator's interface at rest: B_inf and E exactly 0, A_inf the model's, the source's
+    kept; per-coupling transfer functions consistent with the assembled model."""
+    fitted = fitted_dataset("mss-tanker-wamit")
+    assert np.all(fitted.radiation_damping_infinite_frequency.values == 0.0)
+    assert np.all(fitted.radiation_restoring.values == 0.0)
+    src = fixture_dataset("mss-tanker-wamit").added_mass_infinite_frequency.values
+    np.testing.assert_array_equal(fitted.added_mass_infinite_frequency_of_source.values, src)
+    from hydro2vessel.fitting.statespace import coupling_transfer_functions, frequency_response
+
+    w = np.array([0.3, 0.7])
+    K = frequency_response(*radiation_state_space(fitted, 0), w)
+    for (i, k), (num, den) in coupling_transfer_functions(fitted).items():
+        Kt = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
+        np.testing.assert_allclose(Kt, K[:, i, k], rtol=1e-7, atol=1e-9 * np.abs(K).max())
+
+
+@pytest.fixture(scope="module")
+def stf_fit():
+    ds = stf_speed_dataset(fixture_dataset("mss-supply-veres-soding"), speeds=(5.0,))
+    return ds, fit(ds)
+
+
+def test_forward_speed_structure_on_the_stf_supply(stf_fit):
+    """Issue 13, fit side: at U = 5 m/s the STF terms (A35 - U/w^2 B33, ..., B55 + U^2/w^2 B33)
+    are carried by H(s) = s A_inf + B_inf + E/s + K~(s): the model's impedance reproduces the
+    speed-dependent data on the band (10 % of each entry's peak; measured 5 %), the model is stable, and B_inf,
+    E are stored per speed (exactly 0 at rest)."""
+    ds, out = stf_fit
+    assert np.all(out.radiation_damping_infinite_frequency.values[0] == 0)
+    assert np.all(out.radiation_restoring.values[0] == 0)
+    w = ds.omega.values
+    ainf, binf, E, model = response.fitted_terms(out, 1)
+    assert np.all(np.linalg.eigvals(model[0]).real < 0)
+    H = response.model_impedance(w[:, None], ainf, binf, E, model)[:, 0]
+    data = ds.radiation_damping.values[1] + 1j * w[:, None, None] * ds.added_mass.values[1]
+    for i, k in ((2, 2), (2, 4), (4, 2), (4, 4)):
+        peak = np.abs(data[:, i, k]).max()
+        assert np.abs(H[:, i, k] - data[:, i, k]).max() <= 0.10 * peak, (i, k)
+    assert np.any(E[4, 4] != 0) and np.any(binf[2, 4] != 0)
+
+
+@pytest.mark.xfail(strict=True, reason="at speed the response error reaches 4-5 % in surge, pitch and yaw "
+                                       "(low encounter frequencies); not met yet")
+def test_forward_speed_response_within_two_percent(stf_fit, capsys):
+    _, out = stf_fit
+    with capsys.disabled():
+        print("\nSTF supply at 0 and 5 m/s\n" + _table(out))
+    assert np.nanmax(response.response_error(out)["response_error"].values) <= TARGET
+
+
+def test_cli_fit_exits_1_when_the_target_is_missed(tmp_path):
+    from hydro2vessel.cli import main
+
+    src = tmp_path / "cyl.nc"
+    h2v.save(fixture_dataset("capytaine-cylinder"), src)
+    good = CliRunner().invoke(main, ["fit", str(src), "-o", str(tmp_path / "a.nc")])
+    assert good.exit_code == 0, good.output
+    assert "response error" in good.output and "passive" in good.output
+    bad = CliRunner().invoke(main, ["fit", str(src), "-o", str(tmp_path / "b.nc"), "-O", "target=0.0005",
+                                    "-O", "max_poles=4"])
+    assert bad.exit_code == 1 and "does not meet the target" in bad.output
+    assert " NO" in bad.output
+    written = h2v.load(tmp_path / "b.nc")                  # written all the same, figures recorded
+    assert int(written.attrs["radiation_model_converged"]) == 0
+    assert "radiation_model_response_error" in written
+    unknown = CliRunner().invoke(main, ["fit", str(src), "-o", str(tmp_path / "c.nc"), "-O", "bogus=1"])
+    assert unknown.exit_code == 2 and "bogus" in unknown.output
+
+
+def test_simulate_warns_on_a_model_that_missed_the_target(tmp_path):
+    from hydro2vessel.simulation.model import CumminsModel
+
+    ds = fit(fixture_dataset("capytaine-cylinder"), target=0.0005, max_poles=4)
+    assert int(ds.attrs["radiation_model_converged"]) == 0
+    with pytest.warns(UserWarning, match="did not meet its target"):
+        CumminsModel.from_dataset(ds)
