@@ -48,9 +48,10 @@ def setup():
     return ds, model, table, omegas, decay, peaks
 
 
-def steady_response(ds, omega, beta, decay):
+def steady_response(ds, omega, beta, decay, settle: float = 8.0):
+    """Amplitude and phase of heave, roll, pitch after ``settle`` decay times of the transient."""
     T = 2 * np.pi / omega
-    duration = 5 * T + 8 / decay + 20 * T
+    duration = 5 * T + settle / decay + 20 * T
     sc = {"waves": {"spectrum": "regular", "omega": omega, "amplitude": 1.0, "direction": beta, "drift": "none"},
           "simulation": {"duration": duration, "time_step": H, "output_interval": H}}
     run = simulate(sc, vessel=ds)
