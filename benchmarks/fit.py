@@ -1,113 +1,126 @@
-"""Benchmark: the whole MSS-tanker fluid-memory fit against a brute-force baseline, in one run.
+"""Benchmark: the default fluid-memory fit (vector fitting with common poles, accepted by the
+response) on the supply, the tanker, the two-body RM3 and a cylinder, side by side in one run with
+MCSimPython's ``system_identification`` (Perez-Fossen joint identification per coupling, order
+raised until R^2 >= 0.99) on the supply's A and B, and with hydro2vessel's own FDI route.
 
-hydro2vessel's ``fit`` (all couplings, automatic orders: the order loop stops at the first order
-that meets the R^2 rule, stable and passive; then the MIMO passivity repair and the storage) is
-timed side by side with a straightforward baseline: the same data preparation (band, wild points),
-then a fixed-order SK fit (with stabilisation and the passivity repair) at every order from 2 to 20
-for every coupling, picking afterwards the lowest order that meets the rule. Both are timed as
-the best of REPEAT runs. Also reported: the per-coupling orders, and where hydro2vessel's order
-coincides with MSS's (``tankerABC.mat``), the difference of the frequency responses over the band.
+Each hydro2vessel fit is timed as the best of REPEAT runs, in process (imports excluded), and
+reported with its number of states, the worst response error over DOFs, headings and speeds
+(``fitting.response_error``, issue 12's metric) and whether it converged. MCSimPython asks on the
+terminal when an order exceeds its maximum; the benchmark answers "n" (skip the coupling), as a
+batch run must, and counts the couplings it fitted. It runs in this interpreter when MCSimPython is
+importable, else in the interpreter named by MCSIMPYTHON (a separate venv:
+``python -m venv /tmp/mcsim && /tmp/mcsim/bin/pip install mcsimpython``).
 
     PYTHONPATH=. python benchmarks/fit.py
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 
 import hydro2vessel as h2v
-from hydro2vessel.fitting import fdi, fit, identification, prepare
-from hydro2vessel.fitting.report import load_report
+from hydro2vessel.fitting import fit, response_error
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "sample_data" / "mss-tanker-wamit"
+SAMPLE = ROOT / "sample_data"
 REPEAT = 3
-MSS_BAND = (0.03, 3.0)       # a guess at the band chosen by hand for tankerABC.mat
-DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
+CASES = {
+    "supply (VERES, Soding surge)": (SAMPLE / "mss-supply-shipx" / "input.re7", {"surge_estimate": "soding"}),
+    "tanker (WAMIT)": (SAMPLE / "mss-tanker-wamit" / "tanker.out",
+                       {"particulars": SAMPLE / "mss-tanker-wamit" / "particulars.toml"}),
+    "RM3, two bodies (WAMIT)": (SAMPLE / "wecsim-rm3-wamit" / "rm3.out", {"rho": 1000.0}),
+    "cylinder (capytaine)": (SAMPLE / "capytaine-cylinder" / "cylinder.nc", {}),
+}
+
+MCSIM_SNIPPET = r"""
+import builtins, json, sys, time, numpy as np
+builtins.input = lambda prompt="": "n"          # a batch run cannot answer: skip that coupling
+import io, contextlib
+from MCSimPython.utils import system_identification
+data = np.load(sys.argv[1])
+w, A, B = data["w"], data["A"], data["B"]
+t = time.perf_counter()
+with contextlib.redirect_stdout(io.StringIO()):
+    MA, Ar, Br, Cr = system_identification(w, A, B, max_order=10)
+t = time.perf_counter() - t
+pairs = [(0, 0), (1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (3, 3), (3, 5), (4, 4), (5, 5)]
+fitted = sum(1 for i, k in pairs if isinstance(Ar[i][k], list) and isinstance(Ar[i][k][0], list))
+print(json.dumps({"time_s": t, "fitted": fitted, "couplings": len(pairs)}))
+"""
 
 
-def baseline(ds, orders=range(2, 21), thresholds=(0.99, 0.99)):
-    """Brute force: the same data preparation as ``fit``, then every order 2..20 for every
-    coupling, and the lowest order that meets the rule picked afterwards."""
-    labels, pairs = prepare.coupling_labels(ds)
-    L, _ = prepare.length_scale(ds)
-    prep = identification.prepare_speed(ds, 0, identification.Settings(), pairs, "auto",
-                                        prepare.dof_scale(ds, L))
-    chosen = {}
-    for c, (i, k) in enumerate(prep.to_fit):
-        kd = prep.kernel_data(c)
-        grid = fdi.check_grid(kd.omega.min(), kd.omega.max(), kd.omega)
-        norm = fdi.normalise(kd)
-        cands = [fdi.fit_order(kd, n, diagonal=i == k, grid=grid, norm=norm) for n in orders
-                 if n <= kd.omega.size // 2]
-        ok = [c_ for c_ in cands if c_.meets(thresholds, "both") and c_.stable and (i != k or c_.passive)]
-        chosen[(i, k)] = (min(ok, key=lambda c_: c_.order) if ok else max(cands, key=lambda c_: c_.score)).order
-    return chosen
-
-
-def best_time(func, *args, **kwargs):
+def best_of(function, repeat=REPEAT):
     times, out = [], None
-    for _ in range(REPEAT):
+    for _ in range(repeat):
         start = time.perf_counter()
-        out = func(*args, **kwargs)
+        out = function()
         times.append(time.perf_counter() - start)
     return min(times), out
 
 
-def mss_comparison(fitted):
-    """Orders and frequency-response differences against MSS's tankerABC.mat."""
-    abc = scipy.io.loadmat(DATA / "mss-reference" / "tankerABC.mat", simplify_cells=True)["vesselABC"]
-    rep = load_report(fitted)["speeds"][0]
-    lo, hi = rep["band"]
-    w = fitted.omega.values
-    w = w[(w >= lo) & (w <= hi)]
-    rows = []
-    for rec in rep["couplings"]:
-        if rec["status"] != "fitted":
-            continue
-        i, k = DOFS.index(rec["pair"][0]), DOFS.index(rec["pair"][1])
-        A = np.atleast_2d(abc["Ar"][i][k])
-        if A.size == 0:
-            continue
-        Bm, Cm = np.atleast_1d(abc["Br"][i][k]).ravel(), np.atleast_1d(abc["Cr"][i][k]).ravel()
-        K_mss = np.array([Cm @ np.linalg.solve(1j * x * np.eye(A.shape[0]) - A, Bm) for x in w])
-        num = np.asarray(rec["numerator"], float)
-        den = np.asarray(rec["denominator"], float)
-        s = 1j * w
-        K_ours = np.polynomial.polynomial.polyval(s, num) / np.polynomial.polynomial.polyval(s, den)
-        diff = np.abs(K_ours - K_mss).max() / np.abs(K_mss).max()
-        rows.append((rec["pair_label"], rec["order"], A.shape[0], diff))
-    return rows
+def mcsim(ds) -> dict:
+    """MCSimPython's system_identification on the dataset's zero-speed A, B (shape (6, 6, n))."""
+    A = np.nan_to_num(ds.added_mass.isel(forward_speed=0).transpose("influenced_dof", "radiating_dof", "omega").values)
+    B = np.nan_to_num(ds.radiation_damping.isel(forward_speed=0).transpose("influenced_dof", "radiating_dof",
+                                                                          "omega").values)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "ab.npz")
+        np.savez(path, w=ds.omega.values, A=A, B=B)
+        try:
+            import MCSimPython  # noqa: F401
+
+            python = sys.executable
+        except ImportError:
+            python = os.environ.get("MCSIMPYTHON")
+            if not python:
+                return {"error": "MCSimPython not installed here and MCSIMPYTHON not set"}
+        runs = []
+        for _ in range(REPEAT):
+            done = subprocess.run([python, "-c", MCSIM_SNIPPET, path], capture_output=True, text=True)
+            if done.returncode:
+                return {"error": done.stderr.strip().splitlines()[-1] if done.stderr else "failed"}
+            runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    best = min(runs, key=lambda r: r["time_s"])
+    return best
 
 
 def main():
-    ds = h2v.read(DATA / "tanker.out", particulars=DATA / "particulars.toml")
-    fit(ds)                                            # warm-up (imports, caches)
-    t_fit, fitted = best_time(fit, ds)
-    t_base, orders_base = best_time(baseline, ds)
-    rep = load_report(fitted)["speeds"][0]
-    ours = {tuple(DOFS.index(x) for x in r["pair"]): r for r in rep["couplings"] if r["status"] == "fitted"}
-    print(f"MSS tanker, {len(ours)} couplings, {fitted.sizes['omega']} frequencies "
-          f"(band {rep['band'][0]:.3g}..{rep['band'][1]:.3g} rad/s), best of {REPEAT}")
-    print(f"  hydro2vessel fit (automatic orders, MIMO repair, storage): {t_fit:8.3f} s")
-    print(f"  baseline (SK fit at every order 2..20, then pick):          {t_base:8.3f} s")
-    print(f"  ratio baseline / fit: {t_base / t_fit:.1f}x")
-    print(f"  {'coupling':<14} {'fit':>4} {'baseline':>8} {'R2_A':>8} {'R2_B':>8}")
-    for key, r in sorted(ours.items()):
-        print(f"  {r['pair_label']:<14} {r['order']:>4} {orders_base.get(key, '-'):>8} "
-              f"{r['r2_A']:8.4f} {r['r2_B']:8.4f}")
-    print("  (fit orders can exceed the baseline's where the MIMO passivity repair raised them)")
-    compat = fit(ds, mss_compat=True, omega_range=MSS_BAND)
-    print("MSS tankerABC.mat (older MSS, interactively chosen band): order and max|K - K_MSS|/max|K_MSS|")
-    print(f"  {'':<14} {'default fit':>24}   {'mss_compat, band %g..%g rad/s' % MSS_BAND:>32}")
-    for (label, n, n_mss, diff), (_, n_c, _, diff_c) in zip(mss_comparison(fitted), mss_comparison(compat)):
-        print(f"  {label:<14} MSS {n_mss:>2} | ours {n:>2} {diff:7.2%}{'' if n == n_mss else ' *':2} | "
-              f"ours {n_c:>2} {diff_c:7.2%}{'' if n_c == n_mss else ' *':2}")
-    print("  (* orders differ)")
+    from hydro2vessel.fitting import identification  # noqa: F401  (import cost outside the timings)
+
+    print(f"fluid-memory fit, best of {REPEAT} (in process; a shared machine: times are provisional)\n")
+    header = f"{'case':<30} {'method':<22} {'time':>8} {'states':>7} {'worst response error':>21} {'converged':>9}"
+    print(header)
+    print("-" * len(header))
+    supply = None
+    for name, (path, options) in CASES.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds = h2v.read(path, **options)
+        if supply is None:
+            supply = ds
+        for method in ("vf", "fdi") if name.startswith("supply") else ("vf",):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                t, out = best_of(lambda: fit(ds, method))
+                err = response_error(out)["response_error"]
+            conv = out.attrs.get("radiation_model_converged", "-")
+            print(f"{name:<30} {'hydro2vessel ' + method:<22} {t:>7.2f}s {int(out.radiation_model_states.max()):>7d} "
+                  f"{float(np.nanmax(err.values)):>20.2%} {str(conv):>9}")
+    peer = mcsim(supply)
+    if "error" in peer:
+        print(f"{'supply (VERES, Soding surge)':<30} {'MCSimPython':<22} {'-':>8}  ({peer['error']})")
+    else:
+        print(f"{'supply (VERES, Soding surge)':<30} {'MCSimPython':<22} {peer['time_s']:>7.2f}s {'-':>7} "
+              f"{'-':>21} {peer['fitted']}/{peer['couplings']} couplings fitted")
 
 
 if __name__ == "__main__":

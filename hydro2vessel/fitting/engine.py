@@ -772,6 +772,7 @@ def _add_known(gm: GroupModel, known_a, known_b):
 ENFORCE_ROUNDS = 25
 ENFORCE_ATTEMPTS = 4       # passivity repairs tried per group (each at a higher order)
 CUTS_PER_ROUND = 100
+ACTIVE_SLACK = 100.0       # cuts further than 100 margins from binding are dropped between rounds
 ENFORCE_MARGIN = 10.0   # cuts ask for lambda_min >= 10 x the test's tolerance (the dips between cuts)
 
 
@@ -812,7 +813,10 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
 
     def floor(w0):
         # the margin decays like Re K itself outside the band (w^2 below, w^-2 above)
-        return margin * min(1.0, (w0 / band[0]) ** 2, (band[1] / w0) ** 2)
+        w0 = np.asarray(w0, float)
+        return margin * np.minimum(1.0, np.minimum((w0 / band[0]) ** 2, (band[1] / w0) ** 2))
+
+    grid_floor = floor(grid)
 
     for rnd in range(ENFORCE_ROUNDS + 1):
         result["rounds"] = rnd
@@ -830,7 +834,7 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
         new_cuts = []
         if bad.size:
             # and the points about to become violations (the cuts push the curve down elsewhere)
-            near = np.flatnonzero(lam < np.array([floor(w) for w in grid]))
+            near = np.flatnonzero(lam < grid_floor)
             bad = np.union1d(bad, near)      # a frequency cut before is cut again with its new eigenvector
             minima = bad[(lam[bad] <= lam[np.maximum(bad - 1, 0)]) & (lam[bad] <= lam[np.minimum(bad + 1, lam.size - 1)])]
             rest = np.setdiff1d(bad, minima)
@@ -850,14 +854,21 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
             new_cuts = test["worst"]
         if rnd == ENFORCE_ROUNDS or not new_cuts:
             break
-        for w0, v in new_cuts:
-            phi = np.real(vectorfit.basis(np.array([1j * w0]), gm.poles)[0])      # Re phi_p(i w)
-            cuts.append(_cut(gm.entries, v, scale, phi @ Nmat, m, nz))
-            floors.append(floor(w0))
+        ws = np.array([w0 for w0, _ in new_cuts])
+        rows = np.real(vectorfit.basis(1j * ws, gm.poles)) @ Nmat                   # Re phi_p(i w)
+        V = np.array([v for _, v in new_cuts])
+        cuts.append(_cuts(gm.entries, V, scale, rows))
+        floors.append(floor(ws))
+        E, f = np.vstack(cuts), np.concatenate(floors)
         try:
-            z = passivity.constrained_least_squares(M, gvec, np.vstack(cuts), np.array(floors))
+            z = passivity.constrained_least_squares(M, gvec, E, f)
         except (ValueError, np.linalg.LinAlgError):
             return result
+        # keep the cuts that bind (or nearly) and the newest ones: the LSI stays small
+        slack = E @ z - f
+        recent = np.arange(E.shape[0]) >= E.shape[0] - 2 * CUTS_PER_ROUND
+        active = (slack <= ACTIVE_SLACK * margin) | recent
+        cuts, floors = [E[active]], [f[active]]
     return result
 
 
@@ -867,13 +878,12 @@ def _check_grid(poles, band, n: int = 1500) -> np.ndarray:
     return np.union1d(grid, passivity.resonance_probes(poles))
 
 
-def _cut(entries, v, scale, basis_row, m, nz):
-    """The row r with r . z = v^H S Re K S v for the entries' reduced unknowns z."""
-    row = np.zeros(m * nz)
-    for e, (j, k) in enumerate(entries):
-        c = np.real(np.conj(v[j]) * v[k]) * scale[j] * scale[k] * (1.0 if j == k else 2.0)
-        row[e * nz:(e + 1) * nz] += c * basis_row
-    return row
+def _cuts(entries, V, scale, basis_rows):
+    """Rows r with r . z = v^H S Re K S v for the entries' reduced unknowns z, one per cut
+    (eigenvectors V (n_cuts, d), basis rows (n_cuts, nz))."""
+    coef = np.stack([np.real(np.conj(V[:, j]) * V[:, k]) * scale[j] * scale[k] * (1.0 if j == k else 2.0)
+                     for j, k in entries], axis=1)                                  # (n_cuts, m)
+    return (coef[:, :, None] * basis_rows[:, None, :]).reshape(V.shape[0], -1)
 
 
 def _asymptote_row(poles, kind):
