@@ -23,11 +23,11 @@ FIXTURES = [n for n in FIXTURE_CASES if n != "mss-supply-seaway"] + ["mss-supply
 # Measured, not tuned away (see the issue notes): where the target is not met yet, and why.
 KNOWN = {
     "wecsim-rm3-wamit": "the data are not reciprocal: their symmetric part alone moves the spar's pitch RAO by "
-                        "32 %, and a zero-speed model is symmetric",
-    "wecsim-sphere-drift-wamit": "no inertia in the data (M_RB = 0): heave is held by A(w) alone, 7 % after "
-                                 "the passivity repair",
+                        "32 %, and a zero-speed model is symmetric (measured 51 %)",
+    "wecsim-sphere-drift-wamit": "no inertia in the data (M_RB = 0, so the fluid loads alone hold the sphere) and "
+                                 "irregular frequencies from 6.2 rad/s on: surge 4 %, heave 5 %, pitch 12 %",
     "wecsim-cylinder-nemoh": "Nemoh's lowest-frequency A11 is 6 % below its neighbours (WAMIT and capytaine "
-                             "of the same body are flat there); surge responds like 1/(w^2 (M + A11)) there",
+                             "of the same body are flat there); surge responds like 1/(w^2 (M + A11)): 12 %",
 }
 
 

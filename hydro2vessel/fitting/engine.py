@@ -175,26 +175,7 @@ def _ainf_plan(ds_prep, settings, entries):
     return plan
 
 
-IRREGULAR_CUT = 2          # confirmed irregular frequencies that end the band at the first of them
-IRREGULAR_MARGIN = 0.05    # ... 5 % below it
-
-
-def irregular_band(cleaning, band):
-    """The band ends below the first irregular frequency when the cleaning confirmed at least
-    :data:`IRREGULAR_CUT` of them: a BEM run without irregular-frequency removal is contaminated
-    from the first one on (they grow denser with frequency), and the wild points removed there
-    leave the rest of that range as unreliable as they were. Returns (band, note or None)."""
-    irregular = sorted(r["omega"] for r in cleaning.removed
-                       if r["coupling"] == "all" and r["reason"] == "irregular frequency")
-    note = cleaning.band_note
-    if len(irregular) >= IRREGULAR_CUT:
-        # the glitch of an irregular frequency spreads over a few neighbouring points
-        below = cleaning.omega[cleaning.omega < irregular[0] * (1 - IRREGULAR_MARGIN)]
-        if below.size >= 10 and below[-1] < band[1]:
-            text = (f"upper limit lowered to {below[-1]:.4g} rad/s, below the first of {len(irregular)} irregular "
-                    f"frequencies ({irregular[0]:.4g} rad/s)")
-            return (band[0], float(below[-1])), (note + "; " + text) if note else text
-    return band, note
+MAX_REMOVED = 0.10         # more removed frequencies than this: the detector is not trusted
 
 
 def _jsonable_ptest(p):
@@ -395,9 +376,26 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     heading_dependent = DIRECTION in ds["added_mass"].dims
     if at_rest:
         band = (float(prep.cleaning.omega.min()), float(prep.cleaning.omega.max()))
-        band, band_note = irregular_band(prep.cleaning, band)
+        band_note = prep.cleaning.band_note
+        trusted = lambda r: r["reason"].startswith(("lonely", "negative damping"))  # noqa: E731
+        lonely = [r for r in prep.cleaning.removed if trusted(r)]
+        flagged = {round(r["omega"], 12) for r in prep.cleaning.removed if not trusted(r)}
+        n_band = int(((omega_data >= band[0]) & (omega_data <= band[1])).sum())
+        if len(flagged) > MAX_REMOVED * n_band:
+            # fluid-memory 3.4 step 6: so many flags mean the detector misreads the data, not wild
+            # points (a lonely end point and negative damping are confident findings: removed)
+            notes.append(f"the wild-point detection flagged {len(flagged)} of {n_band} frequencies (more than "
+                         f"{MAX_REMOVED:.0%}): not removed; check the data, or give exclude_frequencies")
+            prep.cleaning.removed = lonely
+            labels = [f"{prep.dofs[j]}-{prep.dofs[k]}" for j, k in prep.to_fit]
+            prep.cleaning.keep[:] = True
+            for r in lonely:
+                col = np.argmin(np.abs(prep.cleaning.omega - r["omega"]))
+                rows = slice(None) if r["coupling"] == "all" else [labels.index(r["coupling"])]
+                prep.cleaning.keep[rows, col] = False
+        keep = _keep_mask(prep, omega_data, band, d, True)
         # the reference is the data as they are; the fit targets their symmetric part (reciprocity)
-        prob = build_problem(ds, s, band, points=settings.points, keep=_keep_mask(prep, omega_data, band, d, True))
+        prob = build_problem(ds, s, band, points=settings.points, keep=keep)
     elif not heading_dependent:
         # the wild-point detection reads the speed terms' 1/w^2 rise as glitches: not used at speed
         inside = omega_data[(omega_data >= prep.omega.min()) & (omega_data <= prep.omega.max())]
@@ -597,7 +595,7 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
         sx_fit, real_only = sx, None
         if enforce:
             F, projected = _passive_samples(F, entries, gdofs, scale)
-            if projected:
+            if projected and not notes:
                 notes.append(f"the data's damping matrix is not positive semidefinite (unit-scaled lambda_min "
                              f"down to {projected:.2e}); the fit targets its nearest PSD part")
         ctx = {"sx": sx_fit, "F": F, "W": W, "real_only": real_only, "known_a": known_a, "known_b": known_b}
