@@ -627,9 +627,12 @@ def test_abc_of_our_own_fit(case):
         i, k = (dofs.index(x) for x in str(label).split("-"))
         if status[c] == "fitted" or str(status[c]).startswith("copied"):
             assert abc["MA"][i, k] == used[c], label
-    if not case.spec.veres:  # computed A(inf): the fit used WAMIT's, symmetrised at rest (P12)
+    if not case.spec.veres:  # computed A(inf): WAMIT's (symmetrised, P12) where the fit did not estimate it
         ainf = case.ds.added_mass_infinite_frequency.values[0]
-        np.testing.assert_allclose(abc["MA"], (ainf + ainf.T) / 2, rtol=0, atol=1e-9 * np.abs(ainf).max())
+        kept = fitted.radiation_model_ainf_estimated.values[0] == 0
+        assert kept.any()
+        np.testing.assert_allclose(abc["MA"][kept], ((ainf + ainf.T) / 2)[kept], rtol=0,
+                                   atol=1e-9 * np.abs(ainf).max())
         np.testing.assert_array_equal(abc["MA"], abc["MA"].T)
     np.testing.assert_allclose(abc["Minv"] @ (abc["MRB"] + abc["MA"]), np.eye(6), atol=1e-12)
     w = np.logspace(-2, 1.5, 300)

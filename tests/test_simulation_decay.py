@@ -164,7 +164,7 @@ def test_state_space_memory_equals_the_direct_convolution():
     from hydro2vessel import fitting
     from hydro2vessel.simulation.verification import convolution, impulse_response
     A_r, B_r, C_r = fitting.radiation_state_space(fitted_tanker())
-    h = 0.04
+    h = 0.02  # the convolution's quadrature error is O(h^2): poles up to 10x the band (30 rad/s)
     t = np.arange(0.0, 200.0, h)
     chirp = np.sin(0.2 * t + 0.5 * (1.2 / 200.0) * t**2)  # 0.2 -> 1.4 rad/s
     nu = np.zeros((t.size, 6))

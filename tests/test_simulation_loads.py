@@ -210,7 +210,9 @@ def test_forward_speed_gives_the_encounter_frequency():
     freqs = TWO_PI * np.fft.rfftfreq(keep.sum(), 0.05)
     assert freqs[np.argmax(spectrum)] == pytest.approx(omega_e, abs=TWO_PI / (t[-1] - 300) * 1.01)
     assert np.ptp(run["eta"].values[keep, 0]) > 0.9 * U * 300  # the frame moves at U
-    assert any("B_inf = 0" in note for note in eval(run.attrs["notes"]))
+    # the fit stores B_inf (exactly 0 at rest, issue 13's interface): the simulator reads it
+    assert np.all(ds["radiation_damping_infinite_frequency"].values == 0)
+    assert not any("B_inf = 0" in note for note in eval(run.attrs["notes"]))
 
 
 def test_nonlinear_kinematics_rk4_matches_the_linear_model_for_small_motions():

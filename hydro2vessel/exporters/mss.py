@@ -224,8 +224,8 @@ def _frequency_grid(ds: xr.Dataset, ainf_slot: str, a0_slot: str, log: list):
         warnings.warn(f"{omega.size - keep.size} frequency(ies) at or above {INFINITY_PLACEHOLDER:g} rad/s left out of "
                       "vessel.freqs: MSS keeps A(inf) at that placeholder", stacklevel=3)
         log.append(f"A, B: frequencies >= {INFINITY_PLACEHOLDER:g} rad/s dropped")
-    ainf_source = str(ds.attrs.get("added_mass_infinite_frequency_source", "missing"))
-    has_ainf = _finite(ds, "added_mass_infinite_frequency")
+    ainf_name, ainf_source = _source_ainf(ds)
+    has_ainf = _finite(ds, ainf_name)
     if ainf_slot not in ("computed", "estimated", "none"):
         raise ValueError("ainf_slot must be 'computed', 'estimated' or 'none'")
     wamit_style = has_ainf and (ainf_source == "computed" if ainf_slot == "computed" else ainf_slot == "estimated")
@@ -247,6 +247,16 @@ def _frequency_grid(ds: xr.Dataset, ainf_slot: str, a0_slot: str, log: list):
     return keep, wamit_style, zero_slot
 
 
+def _source_ainf(ds: xr.Dataset) -> tuple[str, str]:
+    """(variable, source) of the data's A(inf) for vessel.A: a fitted dataset keeps the source's
+    in ``added_mass_infinite_frequency_of_source`` when the fit replaced some entries by its own
+    (vesselABC's MA is the fit's)."""
+    if "added_mass_infinite_frequency_of_source" in ds:
+        var = ds["added_mass_infinite_frequency_of_source"]
+        return var.name, str(var.attrs.get("source", "computed"))
+    return "added_mass_infinite_frequency", str(ds.attrs.get("added_mass_infinite_frequency_source", "missing"))
+
+
 def _speed_block(var: xr.DataArray, log: list) -> xr.DataArray:
     """A or B without a heading dimension: the 90 deg block for U > 0 heading-dependent data."""
     if DIRECTION not in var.dims:
@@ -265,7 +275,7 @@ def _matrices(ds: xr.Dataset, keep, wamit_style: bool, zero_slot: bool, log: lis
     B = _speed_block(ds["radiation_damping"], log).transpose(SPEED, OMEGA, INFLUENCED, RADIATING).values[:, keep]
     freqs = ds[OMEGA].values[keep]
     if wamit_style:
-        ainf = ds["added_mass_infinite_frequency"].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
+        ainf = ds[_source_ainf(ds)[0]].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
         binf = np.zeros_like(ainf)
         if _finite(ds, "radiation_damping_infinite_frequency"):
             binf = ds["radiation_damping_infinite_frequency"].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
