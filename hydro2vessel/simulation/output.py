@@ -187,7 +187,8 @@ def _attributes(setup: Setup) -> dict:
         "integrator": setup.integrator,
         "integrator_description": ("exact discretisation (Van Loan, first-order hold of the known loads, "
                                    "zero-order hold of state-dependent loads)" if setup.integrator == "exact"
-                                   else "fixed-step classical RK4, loads at every stage"),
+                                   else "fixed-step classical RK4 of the vessel states, loads at every stage; "
+                                   "fluid memory by exponential RK (ETDRK4) on the same stages"),
         "time_step": setup.h,
         "output_interval": setup.h * setup.output_every,
         "duration": setup.n_steps * setup.h,

@@ -1,49 +1,59 @@
 """Fixed-step RK4 of the simulator (simulation.md §1.2, §5, §7.1): nonlinear kinematics at the
-cost of the linear path.
+cost of the linear path (issue 18).
 
 One step from t_k to t_k + h:
 
-* **Vessel states** X = [eta, nu, x_c] (6 N_bodies pose and velocity, controller states): the
-  classical RK4 with every load at each stage (t_k, t_k + h/2 twice, t_k + h).
-* **Fluid memory** x_r' = A_r x_r + B_r delta(t) (linear, possibly stiff): exponential
-  Runge-Kutta of Cox & Matthews (ETDRK4) with the same four stages. The homogeneous part e^{A_r h}
-  is exact; the input delta (the memory's velocity) enters through the exact integrals of the
-  quadratic through the stage inputs delta_1, (delta_2 + delta_3)/2, delta_4:
+* **Vessel states** X = [eta, nu, x_c] (6 N_bodies poses and velocities, controller states):
+  classical RK4 with every load evaluated at each stage (t_k, t_k + h/2 twice, t_k + h).
+* **Fluid memory** x_r' = A_r x_r + B_r delta(t), mu = C_r x_r (linear, possibly stiff): the
+  exponential Runge-Kutta scheme of Cox & Matthews (ETDRK4, 2002) on the same four stages, the
+  vessel states being its "nonlinear part". The homogeneous part e^{A_r h} is exact; the input
+  (the memory's velocity delta at the stages) enters through the exact integral of the quadratic
+  through delta_1, (delta_2 + delta_3)/2, delta_4:
 
       x_r,k+1 = Phi x_r,k + W1 delta_1 + W2 (delta_2 + delta_3) + W3 delta_4,
       W1 = h (phi1 - 3 phi2 + 4 phi3) B_r,  W2 = 2 h (phi2 - 2 phi3) B_r,  W3 = h (4 phi3 - phi2) B_r,
 
-  phi_j = phi_j(A_r h) (:func:`.integrate.memory_propagators`); the stage memory states are
-  exponential-Euler predictions (Phi_1/2 x_r + h/2 phi1(A_r h/2) B_r delta). With A_r -> 0 this
-  is the classical RK4 itself, so the scheme keeps RK4's 4th order for smooth inputs; it is exact
-  for inputs that are quadratic over a step (a fast memory mode keeps its static gain) and stable
-  for any memory pole. The memory poles therefore no longer limit the step (:func:`step_rules`).
-  Cost: one (3n x n_r) and one (n_r x n_r) product per step instead of four (n_r x n_r) products.
-* **Waves** (§5.1, §5.3, §5.4): a_j e^{i(omega_j t + eps_j)} is advanced by a rotation per half
-  step (recomputed exactly every :data:`ANCHOR` steps, so the values depend on the step index
-  only, never on the run's length); the spatial phase -k_j (N cos chi_j + E sin chi_j) is
-  evaluated exactly at each stage; the force, motion and drift tables, stored per component on
-  the data headings, are interpolated linearly in the relative heading of each distinct wave
-  direction (exact, no tolerance); Newman's drift is Re{conj(sum_j e_j) sum_j e_j D_j}, O(N).
+  phi_j = phi_j(A_r h) (:func:`.integrate.memory_propagators`). The stage memory states are
+  Cox and Matthews' predictions: a = Phi_1/2 x + G delta_1, b = Phi_1/2 x + G delta_2,
+  c = Phi_1/2 a + G (2 delta_3 - delta_1), G = (h/2) phi1(A_r h/2) B_r; only their outputs C_r x
+  are formed (one (3n x n_r) product per step). With A_r -> 0 the scheme is the classical RK4 of
+  the full state, so it keeps RK4's 4th order (measured: the error falls 16-fold per halved step);
+  it is exact for inputs that are quadratic over a step, so a fast memory mode keeps its static
+  gain, and it is stable for any memory pole, which therefore no longer limits the step. Cost per
+  step: one (3n x n_r) and one (n_r x n_r) product instead of four (n_r x n_r) products.
+* **Waves** (§5.1, §5.3, §5.4): the time factors a_j e^{i(omega_j t + eps_j)} are advanced by a
+  rotation per half step and recomputed exactly every :data:`ANCHOR` steps (the values depend on
+  the step index only, never on the run's length). The spatial factors e^{-i k_j s},
+  s = N cos chi_j + E sin chi_j at the stage's pose, are moved between stages by their 6-term
+  series when |k_j ds| <= :data:`TAYLOR_LIMIT` (relative error <= 2.2e-11 per move, <= 6e-9
+  between two exact anchors) and recomputed exactly otherwise. The force, motion and drift
+  tables are held per component at every data heading; summed per distinct wave direction, the
+  periodic linear interpolation in the relative heading is that of the two bracketing headings'
+  sums (exact: no heading tolerance). Newman's drift is Re{conj(sum_j e_j) sum_j e_j D_j}, O(N).
+  ``update_heading_every = m > 1`` holds the heading weights for m steps, an approximation whose
+  error in the first-order load is at most |r| m h sum_j a_j max_beta |dF_j/dbeta| for a yaw rate
+  r (tested on a turning vessel).
 
-The kernels are written once in the numpy subset that numba compiles (:mod:`._jit`): compiled
-when numba is installed, plain numpy otherwise. A run without Python-level loads (controller,
-wind, mooring lines, current coefficients, nonlinear damping, user callbacks) runs its whole time
-loop compiled; with them, the loop runs in Python and calls the same compiled kernels per stage.
+The kernels are written once, as loops in the numpy subset numba compiles (:mod:`._jit`): with
+numba installed the whole time loop of a run without Python-level loads runs compiled; a run with
+a controller, wind, mooring lines, current coefficients, nonlinear damping or user callbacks (or
+linear kinematics with RK4) loops in Python and calls the compiled kernels per stage (:class:`Hook`).
+Without numba the same code runs as plain numpy (vectorised forms of the wave sums and of the
+small loop helpers, :data:`PLAIN_HELPERS`); tests hold both to round-off.
 
-Step size (:func:`step_rules`): RK4's relative frequency (phase) error on an oscillation of
-frequency w is (w h)^4 / 120 per radian and its amplitude error (w h)^5 / 144 per radian. The
-default step keeps the frequency error below ``1e-4`` (``1e-5`` with ``verification``) for the
-vessel's fastest mode (its restoring modes and every eigenvalue of the linearised model in which
-the vessel states participate most) and for the highest encounter frequency with significant wave
-energy: w h <= (120 eps)^(1/4) = 0.331 (0.186), and h |lambda| <= 2.5 for RK4's stability on the
-vessel's modes. Memory poles are exempt (integrated exponentially).
+Step size (:func:`.integrate.step_guidance`): RK4's relative frequency (phase) error on an
+oscillation of frequency w is (w h)^4 / 120, its amplitude error (w h)^5 / 144 per radian. The
+default step (``time_step = "auto"``) keeps the frequency error <= 1e-4 (1e-5 with
+``verification``) for the vessel's fastest mode (its restoring modes and the eigenvalues of the
+linearised model dominated by the vessel states) and for the highest encounter frequency of the
+first-order response: w h <= (120 eps)^(1/4) = 0.331 (0.186); h |lambda| <= 2.5 on the vessel's
+eigenvalues for stability. Memory poles are exempt.
 """
 
 from __future__ import annotations
 
 import math
-from collections import namedtuple
 
 import numpy as np
 
@@ -57,11 +67,13 @@ ANCHOR = 64  # steps between exact recomputations of the wave components' time f
 # vv (3, n) = [propulsion, constant load, equilibrium pose], vp = the scalars below.
 # Memory: Phi (n_r, n_r), Wm (3, n_r, n) = [W1, W2, W3], Mo (3 n, n_r) = [C_r; C_r Phi_1/2;
 # C_r Phi], Md (2, n, n) = [C_r G_1/2, C_r Phi_1/2 G_1/2 - C_r G_1/2].
-# Waves: comp (4, n_c) = [a, omega, eps, k], dix (n_c,) the component's distinct direction,
-# dirs (3, n_d) = [chi, cos chi, sin chi], hd (3, n_h + 1) = [headings, headings + 2 pi wrap,
-# gap after heading], tables (n_b, n_c n_h, 6): force and motion (complex), drift (real);
-# now (2, n_b, n_c, 6) complex = the interpolated force and motion, dnow (n_b, n_c, 7) = the
-# interpolated drift and omega_e; wp = [drift mode, U, T_ramp, status, beta].
+# Waves (components grouped by distinct direction): comp (4, n_c) = [a, omega, eps, k], groups
+# (n_d + 1,) the groups' bounds, dirs (3, n_d) = [chi, cos chi, sin chi], hd (3, n_h + 1) =
+# [headings, headings with the 2 pi wrap, gap after heading]; tables (n_b, n_h, n_c, 12) of force
+# and motion ([Re, Im] side by side) and (n_b, n_h, n_c, 6) of drift; mean (n_b, n_d, n_h, 6) =
+# sum_j a_j^2 D_j per group and heading; held (n_b, n_d, 4) = the heading weights (i0, i1, w,
+# cos beta) in use; spatial (n_b, n_c), base (n_b, n_d): the spatial factors and the s they
+# belong to; wp = [drift mode, U, T_ramp, status, beta].
 NB, NONLINEAR, NU_R, SPEED, PSI0, VN, VE, CORIOLIS, MUNK = range(9)
 MINV, DAMPING, STIFFNESS, MASS, ADDED, FRAME = range(6)
 PROPULSION, CONSTANT, EQUILIBRIUM = range(3)

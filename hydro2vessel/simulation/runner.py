@@ -7,8 +7,9 @@ Scenario (file, mapping or None) + vessel dataset with a fitted memory model -> 
   with the wave, drift, current and constant loads as first-order-hold inputs; state-dependent
   loads (controller, wind, current coefficients, mooring lines, nonlinear damping, user loads)
   are sampled at t_k and held over the step (a digital controller's zero-order hold);
-* ``rk4`` (nonlinear kinematics, Coriolis terms): classical RK4 on the full state with every load
-  evaluated at each stage.
+* ``rk4`` (nonlinear kinematics, Coriolis terms; :mod:`.rk4`): classical RK4 on the vessel and
+  controller states with every load evaluated at each stage, the fluid memory integrated
+  exponentially on the same stages (ETDRK4), compiled with numba when installed.
 
 Forward speed U (simulation.md §2.3): linear kinematics integrate the perturbation about a
 straight course at U (the equilibrium frame moves at U along psi0; no resistance, no thrust).
