@@ -17,43 +17,36 @@ import scipy.linalg
 from ..errors import Hydro2VesselError
 
 
-def exact_discretisation(F: np.ndarray, G: np.ndarray, h: float):
-    """(Phi, Gamma0, Gamma1) of the first-order-hold discretisation with step ``h`` (s).
-
-    expm([[F h, G h, 0], [0, 0, I], [0, 0, 0]]) = [[Phi, Gamma0, Gamma1], [0, I, I], [0, 0, I]].
+def phi_functions(F: np.ndarray, G: np.ndarray, h: float, order: int) -> list:
+    """[e^{F h}, h phi1(F h) G, ..., h phi_order(F h) G] (phi_j(z) = sum_k z^k / (k + j)!,
+    phi1(z) = (e^z - 1)/z) from one matrix exponential: the first block row of
+    expm([[F h, G h, 0, ...], [0, 0, I, ...], ..., [0, ..., 0]]) (``order`` input blocks).
     The augmented matrix is balanced by a diagonal similarity first (its block structure is kept),
-    because the input columns (1/mass ~ 1e-8) and the state entries differ by many decades.
-    """
+    because the input columns (1/mass ~ 1e-8) and the state entries differ by many decades."""
     if not h > 0:
         raise Hydro2VesselError(f"time step must be positive, not {h}")
     n, m = F.shape[0], G.shape[1]
-    Z = np.zeros((n + 2 * m, n + 2 * m))
+    Z = np.zeros((n + order * m, n + order * m))
     Z[:n, :n] = F * h
     Z[:n, n:n + m] = G * h
-    Z[n:n + m, n + m:] = np.eye(m)
+    for j in range(1, order):
+        Z[n + (j - 1) * m:n + j * m, n + j * m:n + (j + 1) * m] = np.eye(m)
     Zb, T = scipy.linalg.matrix_balance(Z, permute=False, separate=True)
     scale = T[0]
     E = scipy.linalg.expm(Zb) * (scale[:, None] / scale[None, :])
-    return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+    return [E[:n, :n]] + [E[:n, n + j * m:n + (j + 1) * m] for j in range(order)]
+
+
+def exact_discretisation(F: np.ndarray, G: np.ndarray, h: float):
+    """(Phi, Gamma0, Gamma1) of the first-order-hold discretisation with step ``h`` (s):
+    Gamma0 = h phi1(F h) G, Gamma1 = h phi2(F h) G (:func:`phi_functions`)."""
+    return tuple(phi_functions(F, G, h, 2))
 
 
 def memory_propagators(A: np.ndarray, B: np.ndarray, h: float):
     """(e^{A h}, h phi1(A h) B, h phi2(A h) B, h phi3(A h) B) for the exponential integration of
-    x' = A x + B u over a step h (phi_j(z) = sum_k z^k / (k + j)!, phi1(z) = (e^z - 1)/z), from one
-    matrix exponential: expm([[A h, B h, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]]) has
-    the four in its first block row. Balanced as in :func:`exact_discretisation`."""
-    if not h > 0:
-        raise Hydro2VesselError(f"time step must be positive, not {h}")
-    n, m = A.shape[0], B.shape[1]
-    Z = np.zeros((n + 3 * m, n + 3 * m))
-    Z[:n, :n] = A * h
-    Z[:n, n:n + m] = B * h
-    Z[n:n + m, n + m:n + 2 * m] = np.eye(m)
-    Z[n + m:n + 2 * m, n + 2 * m:] = np.eye(m)
-    Zb, T = scipy.linalg.matrix_balance(Z, permute=False, separate=True)
-    scale = T[0]
-    E = scipy.linalg.expm(Zb) * (scale[:, None] / scale[None, :])
-    return E[:n, :n], E[:n, n:n + m], E[:n, n + m:n + 2 * m], E[:n, n + 2 * m:]
+    x' = A x + B u over a step h (the RK4 path's fluid memory, :mod:`.rk4`)."""
+    return tuple(phi_functions(A, B, h, 3))
 
 
 RK4_FREQUENCY_ERROR = {False: 1e-4, True: 1e-5}  # relative frequency error (production, verification)
