@@ -82,12 +82,8 @@ DRIFT_MODE, WAVE_SPEED, T_RAMP, STATUS, STATUS_BETA = range(5)
 
 
 # ---------------------------------------------------------------------------------------------
-# kinematics, row-wise over (m, n) arrays (one row in the time loop, all rows for the output)
+# kinematics of one state row (the *_rows functions apply them to whole records, for the output)
 # ---------------------------------------------------------------------------------------------
-def wrap_angle(x):
-    return np.mod(x + np.pi, TWO_PI) - np.pi
-
-
 def wrap_scalar(x):
     return (x + math.pi) % TWO_PI - math.pi
 
@@ -689,7 +685,7 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
     return 0
 
 
-KERNELS = ("wrap_angle", "wrap_scalar", "restoring_row", "speed_coupling_row", "current_row", "_cross_add",
+KERNELS = ("wrap_scalar", "restoring_row", "speed_coupling_row", "current_row", "_cross_add",
            "coriolis_row", "restoring_rows", "speed_coupling_rows", "current_rows", "coriolis_rows", "pose_rates",
            "matvec", "accumulate", "copy_into", "add_scaled", "axpy", "time_factors", "rk4_combine", "moving_equilibrium_row", "ramp_value", "heading_interval", "_weights", "wave_loads",
            "wave_loads_compiled", "_real_sums", "_drift_sums", "_velocity_sums", "rates", "_stage", "advance")
