@@ -19,6 +19,7 @@ from hydro2vessel.simulation.loads import ramp
 from simhelpers import fitted_tanker
 
 TWO_PI = 2 * np.pi
+pytestmark = pytest.mark.filterwarnings("ignore:a resonance of the model")
 
 
 def setup_of(sim=None, waves=None, **sections):
