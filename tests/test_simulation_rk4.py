@@ -127,7 +127,7 @@ def test_rk4_equals_the_previous_full_state_loop_at_the_default_step():
     against the previous loop (memory inside classical RK4, DirectionalTable per component, direct
     phases) at the default step: max |eta| difference <= 1e-4 of max |eta| in every DOF."""
     setup = setup_of({"duration": 300.0, "output_interval": 1.0})
-    assert setup.h >= 0.2  # the default step of the tanker (the waves rule binds)
+    assert setup.h >= 0.2  # the default step of the tanker (the waves rule binds): 4 times 0.05 s
     new, old = motions(setup), reference_rk4.run(setup)
     diff = relative_difference(new, np.concatenate([old["eta"], old["nu"]], axis=1))
     assert diff.max() <= 1e-4, diff
@@ -250,10 +250,10 @@ def test_fast_memory_poles_do_not_limit_the_step():
 
 
 def test_default_step_is_the_largest_that_keeps_the_stated_accuracy():
-    """The default RK4 step (time_step = 'auto') keeps RK4's frequency error (w h)^4/120 <= 1e-4 for
+    """The default RK4 step (time_step = 'auto') keeps RK4's frequency error (w h)^4/120 <= 3e-5 for
     the highest response frequency and the fastest vessel mode; on the tanker in JONSWAP seas this
-    is a motion error <= 1e-4 of max |eta| against the converged run (h/8), still so at the rule's
-    limit, exceeded at 1.5 times the limit, with RK4's 4th order between."""
+    is a motion error <= 1e-4 of max |eta| against the converged run (h/8), exceeded at 1.5 times
+    the rule's limit, with RK4's 4th order between."""
     base = {"duration": 300.0, "output_interval": 7.5}
     auto = setup_of(base)
     limit = min(rule["limit"] for rule in auto.guidance["rules"].values())
@@ -261,7 +261,7 @@ def test_default_step_is_the_largest_that_keeps_the_stated_accuracy():
     assert auto.h == pytest.approx(7.5 / math.ceil(7.5 / limit))  # the largest whole fraction of the output
     assert auto.guidance["binding"] in ("waves", "vessel_modes")
     omega = auto.guidance["rules"][auto.guidance["binding"]]["value"] / auto.h
-    assert limit * omega == pytest.approx(rk4_accuracy_limit(1e-4)) and rk4_accuracy_limit(1e-4) == pytest.approx(0.331, abs=1e-3)
+    assert limit * omega == pytest.approx(rk4_accuracy_limit(3e-5)) and rk4_accuracy_limit(3e-5) == pytest.approx(0.245, abs=1e-3)
 
     def error(h):
         return relative_difference(motions(setup_of({**base, "time_step": h})), reference)[:5].max()
@@ -272,9 +272,9 @@ def test_default_step_is_the_largest_that_keeps_the_stated_accuracy():
     assert at_default <= 1e-4 < beyond
     assert beyond_step > 1.3 * limit
     assert 10 < at_default / error(auto.h / 2) < 24  # 4th order: 2^4 = 16
-    # verification: eps = 1e-5
+    # verification: eps = 3e-6
     strict = setup_of({**base, "verification": True})
-    assert strict.h == pytest.approx(auto.h * rk4_accuracy_limit(1e-5) / rk4_accuracy_limit(1e-4), rel=0.2)
+    assert strict.h == pytest.approx(auto.h * rk4_accuracy_limit(3e-6) / rk4_accuracy_limit(3e-5), rel=0.2)
 
 
 def test_memory_poles_are_exempt_from_the_step_rules():

@@ -49,7 +49,9 @@ def memory_propagators(A: np.ndarray, B: np.ndarray, h: float):
     return tuple(phi_functions(A, B, h, 3))
 
 
-RK4_FREQUENCY_ERROR = {False: 1e-4, True: 1e-5}  # relative frequency error (production, verification)
+# RK4's relative frequency error the step rules allow (production, verification): 3e-5 keeps the
+# motions' discretisation error below 1e-4 of their range on the tanker in irregular seas
+RK4_FREQUENCY_ERROR = {False: 3e-5, True: 3e-6}
 EXACT_DEFAULT_STEP = 0.05  # s: the exact discretisation is exact at any step; this samples the loads
 
 
@@ -69,9 +71,9 @@ def step_guidance(h: float, *, eigenvalues, omega_max_encounter: float | None, m
     RK4 (:mod:`.rk4`; the fluid memory is integrated exponentially, so its poles set no limit and
     ``eigenvalues`` are the vessel's modes, :meth:`CumminsModel.vessel_eigenvalues`). RK4's relative
     frequency error on an oscillation w is (w h)^4 / 120 (amplitude error (w h)^5 / 144 per radian);
-    with eps = 1e-4 (1e-5 with ``verification``) per rule:
+    with eps = 3e-5 (3e-6 with ``verification``) per rule:
 
-    1. waves: omega_max,e h <= (120 eps)^(1/4) = 0.331 (0.186), omega_max,e the highest encounter
+    1. waves: omega_max,e h <= (120 eps)^(1/4) = 0.245 (0.138), omega_max,e the highest encounter
        frequency of the first-order response (:meth:`WaveLoads.response_frequency`);
     2. vessel modes: w_max h <= the same, w_max the fastest natural frequency (``natural_frequencies``)
        or oscillatory vessel eigenvalue;

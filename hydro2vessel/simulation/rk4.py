@@ -44,11 +44,12 @@ small loop helpers, :data:`PLAIN_HELPERS`); tests hold both to round-off.
 
 Step size (:func:`.integrate.step_guidance`): RK4's relative frequency (phase) error on an
 oscillation of frequency w is (w h)^4 / 120, its amplitude error (w h)^5 / 144 per radian. The
-default step (``time_step = "auto"``) keeps the frequency error <= 1e-4 (1e-5 with
+default step (``time_step = "auto"``) keeps the frequency error <= 3e-5 (3e-6 with
 ``verification``) for the vessel's fastest mode (its restoring modes and the eigenvalues of the
 linearised model dominated by the vessel states) and for the highest encounter frequency of the
-first-order response: w h <= (120 eps)^(1/4) = 0.331 (0.186); h |lambda| <= 2.5 on the vessel's
-eigenvalues for stability. Memory poles are exempt.
+first-order response: w h <= (120 eps)^(1/4) = 0.245 (0.138); h |lambda| <= 2.5 on the vessel's
+eigenvalues for stability. Memory poles are exempt. On the tanker in irregular seas this keeps
+the motions' discretisation error below 1e-4 of their range (docs/simulation-rk4.md).
 """
 
 from __future__ import annotations
@@ -66,7 +67,8 @@ ANCHOR = 64  # steps between exact recomputations of the wave components' time f
 # of many arrays). Vessel: vm (6, n, n) = [M^-1, B_lin, C + C_ext + E_U, M_RB, A_inf, frame mass],
 # vv (3, n) = [propulsion, constant load, equilibrium pose], vp = the scalars below.
 # Memory: Phi (n_r, n_r), Wm (3, n_r, n) = [W1, W2, W3], Mo (3 n, n_r) = [C_r; C_r Phi_1/2;
-# C_r Phi], Md (2, n, n) = [C_r G_1/2, C_r Phi_1/2 G_1/2 - C_r G_1/2].
+# C_r Phi], Md (5, n, n): the stage outputs' input matrices, C_r x at stage 2 = Mo_1/2 x + Md[0] delta_1,
+# stage 3: Mo_1/2 x + Md[1] delta_1 + Md[2] delta_2, stage 4: Mo_1 x + Md[3] delta_1 + Md[4] delta_3.
 # Waves (components grouped by distinct direction): comp (4, n_c) = [a, omega, eps, k], groups
 # (n_d + 1,) the groups' bounds, dirs (3, n_d) = [chi, cos chi, sin chi], hd (3, n_h + 1) =
 # [headings, headings with the 2 pi wrap, gap after heading]; tables (n_b, n_h, n_c, 12) of force
@@ -648,11 +650,12 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
                 accumulate(mus, Md[0], delta[0], 1.0)
             elif s == 2:
                 ts, Xs, zs, mus = t + 0.5 * h, axpy(X, 0.5 * h, dX[1]), zh, y[n:2 * n].copy()
-                accumulate(mus, Md[0], delta[1], 1.0)
+                accumulate(mus, Md[1], delta[0], 1.0)
+                accumulate(mus, Md[2], delta[1], 1.0)
             else:
                 ts, Xs, zs, mus = t + h, axpy(X, h, dX[2]), zf, y[2 * n:].copy()
-                accumulate(mus, Md[1], delta[0], 1.0)
-                accumulate(mus, Md[0], delta[2], 2.0)
+                accumulate(mus, Md[3], delta[0], 1.0)
+                accumulate(mus, Md[4], delta[2], 1.0)
             if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
                           mean, held, spatial, base, wp, hook, wv, r_):
                 return 1
@@ -746,13 +749,13 @@ def memory_data(model, h: float):
     n, nr = model.n, model.n_memory
     A, B, C = model.memory_A, model.memory_B, model.memory_C
     if nr == 0:
-        return np.zeros((0, 0)), np.zeros((3, 0, n)), np.zeros((3 * n, 0)), np.zeros((2, n, n))
+        return np.zeros((0, 0)), np.zeros((3, 0, n)), np.zeros((3 * n, 0)), np.zeros((5, n, n))
     Phi, p1, p2, p3 = memory_propagators(A, B, h)      # p_j = h phi_j(A h) B
     Phi_h, q1, _, _ = memory_propagators(A, B, h / 2)  # q1 = (h/2) phi1(A h/2) B
     Wm = np.stack([p1 - 3.0 * p2 + 4.0 * p3, 2.0 * (p2 - 2.0 * p3), 4.0 * p3 - p2])
     Mo = np.concatenate([C, C @ Phi_h, C @ Phi])
     Da = C @ q1
-    Md = np.stack([Da, C @ Phi_h @ q1 - Da])
+    Md = np.stack([Da, np.zeros_like(Da), Da, C @ Phi_h @ q1 - Da, 2.0 * Da])
     f = np.ascontiguousarray
     return f(Phi), f(Wm), f(Mo), f(Md)
 
