@@ -38,7 +38,8 @@ import numpy as np
 from .. import dataset as dsm
 from .. import transforms
 from ..errors import FormatError, Hydro2VesselError, ParseError
-from ._text import Lines, open_text, stream_name, to_float
+from ._numbers import decimal_values, token_bounds
+from ._text import Lines, SourceFiles, stream_name, text_stream, to_float
 
 # title (line 1, before " - VERES Version") -> file kind; longest first so that prefixes do not clash
 TITLES = (
@@ -247,13 +248,135 @@ class Body:
         return self.lines[self.codes == code]
 
 
-def structured_body(reader: Lines, counts: np.ndarray, codes: np.ndarray, what: dict) -> Body:
+HEAD_LINES = 32   # lines split before the body: more than any header (11) and the .re8 variant probe
+
+
+class ExportLines(Lines):
+    """The lines of one VERES export, split only as far as its header on the fast path: the
+    numeric body after it is converted in bulk from the text (:func:`structured_body`), and all
+    lines are split only when an error message needs them (or a reader goes past the header)."""
+
+    def __init__(self, text: str, name: str):
+        ends, pos = [], -1
+        for _ in range(HEAD_LINES):
+            pos = text.find("\n", pos + 1)
+            if pos < 0:
+                break
+            ends.append(pos)
+        head = text[:ends[-1] + 1] if pos >= 0 else text
+        lines = head.splitlines()
+        # the head is split exactly as the whole text would be: every line break in it is a "\n"
+        self._ends = ends if pos >= 0 and len(lines) == len(ends) else None
+        super().__init__(lines if self._ends is not None else text.splitlines(), name)
+        self.text = text
+
+    def split_all(self) -> None:
+        if self._ends is not None:
+            self.lines, self._ends = self.text.splitlines(), None
+
+    def rest(self) -> str | None:
+        """The text from line ``index`` on (None once all lines are split)."""
+        if self._ends is None or self.index > len(self._ends):
+            return None
+        return self.text[self._ends[self.index - 1] + 1:] if self.index else self.text
+
+    def row_limit(self) -> int:
+        """More rows than the text can hold (a non-blank line but the last takes two characters)."""
+        return len(self.text) // 2 + 2
+
+    def next(self, what: str = "another line", skip_blank: bool = False) -> str:
+        while True:
+            if self.index >= len(self.lines):
+                self.split_all()
+            line = super().next(what)
+            if not skip_blank or line.strip():
+                return line
+
+    def peek(self) -> str | None:
+        if self.index >= len(self.lines):
+            self.split_all()
+        return super().peek()
+
+    def at_end(self, skip_blank: bool = True) -> bool:
+        self.split_all()
+        return super().at_end(skip_blank)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The rows a header announces: row k holds ``counts[k]`` numbers of kind ``codes[k]``.
+    ``rows`` is the announced total; the arrays stop after ``limit`` rows (more than the file can
+    hold, :meth:`ExportLines.row_limit`), so that a damaged header announcing billions of rows
+    costs nothing and still gets the message a short file gets."""
+    counts: np.ndarray
+    codes: np.ndarray
+    rows: int
+
+
+def lines_of(count: int, code: int, times: int = 1, *, limit: int | None = None) -> Layout:
+    """``times`` layout rows of ``count`` numbers of kind ``code``."""
+    stored = times if limit is None else min(times, limit)
+    return Layout(np.full(stored, count, np.int64), np.full(stored, code, np.int64), times)
+
+
+def sequence(*parts: Layout, limit: int) -> Layout:
+    return Layout(np.concatenate([p.counts for p in parts])[:limit], np.concatenate([p.codes for p in parts])[:limit],
+                  sum(p.rows for p in parts))
+
+
+def repeat(part: Layout, times: int, limit: int) -> Layout:
+    # a truncated part is longer than limit already: one copy then holds the first limit rows
+    copies = min(times, -(-limit // part.counts.size)) if part.counts.size else 0
+    return Layout(np.tile(part.counts, copies)[:limit], np.tile(part.codes, copies)[:limit], times * part.rows)
+
+
+NUMBER_BYTES = b"0123456789+-.eE \t\r\n"   # what a clean numeric body consists of
+
+
+def _bulk_body(reader: ExportLines, layout: Layout) -> Body | None:
+    """The fast path of :func:`structured_body`: token counts per line from the bytes, then an
+    exact vectorised conversion of all tokens (:func:`._numbers.decimal_values`). None when
+    anything is unusual (other characters, a layout mismatch, a token that is not a finite
+    number): the line-by-line path then finds and reports it."""
+    text = reader.rest()
+    if text is None:
+        return None
+    try:
+        data = text.encode("ascii")
+    except UnicodeEncodeError:
+        return None
+    if data.translate(None, NUMBER_BYTES) or (b"\r" in data and data.count(b"\r") != data.count(b"\r\n")):
+        return None
+    raw = np.frombuffer(data, np.uint8)
+    starts, ends = token_bounds(raw <= 32)          # blanks: space, tab, CR, LF (checked above)
+    newlines = np.flatnonzero(raw == 10)
+    line_count = newlines.size + (1 if data and not data.endswith(b"\n") else 0)   # as str.splitlines
+    tokens_per_line = np.bincount(np.searchsorted(newlines, starts), minlength=line_count)
+    nonblank = np.flatnonzero(tokens_per_line)
+    if nonblank.size != layout.rows or not np.array_equal(tokens_per_line[nonblank], layout.counts):
+        return None
+    values = decimal_values(data, raw, starts, ends)
+    if values is None or not np.all(np.isfinite(values)):
+        return None
+    line_numbers = reader.index + nonblank + 1
+    reader.index += line_count
+    return Body(values, line_numbers, layout.codes)
+
+
+def structured_body(reader: Lines, layout: Layout, what: dict) -> Body:
     """Check that the lines after the header have exactly the token counts of the layout
-    (``counts[k]`` numbers on layout row k, blank lines ignored) and convert them to floats.
+    (``layout.counts[k]`` numbers on layout row k, blank lines ignored) and convert them to floats.
 
     ``what[code]`` names the content of a row for error messages. Raises ParseError at the first
-    row that does not fit, at a token that is not a number, or at a non-finite number.
+    row that does not fit, at a token that is not a number, or at a non-finite number. A clean
+    body is converted in bulk (:func:`_bulk_body`); anything else line by line.
     """
+    if isinstance(reader, ExportLines):
+        body = _bulk_body(reader, layout)
+        if body is not None:
+            return body
+        reader.split_all()
+    counts, codes, total = layout.counts, layout.codes, layout.rows
     start = reader.index
     lines = reader.lines[start:]
     tokens_per_line = np.fromiter((len(line.split()) for line in lines), dtype=np.int64, count=len(lines))
@@ -266,13 +389,13 @@ def structured_body(reader: Lines, counts: np.ndarray, codes: np.ndarray, what: 
         ln = start + int(nonblank[k]) + 1
         raise ParseError(reader.name, ln, f"{counts[k]} numbers ({what[codes[k]]})",
                          f"{found[k]} fields: {reader.lines[ln - 1].strip()[:70]!r}")
-    if found.size < counts.size:
+    if found.size < total:
         k = found.size
         raise ParseError(reader.name, len(reader.lines) + 1,
                          f"{counts[k]} numbers ({what[codes[k]]}): the header announces "
-                         f"{counts.size} data lines", f"end of file after {found.size}")
-    if found.size > counts.size:
-        ln = start + int(nonblank[counts.size]) + 1
+                         f"{total} data lines", f"end of file after {found.size}")
+    if found.size > total:
+        ln = start + int(nonblank[total]) + 1
         raise ParseError(reader.name, ln, "the end of the file (all blocks the header announces were read)",
                          repr(reader.lines[ln - 1].strip()[:70]))
     line_numbers = start + nonblank + 1
@@ -304,13 +427,6 @@ def _convert_slowly(reader, lines, nonblank, start, what, codes) -> np.ndarray:
     return np.asarray(out, dtype=float)
 
 
-def layout(blocks) -> tuple[np.ndarray, np.ndarray]:
-    """Concatenate ``(count, code)`` rows given as nested lists into count and code arrays."""
-    counts = np.fromiter((c for c, _ in blocks), dtype=np.int64)
-    codes = np.fromiter((k for _, k in blocks), dtype=np.int64)
-    return counts, codes
-
-
 # row codes
 SPEED, HEADING, FREQ, MATRIX_ROW, ROLL_LINE, DOF_LINE, DRIFT_LINE, PAIR, POLE, RESIST = range(10)
 WHAT = {SPEED: "the speed line VEL SINK TRIM XMTN ZMTN", HEADING: "the heading line HEAD (deg)",
@@ -320,10 +436,11 @@ WHAT = {SPEED: "the speed line VEL SINK TRIM XMTN ZMTN", HEADING: "the heading l
         POLE: "a pole line Re(r) Im(r) Re(p) Im(p)", RESIST: "the added-resistance line R1 R2"}
 
 
-def transfer_layout(nvel, nhead, nfreq, ndof, dof_tokens, speed_tokens=5, resist=False):
-    per_freq = [(1, FREQ)] + ([(2, RESIST)] if resist else []) + [(dof_tokens, DOF_LINE)] * ndof
-    per_head = [(1, HEADING)] + per_freq * nfreq
-    return layout(([(speed_tokens, SPEED)] + per_head * nhead) * nvel)
+def transfer_layout(nvel, nhead, nfreq, ndof, dof_tokens, speed_tokens=5, resist=False, *, limit: int) -> Layout:
+    per_freq = sequence(lines_of(1, FREQ), *([lines_of(2, RESIST)] if resist else []), lines_of(dof_tokens, DOF_LINE, ndof),
+                        limit=limit)
+    per_head = sequence(lines_of(1, HEADING), repeat(per_freq, nfreq, limit), limit=limit)
+    return repeat(sequence(lines_of(speed_tokens, SPEED), repeat(per_head, nhead, limit), limit=limit), nvel, limit)
 
 
 def _grid_checks(reader: Lines, body: Body, head_values: np.ndarray, freq_values: np.ndarray):
@@ -377,10 +494,14 @@ def _reader(stream: TextIO) -> Lines:
     return Lines.from_stream(stream, stream_name(stream))
 
 
+def _export_reader(stream: TextIO) -> ExportLines:
+    return ExportLines(stream.read(), stream_name(stream))
+
+
 def parse_transfer(stream: TextIO, kind: str = "re1") -> TransferFile:
     """``.re1`` (motions, m/m and rad/m) or ``.re8`` (excitation, N/m and N m/m) in VERES axes;
     also the ``.swy`` export (kind ``"swy"``: 3-number speed lines, R1 R2 before the DOF lines)."""
-    reader = _reader(stream)
+    reader = _export_reader(stream)
     head = parse_header(reader, kind)
     nv, nh, nf, n = head.nvel, head.nhead, head.nfreq, head.ndof
     # the .re8 variant with total, FK, diffraction, diffraction without speed terms: 9 numbers
@@ -391,9 +512,10 @@ def parse_transfer(stream: TextIO, kind: str = "re1") -> TransferFile:
             dof_tokens = 9
     swy = kind == "swy"
     speed_tokens, extra = (3, 2) if swy else (5, 0)
-    counts, codes = transfer_layout(nv, nh, nf, n, dof_tokens, speed_tokens=speed_tokens, resist=swy)
+    announced = transfer_layout(nv, nh, nf, n, dof_tokens, speed_tokens=speed_tokens, resist=swy,
+                                limit=reader.row_limit())
     what = {**WHAT, SPEED: "the speed line VEL SINK TRIM"} if swy else WHAT
-    body = structured_body(reader, counts, codes, what)
+    body = structured_body(reader, announced, what)
     per_speed = body.values.reshape(nv, -1)
     speed_lines = per_speed[:, :speed_tokens]
     per_head = per_speed[:, speed_tokens:].reshape(nv, nh, -1)
@@ -434,18 +556,18 @@ def parse_re8(stream: TextIO) -> TransferFile:
 def parse_re7(stream: TextIO) -> CoefficientFile:
     """``.re7`` version 1 or 2: M, then per speed/heading/frequency A (A_add) B (B_add) C (C_add)
     and the roll-damping line, dimensional SI in VERES axes about (XMTN, 0, ZMTN)."""
-    reader = _reader(stream)
+    reader = _export_reader(stream)
     head = parse_header(reader, "re7")
     nv, nh, nf, n = head.nvel, head.nhead, head.nfreq, head.ndof
     names = ("A", "A_add", "B", "B_add", "C", "C_add") if head.re7_version >= 2 else ("A", "B", "C")
     nmat = len(names)
-    mass_rows = [(n, MATRIX_ROW)] * n
-    per_freq = [(1, FREQ)] + [(n, MATRIX_ROW)] * (n * nmat) + [(3, ROLL_LINE)]
-    per_head = [(1, HEADING)] + per_freq * nf
-    counts, codes = layout(mass_rows + ([(5, SPEED)] + per_head * nh) * nv)
+    limit = reader.row_limit()
+    per_freq = sequence(lines_of(1, FREQ), lines_of(n, MATRIX_ROW, n * nmat), lines_of(3, ROLL_LINE), limit=limit)
+    per_head = sequence(lines_of(1, HEADING), repeat(per_freq, nf, limit), limit=limit)
+    per_speed = sequence(lines_of(5, SPEED), repeat(per_head, nh, limit), limit=limit)
     what = dict(WHAT)
     what[MATRIX_ROW] = f"a matrix row of {n} numbers"
-    body = structured_body(reader, counts, codes, what)
+    body = structured_body(reader, sequence(lines_of(n, MATRIX_ROW, n), repeat(per_speed, nv, limit), limit=limit), what)
     mass = body.values[:n * n].reshape(n, n)
     per_speed = body.values[n * n:].reshape(nv, -1)
     speed_lines = per_speed[:, :5]
@@ -465,11 +587,12 @@ def parse_re7(stream: TextIO) -> CoefficientFile:
 
 def parse_re2(stream: TextIO) -> DriftFile:
     """``.re2``: per speed and heading ``VEL HEAD`` then NOFREQ lines ``FREQ F1' F2' F6'``."""
-    reader = _reader(stream)
+    reader = _export_reader(stream)
     head = parse_header(reader, "re2")
     nv, nh, nf = head.nvel, head.nhead, head.nfreq
-    counts, codes = layout(([(2, PAIR)] + [(4, DRIFT_LINE)] * nf) * (nv * nh))
-    body = structured_body(reader, counts, codes, WHAT)
+    limit = reader.row_limit()
+    block = sequence(lines_of(2, PAIR), lines_of(4, DRIFT_LINE, nf, limit=limit), limit=limit)
+    body = structured_body(reader, repeat(block, nv * nh, limit), WHAT)
     blocks = body.values.reshape(nv, nh, -1)
     speed_values = blocks[..., 0]
     head_values = blocks[..., 1]
@@ -595,8 +718,7 @@ def parse_file(path, kind: str | None = None):
     kind = kind or identify(path)
     if kind not in PARSERS:
         raise FormatError(f"{path}: not a VERES file (line 1 is not a VERES title, nor a .hyd data check)")
-    with open_text(path) as handle:
-        return PARSERS[kind](handle)
+    return PARSERS[kind](text_stream(Path(path).read_bytes(), os.fspath(path)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -820,7 +942,8 @@ def read(path, *, motion_reference=None, water_depth: float = np.inf, clip_roll_
     if not any(k in files for k in ("re1", "re2", "re7", "re8")):
         raise FormatError(f"{path}: no VERES hydrodynamic data (.re1, .re2, .re7 or .re8) in "
                           f"{', '.join(str(p) for p in files.values())}")
-    records = {kind: parse_file(p, kind) for kind, p in files.items()}
+    sources = SourceFiles()      # each file read once: its text for the parser, its sha256 from the same bytes
+    records = {kind: PARSERS[kind](sources.stream(p)) for kind, p in files.items()}
     notes: list[str] = []
     hyd = records.pop("hyd", None)
     impulse = records.pop("re9", None)
@@ -917,7 +1040,7 @@ def read(path, *, motion_reference=None, water_depth: float = np.inf, clip_roll_
     attrs.update({
         "source_code": "ShipX VERES",
         "source_version": header.version or "unknown",
-        "source_files": [dsm.file_record(p) for p in files.values()],
+        "source_files": sources.records(),
         "veres_titles": titles,
         "veres_run": header.text,
         "hull_origin_definition": dsm.HULL_ORIGIN_CO,
