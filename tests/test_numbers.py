@@ -15,6 +15,7 @@ from hydro2vessel.parsers._numbers import decimal_values, token_bounds
 from hydro2vessel.parsers._text import TextBuffer
 
 from conftest import sample
+from fuzzing import mutants
 
 SUPPLY = sample("mss-supply-shipx")
 
@@ -82,3 +83,41 @@ def test_a_header_announcing_a_billion_rows_is_a_clear_error_not_a_memory_blowup
     lines[line] = counts
     with pytest.raises(ParseError, match=message):   # not a MemoryError, nor a hang building the layout
         veres.PARSERS[kind](TextBuffer("\n".join(lines) + "\n", f"input.{kind}"))
+
+
+def _outcome(parse, text, name):
+    try:
+        record = parse(TextBuffer(text, name))
+    except ParseError as error:
+        return str(error)
+    return [np.asarray(getattr(record, f)).tobytes() for f in ("speed_lines", "headings_deg", "omega", "values")]
+
+
+INJECTED = ["\x0c", "\x0b", "\x00", "\x1c", "\x1f", "\r", "\t", "  ", "1_0", "inf", "nan", "0.5D+00", "\u0661", "\u2028",
+            "\x85", "é"]
+
+
+def test_bulk_and_line_by_line_paths_agree_on_damaged_files(monkeypatch):
+    """Every outcome of the fast path (values bit for bit, or the error message with its line) is
+    the line-by-line path's (str.splitlines, str.split and float, token by token): on fuzz mutants
+    and on odd characters (form feeds and vertical tabs split lines for str.splitlines, a NUL does
+    not split tokens for str.split, CR alone, non-ASCII digits float reads)."""
+    text = (SUPPLY / "input.re1").read_text()
+    lines = text.splitlines(keepends=True)
+    cases = [mutated for _, mutated in mutants(text, seed=61, count=36)]
+    rng = np.random.default_rng(62)
+    for extra in INJECTED:
+        k = int(rng.integers(12, len(lines)))
+        line = lines[k]
+        cut = int(rng.integers(0, len(line)))
+        cases.append("".join(lines[:k] + [line[:cut] + extra + line[cut:]] + lines[k + 1:]))
+    fast = [_outcome(veres.parse_re1, case, "input.re1") for case in cases]
+    def split_reader(stream):                                       # all lines split: the line-by-line path only
+        reader = veres.ExportLines(stream.read(), "input.re1")
+        reader.split_all()
+        return reader
+
+    monkeypatch.setattr(veres, "_export_reader", split_reader)
+    slow = [_outcome(veres.parse_re1, case, "input.re1") for case in cases]
+    assert fast == slow
+    assert sum(isinstance(f, list) for f in fast) >= 5 and sum(isinstance(f, str) for f in fast) >= 20

@@ -20,6 +20,7 @@ MAX_MANTISSA_DIGITS = 15          # m < 10**15 < 2**53: exact as a double
 MAX_POWER = 22                    # 10**22 is the largest exact power of ten
 MAX_WIDTH = 24                    # longer tokens go through float()
 MIN_GROUP = 16                    # smaller groups go through float()
+CHUNK = 8192                      # tokens converted together
 LAYOUTS_PER_LENGTH = 4            # layouts tried per token length (e.g. F format with 1, 2, 3 integer digits)
 POWERS = 10.0 ** np.arange(MAX_POWER + 1)
 
@@ -49,19 +50,22 @@ def decimal_values(data: bytes, raw: np.ndarray, starts: np.ndarray, ends: np.nd
     done = np.zeros(count, bool)
     sizes = np.bincount(np.minimum(length, MAX_WIDTH + 1), minlength=MAX_WIDTH + 2)
     for width in np.flatnonzero(sizes[1:MAX_WIDTH + 1] >= MIN_GROUP) + 1:
-        members = np.flatnonzero(length == width)
-        columns = _windows(padded, width)[unsigned_start[members]].view(np.uint8).reshape(members.size, -1)[:, :width]
-        pending = np.ones(members.size, bool)
-        for _ in range(LAYOUTS_PER_LENGTH):
-            waiting = np.flatnonzero(pending)
-            if waiting.size < MIN_GROUP:
-                break
-            sample = int(waiting[0])
-            good, exact = _read_layout(columns, columns[sample], pending.copy())
-            values[members[good]] = exact
-            done[members[good]] = True
-            pending &= ~good
-            pending[sample] = False            # a sample its own layout cannot read goes through float()
+        windows = _windows(padded, width)
+        group = np.flatnonzero(length == width)
+        for first_row in range(0, group.size, CHUNK):     # chunks small enough for the temporaries to stay in cache
+            members = group[first_row:first_row + CHUNK]
+            columns = windows[unsigned_start[members]].view(np.uint8).reshape(members.size, -1)[:, :width]
+            pending = np.ones(members.size, bool)
+            for _ in range(LAYOUTS_PER_LENGTH):
+                waiting = np.flatnonzero(pending)
+                if waiting.size < MIN_GROUP:
+                    break
+                sample = int(waiting[0])
+                good, exact = _read_layout(columns, columns[sample], pending.copy())
+                values[members[good]] = exact
+                done[members[good]] = True
+                pending &= ~good
+                pending[sample] = False            # a sample its own layout cannot read goes through float()
     np.negative(values, out=values, where=negative & done)
     for k in np.flatnonzero(~done):
         try:

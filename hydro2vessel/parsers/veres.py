@@ -330,14 +330,11 @@ def repeat(part: Layout, times: int, limit: int) -> Layout:
     return Layout(np.tile(part.counts, copies)[:limit], np.tile(part.codes, copies)[:limit], times * part.rows)
 
 
-NUMBER_BYTES = b"0123456789+-.eE \t\r\n"   # what a clean numeric body consists of
-
-
 def _bulk_body(reader: ExportLines, layout: Layout) -> Body | None:
     """The fast path of :func:`structured_body`: token counts per line from the bytes, then an
-    exact vectorised conversion of all tokens (:func:`._numbers.decimal_values`). None when
-    anything is unusual (other characters, a layout mismatch, a token that is not a finite
-    number): the line-by-line path then finds and reports it."""
+    exact vectorised conversion of all tokens (:func:`._numbers.decimal_values`, ``float``'s
+    semantics). None when anything is unusual (non-ASCII text, other blanks, a layout mismatch, a
+    token that is not a finite number): the line-by-line path then finds and reports it."""
     text = reader.rest()
     if text is None:
         return None
@@ -345,13 +342,18 @@ def _bulk_body(reader: ExportLines, layout: Layout) -> Body | None:
         data = text.encode("ascii")
     except UnicodeEncodeError:
         return None
-    if data.translate(None, NUMBER_BYTES) or (b"\r" in data and data.count(b"\r") != data.count(b"\r\n")):
-        return None
     raw = np.frombuffer(data, np.uint8)
-    starts, ends = token_bounds(raw <= 32)          # blanks: space, tab, CR, LF (checked above)
+    blank = raw <= 32
     newlines = np.flatnonzero(raw == 10)
+    returns = np.flatnonzero(raw == 13)
+    # the only blanks are space, tab, LF and CR before LF: then this splits into tokens as str.split
+    # does and into lines as str.splitlines does (no form feeds, vertical tabs, control characters)
+    if (np.count_nonzero(blank) != np.count_nonzero(raw == 32) + np.count_nonzero(raw == 9) + newlines.size + returns.size
+            or (returns.size and not np.all(raw[np.minimum(returns + 1, raw.size - 1)] == 10))):
+        return None
+    starts, ends = token_bounds(blank)
     line_count = newlines.size + (1 if data and not data.endswith(b"\n") else 0)   # as str.splitlines
-    tokens_per_line = np.bincount(np.searchsorted(newlines, starts), minlength=line_count)
+    tokens_per_line = np.diff(np.searchsorted(starts, newlines), prepend=0, append=starts.size)
     nonblank = np.flatnonzero(tokens_per_line)
     if nonblank.size != layout.rows or not np.array_equal(tokens_per_line[nonblank], layout.counts):
         return None
@@ -1238,22 +1240,22 @@ def _split_restoring(ds):
     """VERES prints C per speed, frequency and heading: the first one becomes
     ``hydrostatic_stiffness``; any variation is kept in ``external_stiffness`` so that the sum is
     what VERES used."""
-    full = ds["external_stiffness"]
-    base = full.isel({dsm.SPEED: 0, dsm.OMEGA: 0, dsm.DIRECTION: 0}).drop_vars(
-        [dsm.SPEED, dsm.OMEGA, dsm.DIRECTION, "encounter_omega"], errors="ignore")
-    out = ds.copy()
-    out["hydrostatic_stiffness"] = base.copy(data=base.values.copy()).assign_attrs(dsm.variable_attrs("hydrostatic_stiffness"))
+    import xarray as xr
+
+    full = ds.variables["external_stiffness"]
+    base = full.isel({dsm.SPEED: 0, dsm.OMEGA: 0, dsm.DIRECTION: 0})
+    hydrostatic = xr.Variable(base.dims, base.values.copy(), dsm.variable_attrs("hydrostatic_stiffness"))
     delta = full - base
     scale = float(np.nanmax(np.abs(base.values))) if np.isfinite(base.values).any() else 0.0
     if scale == 0 or np.nanmax(np.abs(delta.values)) <= 1e-12 * scale:
-        out = out.drop_vars("external_stiffness")
-    else:
-        out["external_stiffness"] = delta.assign_attrs(dsm.variable_attrs("external_stiffness"))
-        out.attrs["external_stiffness_source"] = ("VERES C(U, omega, beta) minus hydrostatic_stiffness (the first "
-                                                  "speed, frequency and heading): the speed/frequency/heading "
-                                                  "dependence of the .re7 restoring")
-        dsm.add_history(out, "the .re7 restoring varies with speed, frequency or heading: the variation is kept "
-                             "in external_stiffness")
+        return ds.drop_vars("external_stiffness").assign(hydrostatic_stiffness=hydrostatic)
+    out = ds.assign(hydrostatic_stiffness=hydrostatic,
+                    external_stiffness=xr.Variable(delta.dims, delta.values, dsm.variable_attrs("external_stiffness")))
+    out.attrs["external_stiffness_source"] = ("VERES C(U, omega, beta) minus hydrostatic_stiffness (the first "
+                                              "speed, frequency and heading): the speed/frequency/heading "
+                                              "dependence of the .re7 restoring")
+    dsm.add_history(out, "the .re7 restoring varies with speed, frequency or heading: the variation is kept "
+                         "in external_stiffness")
     return out
 
 
@@ -1261,31 +1263,31 @@ HEADING_MATRICES = ("added_mass", "radiation_damping", "added_mass_additional", 
                     "hydrostatic_stiffness_additional", "external_stiffness")
 
 
+def _identical_along(var, dim: str) -> bool:
+    values = var.transpose(dim, ...).values
+    return all(np.array_equal(values[0], values[k], equal_nan=True) for k in range(1, values.shape[0]))
+
+
 def _collapse_headings(ds):
     """Drop the wave_direction dimension of the matrices that are identical at every heading
-    (always at U = 0); keep it where any speed's values differ per heading."""
-    out = ds
-    kept = []
+    (always at U = 0); keep it where any speed's values differ per heading. (One assignment of
+    all changed variables: each ``ds[name] = ...`` would re-merge the whole dataset.)"""
+    changed, kept = {}, []
     for name in HEADING_MATRICES:
-        if name not in out or dsm.DIRECTION not in out[name].dims:
+        if name not in ds or dsm.DIRECTION not in ds.variables[name].dims:
             continue
-        var = out[name]
-        values = var.transpose(dsm.DIRECTION, ...).values
-        if all(np.array_equal(values[0], values[k], equal_nan=True) for k in range(1, values.shape[0])):
-            out[name] = var.isel({dsm.DIRECTION: 0}, drop=True).assign_attrs(var.attrs)
+        var = ds.variables[name]
+        if _identical_along(var, dsm.DIRECTION):
+            changed[name] = var.isel({dsm.DIRECTION: 0})
         else:
             kept.append(name)
-            dims = [d for d in (dsm.SPEED, dsm.OMEGA, dsm.DIRECTION, dsm.INFLUENCED, dsm.RADIATING) if d in var.dims]
-            out[name] = var.transpose(*dims)
-    for name in ("external_stiffness",):
-        if name in out:
-            var = out[name]
-            for dim in (dsm.OMEGA,):
-                if dim in var.dims:
-                    values = var.transpose(dim, ...).values
-                    if all(np.array_equal(values[0], values[k], equal_nan=True) for k in range(1, values.shape[0])):
-                        var = var.isel({dim: 0}, drop=True).assign_attrs(var.attrs)
-            out[name] = var
+            changed[name] = var.transpose(*[d for d in (dsm.SPEED, dsm.OMEGA, dsm.DIRECTION, dsm.INFLUENCED,
+                                                       dsm.RADIATING) if d in var.dims])
+    if "external_stiffness" in ds:
+        var = changed.get("external_stiffness", ds.variables["external_stiffness"])
+        if dsm.OMEGA in var.dims and _identical_along(var, dsm.OMEGA):
+            changed["external_stiffness"] = var.isel({dsm.OMEGA: 0})
+    out = ds.assign(changed) if changed else ds
     if kept:
         dsm.add_history(out, "matrices that differ per heading (forward speed, encounter frequency) keep their "
                              "wave_direction dimension: " + ", ".join(kept))
