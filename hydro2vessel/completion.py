@@ -62,7 +62,7 @@ def apply_particulars(ds: xr.Dataset, particulars) -> xr.Dataset:
 
 def half_circle(ds: xr.Dataset) -> bool:
     """True when all headings lie in [0, pi] or all in [pi, 2 pi] (mirroring would complete them)."""
-    beta = ds[DIRECTION].values
+    beta = ds.variables[DIRECTION].values
     tol = transforms.HEADING_TOL
     lower = np.all(beta <= np.pi + tol)
     upper = np.all((beta >= np.pi - tol) | (beta <= tol))
@@ -101,7 +101,7 @@ def finish(ds: xr.Dataset, *, reference="co", mirror="auto", particulars=None, s
         reference = "source"  # several bodies keep their own reference points unless asked
     if not (isinstance(reference, str) and reference == "source"):
         ds = transforms.move_reference_point(ds, reference)
-    before = set(np.round(np.degrees(ds[DIRECTION].values), 6))
+    before = set(np.round(np.degrees(ds.variables[DIRECTION].values), 6))
     if mirror is True:
         ds = transforms.mirror_headings(ds)
     elif mirror == "auto" and half_circle(ds):
@@ -111,7 +111,7 @@ def finish(ds: xr.Dataset, *, reference="co", mirror="auto", particulars=None, s
             dsm.add_history(ds, f"headings not mirrored: {why}")
     elif mirror not in (False, "auto"):
         raise ConventionError(f"mirror must be 'auto', True or False, not {mirror!r}")
-    filled = sorted(set(np.round(np.degrees(ds[DIRECTION].values), 6)) - before)
+    filled = sorted(set(np.round(np.degrees(ds.variables[DIRECTION].values), 6)) - before)
     if filled:
         dsm.record_step(ds, "completion_steps", {
             "step": "mirror_headings", "rule": "X(2pi - beta) = s X(beta), s = (+1, -1, +1, -1, +1, -1); "
@@ -159,12 +159,12 @@ def estimate_surge(ds: xr.Dataset, method: str = "soding") -> xr.Dataset:
     if np.isfinite(a11.values).any():
         dsm.add_history(ds, "surge estimate skipped: the source provides A11")
         return ds
-    rho = float(ds["rho"].values)
-    volume = float(ds["displacement_volume"].values) if "displacement_volume" in ds else np.nan
+    rho = float(ds.variables["rho"].values)
+    volume = float(ds.variables["displacement_volume"].values) if "displacement_volume" in ds else np.nan
     volume_source = "displacement_volume"
     if not np.isfinite(volume) and "mass" in ds:
-        volume, volume_source = float(ds["mass"].values) / rho, "mass / rho"
-    lpp = float(ds["Lpp"].values) if "Lpp" in ds else np.nan
+        volume, volume_source = float(ds.variables["mass"].values) / rho, "mass / rho"
+    lpp = float(ds.variables["Lpp"].values) if "Lpp" in ds else np.nan
     if not (np.isfinite(volume) and np.isfinite(lpp) and volume > 0 and lpp > 0):
         raise ConventionError("the Söding surge estimate needs the displaced volume and Lpp")
     a11_zero = SODING_COEFFICIENT * rho * volume ** (5.0 / 3.0) / lpp**2
@@ -248,9 +248,9 @@ def remove_equilibrium_residues(ds: xr.Dataset, tolerance: float = RESIDUE_TOLER
         return ds
     if ds.attrs.get("restoring_includes_gravity") == "false" or transforms._has_generalised_modes(ds):
         return ds  # without the weight terms C(4,6) is -rho g V x_b, not a residue
-    C = np.array(ds["hydrostatic_stiffness"].values, float)
-    M = ds["inertia_matrix"].values
-    g = float(ds["g"].values) if "g" in ds else transforms.STANDARD_GRAVITY
+    C = np.array(ds.variables["hydrostatic_stiffness"].values, float)
+    M = ds.variables["inertia_matrix"].values
+    g = float(ds.variables["g"].values) if "g" in ds else transforms.STANDARD_GRAVITY
     limit = tolerance * length_scale(ds)
     labels = [str(d) for d in ds[dsm.INFLUENCED].values]
     zeroed, kept = {}, {}
@@ -378,11 +378,11 @@ def add_viscous_damping(ds: xr.Dataset, *, time_constants: dict | None = None,
     details, notes = {}, []
     for dof, T in time_constants.items():
         k = _dof_index(ds, dof)
-        if "added_mass_zero_frequency" in ds and np.isfinite(ds["added_mass_zero_frequency"].values[..., k, k]).all():
-            mass = float(ds["inertia_matrix"].values[k, k]) + ds["added_mass_zero_frequency"].values[..., k, k]
+        if "added_mass_zero_frequency" in ds and np.isfinite(ds.variables["added_mass_zero_frequency"].values[..., k, k]).all():
+            mass = float(ds.variables["inertia_matrix"].values[k, k]) + ds.variables["added_mass_zero_frequency"].values[..., k, k]
             where = "A(0)"
         else:
-            if "added_mass" in ds and not np.isfinite(ds["added_mass"].values[..., k, k]).any():
+            if "added_mass" in ds and not np.isfinite(ds.variables["added_mass"].values[..., k, k]).any():
                 notes.append(f"{dof}: added mass not provided (NaN), B_v from M_RB and the other terms alone")
             mass = _diagonal_curve(ds, MASS_TERMS, k)[:, 0]
             where = f"M + A + A_add + A_ext at the lowest frequency {omega[0]:.4g} rad/s"
@@ -436,7 +436,7 @@ def mirror_particulars_in_attrs(ds: xr.Dataset) -> xr.Dataset:
         if name in ds.variables and np.isfinite(ds.variables[name].values).all():
             v = np.asarray(ds.variables[name].values, float)
             values[name] = float(v) if v.ndim == 0 else v.ravel()
-    depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+    depth = float(ds.variables["water_depth"].values) if "water_depth" in ds else np.inf
     values["water_depth"] = depth if np.isfinite(depth) else "inf"
     out = ds.copy(deep=False)
     dsm.set_attrs(out, **values)

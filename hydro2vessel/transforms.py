@@ -60,8 +60,8 @@ STANDARD_GRAVITY = 9.80665  # m/s2, where a dataset gives no g
 def dispersion_parameters(ds: xr.Dataset) -> tuple[float, float]:
     """(water depth h in m, np.inf for deep water; gravity g in m/s2) of a dataset: the two numbers
     every wavenumber and encounter frequency of that dataset is computed with."""
-    depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
-    g = float(ds["g"].values) if "g" in ds and np.isfinite(ds["g"].values) else STANDARD_GRAVITY
+    depth = float(ds.variables["water_depth"].values) if "water_depth" in ds else np.inf
+    g = float(ds.variables["g"].values) if "g" in ds and np.isfinite(ds.variables["g"].values) else STANDARD_GRAVITY
     return depth, g
 
 
@@ -118,7 +118,7 @@ def replace_data(ds: xr.Dataset, updates: dict) -> xr.Dataset:
 def _dof_map(ds: xr.Dataset, block_of_body) -> np.ndarray:
     """Full NDOF x NDOF map with a 6x6 block per body on its rigid modes; identity on
     generalised modes. ``block_of_body(body_index)`` returns the 6x6 block."""
-    dofs = dsm.dof_info(ds[INFLUENCED].values)
+    dofs = dsm.dof_info(ds.variables[INFLUENCED].values)
     n = len(dofs)
     full = np.eye(n)
     by_body: dict[int, list[tuple[int, int]]] = {}
@@ -134,7 +134,7 @@ def _dof_map(ds: xr.Dataset, block_of_body) -> np.ndarray:
 
 
 def _has_generalised_modes(ds: xr.Dataset) -> bool:
-    return any(d.rigid is None for d in dsm.dof_info(ds[INFLUENCED].values))
+    return any(d.rigid is None for d in dsm.dof_info(ds.variables[INFLUENCED].values))
 
 
 def _refuse_fitted(ds: xr.Dataset, what: str) -> None:
@@ -254,10 +254,10 @@ def wrap_heading(beta) -> np.ndarray:
 def normalise_headings(ds: xr.Dataset) -> xr.Dataset:
     """Wrap headings into [0, 2 pi), sort them and drop duplicates (e.g. -180 and 180 deg),
     checking that duplicates carry the same data."""
-    beta = wrap_heading(ds[DIRECTION].values)
-    if np.any(beta != ds[DIRECTION].values) or np.any(np.diff(beta) <= 0):
+    beta = wrap_heading(ds.variables[DIRECTION].values)
+    if np.any(beta != ds.variables[DIRECTION].values) or np.any(np.diff(beta) <= 0):
         ds = _rebuild(ds, {}, beta)
-    beta = ds[DIRECTION].values
+    beta = ds.variables[DIRECTION].values
     keep = np.ones(beta.size, bool)
     keep[1:] = np.diff(beta) > HEADING_TOL
     if beta.size > 1 and abs(beta[-1] - TWO_PI - beta[0]) < HEADING_TOL:
@@ -310,7 +310,7 @@ def to_canonical(ds: xr.Dataset, convention: SourceConvention, co_in_source=(0.0
         axis = var.dims.index(SPACE_DIM)
         moved = (np.moveaxis(var.values, axis, -1) - co) @ R.T
         updates[name] = np.moveaxis(moved, -1, axis)
-    out = _rebuild(ds, updates, heading_to_canonical(ds[DIRECTION].values, R))
+    out = _rebuild(ds, updates, heading_to_canonical(ds.variables[DIRECTION].values, R))
     out = normalise_headings(out)
     dsm.set_attrs(out, **dsm.CANONICAL_ATTRS)
     dsm.set_attrs(out, source_frame=convention.frame, source_time_convention=convention.time_convention)
@@ -390,11 +390,11 @@ def resolve_point(ds: xr.Dataset, point) -> tuple[np.ndarray, str]:
         if key == "co":
             return _per_body_points(ds, np.zeros(3)), "CO"
         if key == "cg":
-            if "center_of_gravity" not in ds or not np.isfinite(ds["center_of_gravity"].values).all():
+            if "center_of_gravity" not in ds or not np.isfinite(ds.variables["center_of_gravity"].values).all():
                 raise ConventionError("the centre of gravity is not known: cannot move to CG")
-            return _per_body_points(ds, ds["center_of_gravity"].values), "CG"
+            return _per_body_points(ds, ds.variables["center_of_gravity"].values), "CG"
         if key == "source":
-            return _per_body_points(ds, ds["reference_point"].values), ds.attrs.get("reference_point_name", "source_origin")
+            return _per_body_points(ds, ds.variables["reference_point"].values), ds.attrs.get("reference_point_name", "source_origin")
         raise ConventionError(f"unknown reference point {point!r}: use co, cg, source or x,y,z")
     return _per_body_points(ds, point), "custom"
 
@@ -406,18 +406,19 @@ def shift_phase_reference(ds: xr.Dataset, new_point) -> xr.Dataset:
     exp(+i k (dx cos beta + dy sin beta)), d = new - old phase reference point.
     """
     new = np.asarray(new_point, float)
-    old = ds["phase_reference_point"].values.astype(float)
+    old = ds.variables["phase_reference_point"].values.astype(float)
     d = new - old
     updates = {"phase_reference_point": np.array([new[0], new[1], old[2]])}
     if abs(d[0]) < 1e-12 and abs(d[1]) < 1e-12:
         return replace_data(ds, updates)
-    k = wavenumber(ds[OMEGA].values, *dispersion_parameters(ds))
-    beta = ds[DIRECTION].values
+    k = wavenumber(ds.variables[OMEGA].values, *dispersion_parameters(ds))
+    beta = ds.variables[DIRECTION].values
     factor = np.exp(1j * k[:, None] * (d[0] * np.cos(beta)[None, :] + d[1] * np.sin(beta)[None, :]))
     factor = xr.Variable((OMEGA, DIRECTION), factor)
-    for name, var in ds.data_vars.items():
-        if np.iscomplexobj(var.values) and OMEGA in var.dims and DIRECTION in var.dims:
-            updates[name] = (var.variable * factor).transpose(*var.dims).values
+    for name in ds.data_vars:
+        var = ds.variables[name]
+        if OMEGA in var.dims and DIRECTION in var.dims and np.iscomplexobj(var.values):
+            updates[name] = (var * factor).transpose(*var.dims).values
     out = replace_data(ds, updates)
     dsm.add_history(out, f"phase reference moved by ({d[0]:.6g}, {d[1]:.6g}) m to "
                          f"({new[0]:.6g}, {new[1]:.6g}) m")
@@ -435,16 +436,16 @@ def shift_phase_reference_per_body(ds: xr.Dataset, old_points, new_point) -> xr.
     new = np.asarray(new_point, float)
     old = _per_body_points(ds, old_points)
     d = new[None, :] - old
-    dofs = dsm.dof_info(ds[INFLUENCED].values)
+    dofs = dsm.dof_info(ds.variables[INFLUENCED].values)
     dx = np.array([d[dof.body_index, 0] for dof in dofs])
     dy = np.array([d[dof.body_index, 1] for dof in dofs])
     out = ds.copy()
-    ref = ds["phase_reference_point"].values.astype(float)
+    ref = ds.variables["phase_reference_point"].values.astype(float)
     out["phase_reference_point"] = ds["phase_reference_point"].copy(data=np.array([new[0], new[1], ref[2]]))
     if np.all(np.abs(dx) < 1e-12) and np.all(np.abs(dy) < 1e-12):
         return out
-    k = wavenumber(ds[OMEGA].values, *dispersion_parameters(ds))
-    beta = ds[DIRECTION].values
+    k = wavenumber(ds.variables[OMEGA].values, *dispersion_parameters(ds))
+    beta = ds.variables[DIRECTION].values
     phase = k[:, None, None] * (dx[None, None, :] * np.cos(beta)[None, :, None]
                                 + dy[None, None, :] * np.sin(beta)[None, :, None])
     for name, var in ds.data_vars.items():
@@ -467,7 +468,7 @@ def move_reference_point(ds: xr.Dataset, point="co", *, move_phase_reference: bo
     """
     _refuse_fitted(ds, "moving the reference point")
     new_points, name = resolve_point(ds, point)
-    old_points = _per_body_points(ds, ds["reference_point"].values)
+    old_points = _per_body_points(ds, ds.variables["reference_point"].values)
     d = new_points - old_points
     out = ds
     if np.any(np.abs(d) > 1e-12):
@@ -497,10 +498,11 @@ def _note_spread_gaps(before: xr.Dataset, after: xr.Dataset) -> None:
     """Missing (NaN) entries that the move mixed into entries that were known, e.g. strip theory's
     unknown surge terms into the pitch added mass about a point off the waterline: say so."""
     spread = []
-    for name, var in after.data_vars.items():
+    for name in after.data_vars:
+        var = after.variables[name]
         if INFLUENCED not in var.dims and RADIATING not in var.dims:
             continue
-        lost = int(np.count_nonzero(np.isnan(var.values)) - np.count_nonzero(np.isnan(before[name].values)))
+        lost = int(np.count_nonzero(np.isnan(var.values)) - np.count_nonzero(np.isnan(before.variables[name].values)))
         if lost > 0:
             spread.append(f"{name} ({lost} values)")
     if spread:
@@ -513,7 +515,7 @@ def _note_spread_gaps(before: xr.Dataset, after: xr.Dataset) -> None:
 def _warn_static_load(ds: xr.Dataset) -> None:
     if "hydrostatic_stiffness" not in ds or _has_generalised_modes(ds):
         return
-    C = ds["hydrostatic_stiffness"].values
+    C = ds.variables["hydrostatic_stiffness"].values
     if C.shape[-1] != 6:
         return
     scale = max(abs(C[3, 3]), abs(C[4, 4]), 1e-30)
@@ -549,7 +551,7 @@ def symmetry_evidence(ds: xr.Dataset, tol: float = 1e-3) -> tuple[bool, str]:
         worst = (values[cross] / scale[cross]).max()
         if worst > tol:
             reasons.append(f"{name} cross-parity coupling {worst:.1e}")
-    beta = ds[DIRECTION].values
+    beta = ds.variables[DIRECTION].values
     for name in ("excitation_force", "motion_rao"):
         if name not in ds.variables:
             continue
@@ -578,7 +580,7 @@ def mirror_headings(ds: xr.Dataset, *, require_declared: bool = False, tol: floa
     _refuse_fitted(ds, "mirroring headings")
     if _has_generalised_modes(ds):
         raise ConventionError("headings cannot be mirrored with generalised modes (mode shapes unknown)")
-    if dsm.BODY in ds.dims and "reference_point" in ds and np.any(np.abs(ds["reference_point"].values[:, 1]) > 1e-9):
+    if dsm.BODY in ds.dims and "reference_point" in ds and np.any(np.abs(ds.variables["reference_point"].values[:, 1]) > 1e-9):
         raise ConventionError("mirroring needs every body on the centre plane y = 0")
     declared = ds.attrs.get("hull_symmetry") == "xz"
     confirmed, evidence = symmetry_evidence(ds, tol)
@@ -586,7 +588,7 @@ def mirror_headings(ds: xr.Dataset, *, require_declared: bool = False, tol: floa
         raise ConventionError("hull symmetry is not declared (hull_symmetry != 'xz')")
     if not (declared or confirmed):
         raise ConventionError(f"the hull is not known to be port/starboard symmetric: {evidence}")
-    beta = ds[DIRECTION].values
+    beta = ds.variables[DIRECTION].values
     P = _dof_map(ds, lambda _: np.diag(PARITY))
     new_beta, sources = [], []
     for k, b in enumerate(beta):
@@ -638,7 +640,7 @@ def _take_headings(ds: xr.Dataset, names: list[str], index) -> xr.Dataset:
 
 def _mirror_consistency(ds: xr.Dataset, P: np.ndarray) -> str:
     """Largest relative difference between stored pairs (beta, 2 pi - beta) after the rule."""
-    beta = ds[DIRECTION].values
+    beta = ds.variables[DIRECTION].values
     pairs = []
     for k, b in enumerate(beta):
         j = np.nonzero(np.abs(beta - wrap_heading(TWO_PI - b)) < HEADING_TOL)[0]
@@ -646,7 +648,7 @@ def _mirror_consistency(ds: xr.Dataset, P: np.ndarray) -> str:
             pairs.append((k, int(j[0])))
     worst = 0.0
     if pairs:
-        heading_vars = [n for n, v in ds.data_vars.items() if DIRECTION in v.dims]
+        heading_vars = [n for n in ds.data_vars if DIRECTION in ds.variables[n].dims]
         first = _take_headings(ds, heading_vars, [k for k, _ in pairs])
         mapped = _dof_map_updates(first, P, P)
         second = _take_headings(ds, heading_vars, [j for _, j in pairs])
@@ -687,9 +689,9 @@ def encounter_frequency(omega, beta, speed, depth=np.inf, g=STANDARD_GRAVITY, *,
 def dataset_encounter_frequency(ds: xr.Dataset) -> xr.DataArray:
     """omega_e over (forward_speed, omega, wave_direction) of a dataset, with its depth and g."""
     depth, g = dispersion_parameters(ds)
-    U = ds[SPEED].values
-    beta = ds[DIRECTION].values
-    we = encounter_frequency(ds[OMEGA].values[None, :, None], beta[None, None, :], U[:, None, None], depth, g)
+    U = ds.variables[SPEED].values
+    beta = ds.variables[DIRECTION].values
+    we = encounter_frequency(ds.variables[OMEGA].values[None, :, None], beta[None, None, :], U[:, None, None], depth, g)
     return xr.DataArray(we, dims=(SPEED, OMEGA, DIRECTION),
                         coords={SPEED: ds[SPEED], OMEGA: ds[OMEGA], DIRECTION: ds[DIRECTION]},
                         attrs=dsm.COORD_ATTRS["encounter_omega"])
@@ -698,7 +700,7 @@ def dataset_encounter_frequency(ds: xr.Dataset) -> xr.DataArray:
 def add_encounter_frequency(ds: xr.Dataset) -> xr.Dataset:
     """Add the signed encounter frequency omega_e = omega - k U cos(beta) as a coordinate when
     any forward speed is non-zero (conventions §6.3)."""
-    if not np.any(ds[SPEED].values != 0):
+    if not np.any(ds.variables[SPEED].values != 0):
         return ds
     we = dataset_encounter_frequency(ds)
     return ds.assign_coords(encounter_omega=(we.dims, we.values, we.attrs))
