@@ -12,7 +12,7 @@ import pytest
 from hydro2vessel.errors import ParseError
 from hydro2vessel.parsers import veres
 from hydro2vessel.parsers._numbers import decimal_values, token_bounds
-from hydro2vessel.parsers._text import TextBuffer
+from hydro2vessel.parsers._text import TextBuffer, numeric_table
 
 from conftest import sample
 from fuzzing import mutants
@@ -121,3 +121,15 @@ def test_bulk_and_line_by_line_paths_agree_on_damaged_files(monkeypatch):
     slow = [_outcome(veres.parse_re1, case, "input.re1") for case in cases]
     assert fast == slow
     assert sum(isinstance(f, list) for f in fast) >= 5 and sum(isinstance(f, str) for f in fast) >= 20
+
+
+def test_numeric_tables_equal_numpy_loadtxt():
+    """The shared table reader (WAMIT, Nemoh) on its bulk path gives numpy.loadtxt's table bit for
+    bit, with the line number of every row."""
+    for name, ncols in (("tanker.3", 7), ("tanker.9", 8), ("tanker.hst", 3)):
+        lines = sample("mss-tanker-wamit", name).read_text().splitlines()
+        table, numbers = numeric_table(lines, 0, ncols, name)
+        expected = np.loadtxt(lines, ndmin=2)
+        assert table.tobytes() == expected.tobytes()
+        assert [lines[n - 1].split()[0] for n in numbers[[0, -1]]] == [lines[0].split()[0], lines[-1].split()[0]]
+        assert len(numbers) == expected.shape[0]

@@ -13,6 +13,8 @@ not a number makes the result None, and the caller reports it line by line.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 ZERO, DOT, MINUS, PLUS, LOWER_E = (ord(c) for c in "0.-+e")
@@ -23,6 +25,43 @@ MIN_GROUP = 16                    # smaller groups go through float()
 CHUNK = 8192                      # tokens converted together
 LAYOUTS_PER_LENGTH = 4            # layouts tried per token length (e.g. F format with 1, 2, 3 integer digits)
 POWERS = 10.0 ** np.arange(MAX_POWER + 1)
+
+
+@dataclass
+class Tokens:
+    """The blank-separated tokens of an ASCII text, located but not yet converted."""
+    data: bytes
+    raw: np.ndarray            # data as uint8
+    starts: np.ndarray         # offset of each token
+    ends: np.ndarray           # offset after each token
+    per_line: np.ndarray       # tokens on each line (a text ending in a line break has an empty last entry)
+    line_count: int            # lines as str.splitlines counts them
+
+    def values(self) -> np.ndarray | None:
+        """``float`` of every token, or None if one is not a finite number."""
+        values = decimal_values(self.data, self.raw, self.starts, self.ends)
+        return values if values is not None and np.all(np.isfinite(values)) else None
+
+
+def tokenize(text: str) -> Tokens | None:
+    """The tokens of ``text`` and their lines, or None when the text is not plain ASCII whose only
+    blanks are space, tab, LF and CR before LF: then the tokens are those of ``str.split`` and the
+    lines those of ``str.splitlines`` (no form feed, vertical tab or other control character)."""
+    try:
+        data = text.encode("ascii")
+    except UnicodeEncodeError:
+        return None
+    raw = np.frombuffer(data, np.uint8)
+    blank = raw <= 32
+    newlines = np.flatnonzero(raw == 10)
+    returns = np.flatnonzero(raw == 13)
+    if (np.count_nonzero(blank) != np.count_nonzero(raw == 32) + np.count_nonzero(raw == 9) + newlines.size + returns.size
+            or (returns.size and not np.all(raw[np.minimum(returns + 1, raw.size - 1)] == 10))):
+        return None
+    starts, ends = token_bounds(blank)
+    per_line = np.diff(np.searchsorted(starts, newlines), prepend=0, append=starts.size)
+    line_count = newlines.size + (1 if data and not data.endswith(b"\n") else 0)
+    return Tokens(data, raw, starts, ends, per_line, line_count)
 
 
 def token_bounds(blank: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

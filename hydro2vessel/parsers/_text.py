@@ -18,6 +18,7 @@ from typing import Iterable, TextIO
 import numpy as np
 
 from ..errors import ParseError
+from ._numbers import tokenize
 
 # Fortran drops the "E" of three-digit exponents ("0.123456-100"); accept that form too.
 _FORTRAN_EXPONENT = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+))([+-]\d{2,3})$")
@@ -243,13 +244,20 @@ def numeric_table(lines: list[str], first: int, ncols: int, name: str, *,
                   what: str = "a data row") -> tuple[np.ndarray, RowLines]:
     """Parse ``lines[first:]`` (blank lines ignored) as a table with ``ncols`` numeric columns.
 
-    Fast path: :func:`numpy.loadtxt`. Any irregularity (wrong field count, text, Fortran
+    Fast path: the exact bulk conversion of :mod:`._numbers` (plain ASCII, ``ncols`` numbers on every
+    non-blank line), then :func:`numpy.loadtxt`. Any irregularity (wrong field count, text, Fortran
     exponents without ``E``) falls back to a line-by-line parse, which either succeeds or raises
     a ParseError at the offending line. Non-finite values are rejected with their line number.
     Returns ``(table, line_numbers)``; ``line_numbers[k]`` is the 1-based line of row k.
     """
     if not any(line.strip() for line in lines[first:]):
         return np.zeros((0, ncols)), RowLines(lines, first, 0, np.zeros(0, int))
+    tokens = tokenize("\n".join(lines[first:]))
+    if tokens is not None and np.all(tokens.per_line[tokens.per_line > 0] == ncols):
+        values = tokens.values()     # exact and vectorised; None sends an odd token to the paths below
+        if values is not None:
+            return values.reshape(-1, ncols), RowLines(lines, first, values.size // ncols,
+                                                       first + np.flatnonzero(tokens.per_line) + 1)
     try:
         table = np.loadtxt(lines[first:], dtype=float, ndmin=2, comments=None)
         if table.shape[1] != ncols:

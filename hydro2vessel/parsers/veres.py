@@ -38,7 +38,7 @@ import numpy as np
 from .. import dataset as dsm
 from .. import transforms
 from ..errors import FormatError, Hydro2VesselError, ParseError
-from ._numbers import decimal_values, token_bounds
+from ._numbers import tokenize
 from ._text import Lines, SourceFiles, stream_name, text_stream, to_float
 
 # title (line 1, before " - VERES Version") -> file kind; longest first so that prefixes do not clash
@@ -332,36 +332,21 @@ def repeat(part: Layout, times: int, limit: int) -> Layout:
 
 def _bulk_body(reader: ExportLines, layout: Layout) -> Body | None:
     """The fast path of :func:`structured_body`: token counts per line from the bytes, then an
-    exact vectorised conversion of all tokens (:func:`._numbers.decimal_values`, ``float``'s
-    semantics). None when anything is unusual (non-ASCII text, other blanks, a layout mismatch, a
-    token that is not a finite number): the line-by-line path then finds and reports it."""
+    exact vectorised conversion of all tokens (:mod:`._numbers`, ``float``'s semantics). None when
+    anything is unusual (non-ASCII text, other blanks, a layout mismatch, a token that is not a
+    finite number): the line-by-line path then finds and reports it."""
     text = reader.rest()
-    if text is None:
+    tokens = tokenize(text) if text is not None else None
+    if tokens is None:
         return None
-    try:
-        data = text.encode("ascii")
-    except UnicodeEncodeError:
+    nonblank = np.flatnonzero(tokens.per_line)
+    if nonblank.size != layout.rows or not np.array_equal(tokens.per_line[nonblank], layout.counts):
         return None
-    raw = np.frombuffer(data, np.uint8)
-    blank = raw <= 32
-    newlines = np.flatnonzero(raw == 10)
-    returns = np.flatnonzero(raw == 13)
-    # the only blanks are space, tab, LF and CR before LF: then this splits into tokens as str.split
-    # does and into lines as str.splitlines does (no form feeds, vertical tabs, control characters)
-    if (np.count_nonzero(blank) != np.count_nonzero(raw == 32) + np.count_nonzero(raw == 9) + newlines.size + returns.size
-            or (returns.size and not np.all(raw[np.minimum(returns + 1, raw.size - 1)] == 10))):
-        return None
-    starts, ends = token_bounds(blank)
-    line_count = newlines.size + (1 if data and not data.endswith(b"\n") else 0)   # as str.splitlines
-    tokens_per_line = np.diff(np.searchsorted(starts, newlines), prepend=0, append=starts.size)
-    nonblank = np.flatnonzero(tokens_per_line)
-    if nonblank.size != layout.rows or not np.array_equal(tokens_per_line[nonblank], layout.counts):
-        return None
-    values = decimal_values(data, raw, starts, ends)
-    if values is None or not np.all(np.isfinite(values)):
+    values = tokens.values()
+    if values is None:
         return None
     line_numbers = reader.index + nonblank + 1
-    reader.index += line_count
+    reader.index += tokens.line_count
     return Body(values, line_numbers, layout.codes)
 
 
