@@ -6,8 +6,9 @@ reads .re1 and .re8 with ``utils.read_tf``, .re2 with ``utils.read_wave_drift`` 
 ``utils.read_hydrod``: numbers only, no checks, VERES axes. hydro2vessel's import of the same four
 files is complete: every layout line checked, the headers compared across files, canonical axes,
 the data moved to CO, headings mirrored to the full circle, the finishing steps of ``convert``.
-A bare float conversion of the same files (the least any parser must do) is printed as a floor.
-Best of N runs each, interleaved.
+Two bare conversions of the same numeric bodies, without any check, are printed for scale:
+``np.array(text.split(), float)`` (Python's float per number) and ``np.fromstring(text, sep=" ")``
+(one C strtod loop per file). Best of N runs each, interleaved.
 
     python benchmarks/parse_veres.py [--repeat N]
 """
@@ -34,10 +35,18 @@ FILES = [RUN / f"input.{kind}" for kind in ("re1", "re2", "re7", "re8")]
 HEADER_LINES = {"re1": 10, "re8": 10, "re7": 11, "re2": 9}
 
 
-def floor():
-    for path in FILES:
-        lines = path.read_text().splitlines()[HEADER_LINES[path.suffix[1:]]:]
-        np.array(" ".join(lines).split(), dtype=float)
+def _bodies() -> list[str]:
+    return ["\n".join(path.read_text().splitlines()[HEADER_LINES[path.suffix[1:]]:]) for path in FILES]
+
+
+def bare_split():
+    for body in _bodies():
+        np.array(body.split(), dtype=float)
+
+
+def bare_fromstring():
+    for body in _bodies():
+        np.fromstring(body, dtype=float, sep=" ")
 
 
 def hydro2vessel_import():
@@ -81,23 +90,24 @@ def main():
     except ImportError:
         sys.exit("MCSimPython is not installed: pip install MCSimPython (benchmark only, a peer)")
     peer = mcsimpython_readers(utils)
-    for func in (floor, hydro2vessel_import, hydro2vessel_parse_only, peer):
+    runs = {"split": bare_split, "fromstring": bare_fromstring, "ours": hydro2vessel_import,
+            "parse": hydro2vessel_parse_only, "peer": peer}
+    for func in runs.values():
         func()  # warm-up
-    t_floor, t_ours, t_parse, t_peer = [], [], [], []
+    times = {key: [] for key in runs}
     for _ in range(3):
-        t_floor.append(best(floor, args.repeat))
-        t_ours.append(best(hydro2vessel_import, args.repeat))
-        t_parse.append(best(hydro2vessel_parse_only, args.repeat))
-        t_peer.append(best(peer, args.repeat))
-    f, ours, parse, theirs = min(t_floor), min(t_ours), min(t_parse), min(t_peer)
-    print("supply run: input.re1 input.re2 input.re7 input.re8")
-    print(f"float conversion of the numbers (floor)      : {f * 1e3:8.1f} ms")
-    print(f"MCSimPython read_tf x2, read_wave_drift, read_hydrod: {theirs * 1e3:8.1f} ms")
-    print(f"hydro2vessel complete import (checked, canonical, CO, 36 headings): {ours * 1e3:8.1f} ms")
-    print(f"hydro2vessel parse_* of the four files (checked, VERES axes): {parse * 1e3:8.1f} ms")
-    print(f"speed-up, complete import vs MCSimPython     : {theirs / ours:8.2f}x  (target >= 3)")
-    print(f"speed-up, parse_* vs MCSimPython             : {theirs / parse:8.2f}x")
-    print(f"hydro2vessel / floor                         : {ours / f:8.2f}")
+        for key, func in runs.items():
+            times[key].append(best(func, args.repeat))
+    t = {key: min(values) for key, values in times.items()}
+    print("supply run: input.re1 input.re2 input.re7 input.re8 (reading the files included in every line)")
+    print(f"MCSimPython read_tf x2, read_wave_drift, read_hydrod          : {t['peer'] * 1e3:8.1f} ms")
+    print(f"hydro2vessel complete import (checked, canonical, CO, 36 headings): {t['ours'] * 1e3:8.1f} ms")
+    print(f"hydro2vessel parse_* of the four files (checked, VERES axes)  : {t['parse'] * 1e3:8.1f} ms")
+    print(f"bare np.array(body.split(), float), no checks                 : {t['split'] * 1e3:8.1f} ms")
+    print(f"bare np.fromstring(body, sep=' '), no checks                  : {t['fromstring'] * 1e3:8.1f} ms")
+    print(f"speed-up, complete import vs MCSimPython : {t['peer'] / t['ours']:6.2f}x  (target >= 3)")
+    print(f"speed-up, parse_* vs MCSimPython         : {t['peer'] / t['parse']:6.2f}x")
+    print(f"complete import / bare fromstring        : {t['ours'] / t['fromstring']:6.2f}")
 
 
 if __name__ == "__main__":
