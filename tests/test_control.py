@@ -33,13 +33,14 @@ from scipy.signal import welch
 
 import hydro2vessel as h2v
 import hydro2vessel.dataset as dsm
-from hydro2vessel import completion, plotting
+from hydro2vessel import completion, fitting, plotting
 from hydro2vessel.cli import main
 from hydro2vessel.control import (SeaState, add_maneuvering_model, control_plant_model, equivalent_matrices,
                                   loading_conditions, natural_periods, read_control_model)
 from hydro2vessel.errors import Hydro2VesselError
 from hydro2vessel.exporters import mss
 from hydro2vessel.simulation import simulate
+from hydro2vessel.simulation.model import CumminsModel
 
 from conftest import ROOT, fitted_dataset, fixture_dataset, sample
 
@@ -220,15 +221,22 @@ def test_loading_conditions_follow_the_analytic_periods():
                                rtol=1e-9)
 
 
-def mode_decay(ds, mode, dof_index, amplitude):
-    """Free decay started in the coupled mode shape; extra matrices at the mode's frequency, heading-
-    dependent ones in beam seas (as ``periods``). Returns the period of the first two cycles (the
-    mean of the first four half-period intervals)."""
-    run = simulate({"simulation": {"duration": 3.0 * mode.damped_period, "time_step": mode.period / 50,
+def free_decay(ds, mode, amplitude, periods=3.0):
+    """``simulate`` released from rest in the coupled mode shape (entry of the mode's DOF =
+    ``amplitude``); extra matrices at the mode's frequency, heading-dependent ones in beam seas (as
+    ``periods``). Returns (time, eta)."""
+    run = simulate({"simulation": {"duration": periods * mode.damped_period, "time_step": mode.period / 50,
                                    "initial_displacement": (mode.shape * amplitude).tolist()},
                     "vessel": {"linearisation_frequency": mode.root.real},
                     "waves": {"direction": np.pi / 2}}, vessel=ds)
-    t, x = run["time"].values, run["eta"].values[:, dof_index]
+    return run["time"].values, run["eta"].values
+
+
+def mode_decay(ds, mode, dof_index, amplitude):
+    """The period of the first two cycles of the free decay from the mode shape (the mean of the
+    first four half-period intervals between zero crossings)."""
+    t, eta = free_decay(ds, mode, amplitude)
+    x = eta[:, dof_index]
     k = np.nonzero(np.sign(x[:-1]) != np.sign(x[1:]))[0]
     crossings = t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
     return 2 * float(np.mean(np.diff(crossings[:5])))
@@ -243,6 +251,178 @@ def test_periods_equal_free_decays_of_simulate(name, dof, amplitude):
     measured = mode_decay(ds, mode, RESTORING[dof], amplitude)
     assert abs(measured / mode.damped_period - 1) < 0.02, \
         f"{name} {dof}: decay {measured:.3f} s, periods {mode.damped_period:.3f} s (undamped {mode.period:.3f} s)"
+
+
+# ---------------------------------------------------------------------------------------------
+# the coupled heave-pitch decay: both damped modes identified jointly
+# ---------------------------------------------------------------------------------------------
+HEAVE_PITCH = (RESTORING["Heave"], RESTORING["Pitch"])
+
+
+def decay_poles(t, records, rtol=1e-6):
+    """Poles s = -sigma + i omega_d (1/s) and residues (channels, poles) of free-decay records
+    (channels, time) on a uniform time grid: a multi-channel matrix pencil (Hua & Sarkar) of the
+    channels' stacked Hankel matrices, of the numerical rank of their singular values (``rtol``),
+    residues by least squares. Every channel shares the poles, so two close, heavily damped modes
+    that mix in each record are separated."""
+    records = np.asarray(records, float)
+    count = records.shape[1]
+    width = count // 2
+    hankel = np.vstack([np.lib.stride_tricks.sliding_window_view(y, width + 1) for y in records])
+    _, singular, vh = np.linalg.svd(hankel, full_matrices=False)
+    rank = int(np.count_nonzero(singular > rtol * singular[0]))
+    basis = vh[:rank].conj().T
+    z = np.linalg.eigvals(np.linalg.pinv(basis[:-1]) @ basis[1:]).astype(complex)
+    powers = z[None, :] ** np.arange(count)[:, None]
+    residues = np.linalg.lstsq(powers, records.T.astype(complex), rcond=None)[0].T
+    return np.log(z) / (t[1] - t[0]), residues
+
+
+def energy_scaled(ds, eta):
+    """Heave and pitch records in units whose square is potential energy (x sqrt(C_ii)), so that
+    metres and radians weigh alike when the mode of a channel is chosen."""
+    C = np.diag(ds["hydrostatic_stiffness"].values)
+    return np.array([eta[:, k] * np.sqrt(C[k]) for k in HEAVE_PITCH])
+
+
+def dominant_pole(s, residues, channel, omega_min):
+    """The oscillatory pole (omega_d > omega_min) with the most energy integral(|r e^{st}|^2 dt) =
+    |r|^2 / (2 sigma) in ``channel``."""
+    oscillatory = np.nonzero(s.imag > omega_min)[0]
+    energy = np.abs(residues[channel, oscillatory]) ** 2 / (2 * np.maximum(-s[oscillatory].real, 1e-12))
+    return s[oscillatory[int(np.argmax(energy))]]
+
+
+def damped_period(pole) -> float:
+    return float(2 * np.pi / pole.imag)
+
+
+def heave_pitch_body(pitch_stiffness=1.1e11):
+    """A body whose heave and pitch modes lie 8 % apart with 26 % and 29 % of critical damping,
+    coupled through C35 and A35, as on both ships; constant A, no radiation damping (so no fluid
+    memory: the fitted model has zero states) and linear viscous damping, so that the damped
+    modes are exactly those of C x + s B_v x + s^2 (M_RB + A) x = 0."""
+    omega = np.linspace(0.1, 3.0, 60)
+    m = 1.0e7
+    M_cg = np.zeros((6, 6))
+    M_cg[:3, :3] = m * np.eye(3)
+    M_cg[3:, 3:] = np.diag([2.0e9, 6.0e10, 6.0e10])
+    H = hmtrx([0.0, 0.0, -2.0])
+    A = np.diag([1.0e6, 5.0e6, 1.2e7, 4.0e9, 5.0e10, 3.0e10])
+    A[2, 4] = A[4, 2] = -5.0e7
+    C = np.diag([0.0, 0.0, 2.0e7, 8.0e8, pitch_stiffness, 0.0])
+    C[2, 4] = C[4, 2] = 5.0e7
+    ds = dsm.build_dataset(
+        omega=omega, wave_direction=[0.0], forward_speed=[0.0], dofs=dsm.dof_labels(),
+        data={"inertia_matrix": H.T @ M_cg @ H, "added_mass": np.broadcast_to(A, (1, omega.size, 6, 6)).copy(),
+              "radiation_damping": np.zeros((1, omega.size, 6, 6)), "added_mass_infinite_frequency": A[None],
+              "hydrostatic_stiffness": C, "center_of_gravity": np.array([0.0, 0.0, -2.0]),
+              "reference_point": np.zeros(3), "mass": m, "g": 9.81, "rho": 1025.0, "draught": 8.0},
+        attrs={"vessel_name": "heave-pitch"})
+    ds = completion.add_viscous_damping(ds, damping_ratios={"Heave": 0.25, "Pitch": 0.3})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fitting.fit(ds)
+
+
+def analytic_damped_modes(ds):
+    """Heave- and pitch-dominant roots (omega_d + i sigma, e^{+i omega t}) of the damped
+    eigenproblem, by numpy's companion form, independent of ``periods``."""
+    M = ds["inertia_matrix"].values + ds["added_mass_infinite_frequency"].values[0]
+    B, C = ds["viscous_damping"].values[0], ds["hydrostatic_stiffness"].values
+    n = M.shape[0]
+    lam, vec = np.linalg.eig(np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]]))
+    oscillatory = np.nonzero(lam.imag > 1e-6)[0]
+    energy = np.abs(vec[:n, oscillatory]) ** 2 * np.diag(C)[:, None]       # potential energy per DOF
+    share = energy / energy.sum(axis=0)
+    return {dof: complex(-1j * lam[oscillatory[int(np.argmax(share[k]))]]) for dof, k in zip(("Heave", "Pitch"), HEAVE_PITCH)}
+
+
+@pytest.fixture(scope="module")
+def heave_pitch():
+    return heave_pitch_body()
+
+
+def test_coupled_heave_pitch_decay_identifies_both_damped_modes(heave_pitch):
+    """Heave and pitch 8 % apart, 26-29 % damped: one record mixes both modes (the pitch record
+    of a decay from the pitch mode carries a heave part that zero crossings cannot separate). The
+    joint identification of the heave and pitch records of ``simulate`` gives each mode's damped
+    period, which equals ``periods``' within 0.5 %; ``periods``' complex roots equal the analytic
+    damped eigenvalues. Negative controls: the undamped periods (MSS's numbers) and the periods of
+    a body with a 10 % stiffer pitch both fail the 2 % check."""
+    ds = heave_pitch
+    p = natural_periods(ds)
+    exact = analytic_damped_modes(ds)
+    assert abs(p.coupled["Pitch"].omega / p.coupled["Heave"].omega - 1) < 0.1
+    stiffer = natural_periods(heave_pitch_body(pitch_stiffness=1.21e11)).coupled["Pitch"]
+    for dof, channel, amplitude in (("Heave", 0, 1.0), ("Pitch", 1, np.radians(2.0))):
+        mode = p.coupled[dof]
+        assert mode.root == pytest.approx(exact[dof], rel=1e-4), dof     # (periods: companion form, 5e-5)
+        assert mode.damping_ratio > 0.25
+        t, eta = free_decay(ds, mode, amplitude)
+        s, residues = decay_poles(t, energy_scaled(ds, eta))
+        measured = damped_period(dominant_pole(s, residues, channel, 0.2 * mode.omega))
+        assert abs(measured / mode.damped_period - 1) < 0.005, (dof, measured, mode.damped_period)
+        assert abs(measured / mode.period - 1) > 0.02, (dof, measured, mode.period)          # undamped: wrong
+    t, eta = free_decay(ds, p.coupled["Pitch"], np.radians(2.0))
+    s, residues = decay_poles(t, energy_scaled(ds, eta))
+    measured = damped_period(dominant_pole(s, residues, 1, 0.2 * p.coupled["Pitch"].omega))
+    assert abs(measured / stiffer.damped_period - 1) > 0.02                                  # wrong body: fails
+
+
+def _model_pitch_pole(ds, mode, amplitude):
+    """The pole carrying the most pitch energy in the free response of the simulator's own linear
+    model from the same initial state: x(t) = sum_k v_k (w_k^H x0 / w_k^H v_k) e^{lambda_k t} over
+    the eigenvalues of its state matrix (a modal superposition, no time stepping)."""
+    model = CumminsModel.from_dataset(ds, linearisation_frequency=mode.root.real, heading=np.pi / 2)
+    lam, left, right = scipy.linalg.eig(model.system_matrices()[0], left=True, right=True)
+    x0 = np.zeros(lam.size)
+    x0[:model.n] = mode.shape * amplitude
+    residues = right[:model.n] * ((left.conj().T @ x0) / np.einsum("ij,ij->j", left.conj(), right))[None]
+    scale = np.sqrt(np.diag(ds["hydrostatic_stiffness"].values))
+    return dominant_pole(lam, residues[list(HEAVE_PITCH)] * scale[list(HEAVE_PITCH), None], 1, 0.2 * mode.omega)
+
+
+_SHIP_DECAYS: dict = {}
+
+
+def ship_pitch_decay(name):
+    """(periods' coupled pitch mode, the pitch pole identified from simulate's decay, the dominant
+    pitch pole of the simulator's linear model), once per ship."""
+    if name not in _SHIP_DECAYS:
+        ds = fitted_dataset(name)
+        mode = natural_periods(ds).coupled["Pitch"]
+        t, eta = free_decay(ds, mode, np.radians(2.0))
+        s, residues = decay_poles(t, energy_scaled(ds, eta))
+        _SHIP_DECAYS[name] = (mode, dominant_pole(s, residues, 1, 0.2 * mode.omega),
+                              _model_pitch_pole(ds, mode, np.radians(2.0)))
+    return _SHIP_DECAYS[name]
+
+
+@pytest.mark.parametrize("name", list(MSS_FILES))
+def test_ship_pitch_decay_is_the_simulators_model_pole(name):
+    """On both ships the identification of the pitch decay of ``simulate`` recovers the pitch pole
+    of the simulator's linear model (modal superposition of its state matrix) within 1 %: the
+    measurement behind the next test is right."""
+    _, measured, model = ship_pitch_decay(name)
+    assert abs(damped_period(measured) / damped_period(model) - 1) < 0.01, (damped_period(measured),
+                                                                         damped_period(model))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured (default fit on main): the pitch pole of simulate's decay is 5.0 % (tanker) and 7.4 % "
+    "(supply) shorter than periods' damped pitch period (3.1 % and 3.8 % with the vector fit of "
+    "branch fit). periods continues A(w), B(w) to the complex root to first order; at 20-34 % of "
+    "critical that misses the fitted model's pole by 2-7 % (on the model's own A, B: tanker 8.79 "
+    "vs 8.60 s, supply 6.39 vs 5.94 s), and the default fit's A55 near resonance is 3 % low "
+    "on the tanker"))
+@pytest.mark.parametrize("name", list(MSS_FILES))
+def test_ship_pitch_damped_period_equals_the_free_decay(name):
+    """The damped pitch period of ``periods`` equals the pitch-dominant mode of the free decay of
+    ``simulate`` (heave and pitch records identified jointly) within 2 %."""
+    mode, measured, _ = ship_pitch_decay(name)
+    assert abs(damped_period(measured) / mode.damped_period - 1) < 0.02, (damped_period(measured),
+                                                                           mode.damped_period)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -65,8 +65,8 @@ class CumminsModel:
             if value.shape != (n, n):
                 raise Hydro2VesselError(f"model matrix {name} has shape {value.shape}, expected ({n}, {n})")
             setattr(self, name, value)
-        self.memory_A = np.asarray(self.memory_A, float).reshape(-1, np.shape(self.memory_A)[-1] if np.size(self.memory_A) else 0)
-        nr = self.memory_A.shape[0]
+        nr = int(round(np.sqrt(np.size(self.memory_A))))    # square; 0 states for a body without memory
+        self.memory_A = np.asarray(self.memory_A, float).reshape(nr, nr)
         self.memory_B = np.asarray(self.memory_B, float).reshape(nr, n)
         self.memory_C = np.asarray(self.memory_C, float).reshape(n, nr)
         if self.extra_mass is None:
