@@ -12,8 +12,9 @@ VERES (SINTEF Ocean's strip-theory seakeeping program) exports, per run:
 Files are identified by their title line, never by the extension. Any subset works; the user names
 a folder or any one file of the run (the others are the VERES files with the same name stem), or an
 explicit list of files. Every file is parsed by ``parse_*`` functions on open text streams: the
-numeric body is checked line by line against the layout the header announces (token counts), then
-converted in one vectorised step, so a damaged file gives ``FILE:LINE: expected ...``.
+numeric body is checked against the layout the header announces (token counts per line, found on
+the bytes) and converted in bulk, exactly (:mod:`._numbers`); anything unusual goes line by line,
+so a damaged file gives ``FILE:LINE: expected ...``.
 
 :func:`read` converts each forward speed with :func:`transforms.to_canonical` (VERES: x aft,
 y starboard, z up, x from Lpp/2, z from the baseline, so CO is (0, 0, T) in VERES coordinates),
