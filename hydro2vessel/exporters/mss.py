@@ -224,8 +224,8 @@ def _frequency_grid(ds: xr.Dataset, ainf_slot: str, a0_slot: str, log: list):
         warnings.warn(f"{omega.size - keep.size} frequency(ies) at or above {INFINITY_PLACEHOLDER:g} rad/s left out of "
                       "vessel.freqs: MSS keeps A(inf) at that placeholder", stacklevel=3)
         log.append(f"A, B: frequencies >= {INFINITY_PLACEHOLDER:g} rad/s dropped")
-    ainf_source = str(ds.attrs.get("added_mass_infinite_frequency_source", "missing"))
-    has_ainf = _finite(ds, "added_mass_infinite_frequency")
+    ainf_name, ainf_source = _source_ainf(ds)
+    has_ainf = _finite(ds, ainf_name)
     if ainf_slot not in ("computed", "estimated", "none"):
         raise ValueError("ainf_slot must be 'computed', 'estimated' or 'none'")
     wamit_style = has_ainf and (ainf_source == "computed" if ainf_slot == "computed" else ainf_slot == "estimated")
@@ -247,6 +247,16 @@ def _frequency_grid(ds: xr.Dataset, ainf_slot: str, a0_slot: str, log: list):
     return keep, wamit_style, zero_slot
 
 
+def _source_ainf(ds: xr.Dataset) -> tuple[str, str]:
+    """(variable, source) of the data's A(inf) for vessel.A: a fitted dataset keeps the source's
+    in ``added_mass_infinite_frequency_of_source`` when the fit replaced some entries by its own
+    (vesselABC's MA is the fit's)."""
+    if "added_mass_infinite_frequency_of_source" in ds:
+        var = ds["added_mass_infinite_frequency_of_source"]
+        return var.name, str(var.attrs.get("source", "computed"))
+    return "added_mass_infinite_frequency", str(ds.attrs.get("added_mass_infinite_frequency_source", "missing"))
+
+
 def _speed_block(var: xr.DataArray, log: list) -> xr.DataArray:
     """A or B without a heading dimension: the 90 deg block for U > 0 heading-dependent data."""
     if DIRECTION not in var.dims:
@@ -265,7 +275,7 @@ def _matrices(ds: xr.Dataset, keep, wamit_style: bool, zero_slot: bool, log: lis
     B = _speed_block(ds["radiation_damping"], log).transpose(SPEED, OMEGA, INFLUENCED, RADIATING).values[:, keep]
     freqs = ds[OMEGA].values[keep]
     if wamit_style:
-        ainf = ds["added_mass_infinite_frequency"].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
+        ainf = ds[_source_ainf(ds)[0]].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
         binf = np.zeros_like(ainf)
         if _finite(ds, "radiation_damping_infinite_frequency"):
             binf = ds["radiation_damping_infinite_frequency"].transpose(SPEED, INFLUENCED, RADIATING).values[:, None]
@@ -653,16 +663,16 @@ def transfer_function(A, B, C, *, zero_tol: float = 1e-9):
 
 
 def transfer_functions_from_dataset(ds: xr.Dataset, speed_index: int = 0) -> dict:
-    """{(i, k): (num, den)} of every SISO block of the dataset's stored fluid-memory model."""
-    from ..fitting.statespace import radiation_state_space, split_mimo
+    """{(i, k): (num, den)} of every non-zero entry of the dataset's stored fluid-memory model (its
+    per-coupling view, :func:`hydro2vessel.fitting.statespace.coupling_transfer_functions`)."""
+    from ..fitting.statespace import coupling_transfer_functions
 
     if "radiation_model_A" not in ds:
         raise ConventionError("vesselABC needs a fitted fluid-memory model: run 'hydro2vessel fit' first")
     try:
-        blocks = split_mimo(*radiation_state_space(ds, speed_index))
+        return coupling_transfer_functions(ds, speed_index)
     except ValueError as why:
         raise ConventionError(f"the stored fluid-memory model has no per-coupling form for vesselABC: {why}") from None
-    return {pair: transfer_function(*block) for pair, block in blocks.items()}
 
 
 NO_DATA = None  # value of a coupling "with no data": MSS writes the scalar 0 in all four cells
