@@ -259,7 +259,7 @@ def test_periods_equal_free_decays_of_simulate(name, dof, amplitude):
 HEAVE_PITCH = (RESTORING["Heave"], RESTORING["Pitch"])
 
 
-def decay_poles(t, records, rtol=1e-6):
+def decay_poles(t, records, rtol=1e-8):
     """Poles s = -sigma + i omega_d (1/s) and residues (channels, poles) of free-decay records
     (channels, time) on a uniform time grid: a multi-channel matrix pencil (Hua & Sarkar) of the
     channels' stacked Hankel matrices, of the numerical rank of their singular values (``rtol``),
@@ -410,12 +410,12 @@ def test_ship_pitch_decay_is_the_simulators_model_pole(name):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured (default fit on main): the pitch pole of simulate's decay is 5.0 % (tanker) and 7.4 % "
-    "(supply) shorter than periods' damped pitch period (3.1 % and 3.8 % with the vector fit of "
-    "branch fit). periods continues A(w), B(w) to the complex root to first order; at 20-34 % of "
-    "critical that misses the fitted model's pole by 2-7 % (on the model's own A, B: tanker 8.79 "
-    "vs 8.60 s, supply 6.39 vs 5.94 s), and the default fit's A55 near resonance is 3 % low "
-    "on the tanker"))
+    "measured with the default (vector) fit: the pitch pole of simulate's decay is 3.0 % (tanker, 8.78 "
+    "vs 9.06 s) and 4.5 % (supply, 6.13 vs 6.41 s) shorter than periods' damped pitch period (5.0 % and "
+    "7.4 % with the former FDI fit). The fitted A55, B55 match the data at resonance within 0.5 %; "
+    "periods continues A(w), B(w) to the complex root to first order, which at 22-34 % of critical misses "
+    "the model's pole (on the model's own A, B it gives 9.04 and 6.37 s); real-axis data do not fix the "
+    "damped period of such a mode better than a few per cent (docs/control-models.md section 5)"))
 @pytest.mark.parametrize("name", list(MSS_FILES))
 def test_ship_pitch_damped_period_equals_the_free_decay(name):
     """The damped pitch period of ``periods`` equals the pitch-dominant mode of the free decay of
