@@ -22,7 +22,7 @@ $(VENV)/.installed-test: $(BIN)/python pyproject.toml
 venv: $(VENV)/.installed
 test-venv: $(VENV)/.installed-test
 
-# The main job on the bundled MSS tanker (WAMIT): convert, fit the fluid memory, simulate 20 min
+# The main job on the bundled MSS tanker (WAMIT): convert, fit the fluid memory, simulate 20 min (DP)
 # in JONSWAP head seas, plot, and export to MSS.
 demo: $(VENV)/.installed
 	mkdir -p $(DEMO)
