@@ -6,7 +6,8 @@ Any controller is an object with
 * ``output(t, x_c, eta, nu) -> tau`` (n-vector, body axes, N and N m);
 * ``derivative(t, x_c, eta, nu) -> dx_c/dt`` (continuous-time form, used by RK4);
 * optionally ``step(t, x_c, eta, nu, h) -> x_c`` (its own discrete update; otherwise RK4 on
-  ``derivative`` with the measurement held over the step) and ``record(t, x_c) -> dict``.
+  ``derivative`` with the measurement held over the step), ``output_and_derivative(t, x_c, eta,
+  nu)`` (both from one evaluation, for the RK4 stages) and ``record(t, x_c) -> dict``.
 
 :func:`as_controller` also accepts a plain callable ``tau(t, eta, nu)``. :class:`DPController`
 is the example: Fossen's third-order reference filter, PID on NED position and heading with
@@ -233,14 +234,13 @@ class DPController:
         return x
 
     def output(self, t, x, eta, nu):
-        ref, integ, filt = self._split(x)
-        y = self._filtered(filt, self._measure(eta, nu))
-        tau3, _, _ = self._law(ref, integ, y)
-        tau = np.zeros(self.n)
-        tau[self.dofs] = tau3
-        return tau
+        return self.output_and_derivative(t, x, eta, nu)[0]
 
     def derivative(self, t, x, eta, nu):
+        return self.output_and_derivative(t, x, eta, nu)[1]
+
+    def output_and_derivative(self, t, x, eta, nu):
+        """(output, derivative) from one evaluation of the control law (RK4 needs both per stage)."""
         ref, integ, filt = self._split(x)
         ym = self._measure(eta, nu)
         y = self._filtered(filt, ym)
@@ -250,11 +250,13 @@ class DPController:
         dref[:, 0] = ref[:, 1]
         dref[:, 1] = ref[:, 2]
         dref[:, 2] = w**3 * (r - ref[:, 0]) - (2 * z + 1) * w**2 * ref[:, 1] - (2 * z + 1) * w * ref[:, 2]
-        _, unsat, e = self._law(ref, integ, y)
+        tau3, unsat, e = self._law(ref, integ, y)
         out = [dref.ravel(), self._integrator_rate(e, unsat)]
         if filt is not None:
             out.append((filt @ self.Af.T + ym[:, None] * self.Bf[:, 0][None, :]).ravel())
-        return np.concatenate(out)
+        tau = np.zeros(self.n)
+        tau[self.dofs] = tau3
+        return tau, np.concatenate(out)
 
     def _discretised(self, h):
         if h not in self._discrete:

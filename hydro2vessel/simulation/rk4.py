@@ -824,6 +824,7 @@ class Hook:
         self.h = setup.h
         self.nonlinear = setup.kinematics == "nonlinear"
         self.ctrl = setup.controller
+        self.both = hasattr(self.ctrl, "output_and_derivative")
         self.feedback_loads, self.measurement, self.current_body = feedback_loads, measurement, current_body
         self.pose = None if self.nonlinear else pose_function(setup)
         self.forward = np.zeros(self.n)
@@ -872,8 +873,11 @@ class Hook:
         if self.ctrl is not None:
             meas = self.measurement(setup, eta_ned, nu_abs, wv[2] if self.motion else None,
                                     wv[3] if self.motion else None)
-            self.tau_c = self.ctrl.output(t, xc, *meas)
-            self.dxc = self.ctrl.derivative(t, xc, *meas)
+            if self.both:
+                self.tau_c, self.dxc = self.ctrl.output_and_derivative(t, xc, *meas)
+            else:
+                self.tau_c = self.ctrl.output(t, xc, *meas)
+                self.dxc = self.ctrl.derivative(t, xc, *meas)
             total = total + self.tau_c
         return total
 
