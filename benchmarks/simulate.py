@@ -15,8 +15,11 @@ same motions). Also the 9-direction short-crested sea (9 x 22 components for bot
 hydro2vessel with 9 x 200). The peer and the previous loop are timed over ``--peer-seconds`` of
 simulated time (default 60) and compared per simulated second.
 
-    PYTHONPATH=. python benchmarks/simulate.py [--case linear|nonlinear|all] [--baseline-minutes 20]
-        [--peer-seconds 60]
+``steps``: the RK4 path's motion error against a converged run at its default step and beyond
+(the table of docs/simulation-rk4.md).
+
+    PYTHONPATH=. python benchmarks/simulate.py [--case linear|nonlinear|steps|all]
+        [--baseline-minutes 20] [--peer-seconds 60]
 
 MCSimPython is a peer, not a dependency (``pip install MCSimPython`` into the benchmark's venv).
 BLAS is limited to one thread (set before numpy is imported) so that the small matrix products
@@ -275,9 +278,34 @@ def nonlinear_case(ds, args):
           f"{full:7.3f} s for {NONLINEAR_DURATION:g} s ({NONLINEAR_DURATION / full:6.0f}x real time)")
 
 
+def steps_case(ds, args):
+    """The RK4 path's motion error against a converged run (h = 0.025 s) at the default step and
+    beyond it (docs/simulation-rk4.md), and the previous loop at the default step."""
+    import reference_rk4
+
+    def run(h, previous=False):
+        sc = nonlinear_scenario(NONLINEAR_DURATION, h, output_interval=3.0)
+        setup = runner.build_setup(sc, "", ds)
+        return setup, (reference_rk4.run(setup)["eta"] if previous else runner.execute(setup, False).motion[:, :6])
+
+    auto, _ = run("auto")
+    rules = {name: round(rule["limit"], 4) for name, rule in auto.guidance["rules"].items()}
+    print(f"\nRK4 step study, {NONLINEAR_DURATION:g} s: default h = {auto.h:g} s, rule limits {rules} s")
+    _, fine = run(0.025)
+    scale = np.abs(fine).max(axis=0)
+    for h in (0.2, 0.25, 0.3, 0.375, 0.5):
+        _, eta = run(h)
+        print(f"h = {h:5.3f} s: max |eta - eta(0.025 s)| / max |eta| (N, E, D, roll, pitch, yaw): "
+              + ", ".join(f"{d:.1e}" for d in np.abs(eta - fine).max(axis=0) / scale))
+    _, old = run(auto.h, previous=True)
+    _, new = run(auto.h)
+    print(f"previous loop at h = {auto.h:g} s against it: "
+          + ", ".join(f"{d:.1e}" for d in np.abs(new - old).max(axis=0) / scale))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--case", choices=("linear", "nonlinear", "all"), default="all")
+    parser.add_argument("--case", choices=("linear", "nonlinear", "steps", "all"), default="all")
     parser.add_argument("--baseline-minutes", type=float, default=20.0,
                         help="simulated minutes of the RK4 baseline (scaled to 3 hours)")
     parser.add_argument("--peer-seconds", type=float, default=60.0,
@@ -291,6 +319,8 @@ def main():
         linear_case(ds, args)
     if args.case in ("nonlinear", "all"):
         nonlinear_case(ds, args)
+    if args.case in ("steps", "all"):
+        steps_case(ds, args)
 
 
 if __name__ == "__main__":
