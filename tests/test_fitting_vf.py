@@ -164,8 +164,15 @@ def test_forward_speed_interface_on_the_stf_supply(stf_fit):
     assert np.all(out.radiation_restoring.values[0] == 0)
     ainf, binf, E, model = response.fitted_terms(out, 1)
     assert np.all(np.linalg.eigvals(model[0]).real < 0)
-    assert E[4, 4] != 0 and binf[2, 4] != 0
+    assert E[4, 4] != 0                       # the U^2/w^2 terms of 55 (E55 = -U^2 A33(0) in STF)
+    assert E[0, 0] == E[1, 1] == E[5, 5] == 0  # no spring the data do not show (surge, sway, yaw)
     assert load_report(out)["speeds"][1]["passivity"]["stable"]
+    # the assembled vessel (M + A_inf, B_inf + B_x, C + E, memory) is stable, computed here
+    from hydro2vessel.simulation.model import CumminsModel
+
+    lam = CumminsModel.from_dataset(out, 1).eigenvalues()
+    assert lam.real.max() <= 1e-8 * np.abs(lam).max()
+    assert np.all(np.linalg.eigvalsh(ds.inertia_matrix.values + ainf) > 0)
 
 
 @pytest.mark.xfail(strict=True, reason="measured: the 55 entry is reproduced to 10 % of its peak, 35 to 5 %")
@@ -178,8 +185,6 @@ def test_forward_speed_impedance_reproduces_the_stf_data(stf_fit):
         assert np.abs(H[:, i, k] - data[:, i, k]).max() <= 0.02 * np.abs(data[:, i, k]).max(), (i, k)
 
 
-@pytest.mark.xfail(strict=True, reason="at speed the response error reaches 4-5 % in surge, pitch and yaw "
-                                       "(low encounter frequencies); not met yet")
 def test_forward_speed_response_within_two_percent(stf_fit, capsys):
     _, out = stf_fit
     with capsys.disabled():

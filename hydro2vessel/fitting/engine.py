@@ -264,6 +264,7 @@ class Samples:
     x: np.ndarray
     H: np.ndarray
     S: np.ndarray
+    data: np.ndarray | None = None      # (N,) bool: samples that are data points (not interpolated)
 
 
 def _rest_samples(prob: ResponseProblem, sens, data_omega) -> Samples:
@@ -298,7 +299,8 @@ def _speed_samples(ds, s, prob: ResponseProblem, sens, band) -> Samples:
         order = np.argsort(x[ok])
         x, H = x[ok][order], np.nan_to_num(H[ok][order])
     else:
-        x = np.union1d(np.linspace(band[0], band[1], SAMPLES), omega[(omega >= band[0]) & (omega <= band[1])])
+        points = omega[(omega >= band[0]) & (omega <= band[1])]
+        x = np.union1d(np.linspace(band[0], band[1], SAMPLES), points)
         Av = A.transpose(OMEGA, ..., INFLUENCED, RADIATING).values.reshape(omega.size, -1, d, d).mean(axis=1)
         Bv = B.transpose(OMEGA, ..., INFLUENCED, RADIATING).values.reshape(omega.size, -1, d, d).mean(axis=1)
         H = np.nan_to_num(_interp_rows(omega, Bv, x) + 1j * x[:, None, None] * _interp_rows(omega, Av, x))
@@ -313,7 +315,8 @@ def _speed_samples(ds, s, prob: ResponseProblem, sens, band) -> Samples:
         vals = sens[ok][order][:, c if sens.shape[1] > 1 else 0].reshape(wsorted.size, -1)
         for q in range(vals.shape[1]):
             S[:, q] = np.maximum(S[:, q], np.interp(x, wsorted, vals[:, q], left=0.0, right=0.0))
-    return Samples(x, H, S.reshape(x.size, d, d))
+    is_data = np.isin(x, points) if not (_per_heading(A) and _per_heading(B)) else np.ones(x.size, bool)
+    return Samples(x, H, S.reshape(x.size, d, d), is_data)
 
 
 def _encounter(ds, s) -> np.ndarray:
@@ -374,6 +377,7 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     omega_data = data.omega
     notes = list(data.notes)
     heading_dependent = DIRECTION in ds["added_mass"].dims
+    speed_removed = []
     if at_rest:
         band = (float(prep.cleaning.omega.min()), float(prep.cleaning.omega.max()))
         band_note = prep.cleaning.band_note
@@ -399,6 +403,14 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     elif not heading_dependent:
         # the wild-point detection reads the speed terms' 1/w^2 rise as glitches: not used at speed
         inside = omega_data[(omega_data >= prep.omega.min()) & (omega_data <= prep.omega.max())]
+        # a lonely end point (fluid-memory 3.4; spikes._lonely_ends: the grid gap alone decides at
+        # speed) cannot be interpolated linearly towards its neighbour when A carries U^2/w^2 terms
+        from .spikes import _lonely_ends
+
+        lonely = _lonely_ends(inside, np.ones(inside.size, bool))
+        speed_removed = [{"omega": float(w), "coupling": "all",
+                          "reason": "lonely end point (grid gap): outside the band at speed"} for w in inside[lonely]]
+        inside = inside[~lonely]
         band, band_note = (float(inside.min()), float(inside.max())), None
         notes.append("at speed the data are used as they are (no wild-point or irregular-frequency detection)")
         prob = build_problem(ds, s, band, points=settings.points)
@@ -425,10 +437,18 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
                   and np.isfinite(data.A[:, j, k]).any() and np.abs(smp.H[:, j, k]).max() > 0]
     plan = _ainf_plan(prep, settings, candidates)
     binf_data = data.binf if (not at_rest and data.binf_source == "dataset") else None
+    binf_known = False
+    if not at_rest:
+        binf_known = binf_data is not None
+        notes = [n for n in notes if "B(inf) taken as B at the highest" not in n]
+        plan, binf_data, restoring_terms, low_damping = _speed_limits(smp, plan, prep, binf_data, candidates,
+                                                                      settings)
     ref = {}
     for (j, k), (a, _, _) in plan.items():
         b = 0.0 if at_rest else (binf_data[j, k] if binf_data is not None else float(smp.H[-1, j, k].real))
         ref[(j, k)] = (a, b, 0.0)
+    if at_rest:
+        restoring_terms, low_damping = None, set()
     statuses, kept = _significance(prob, prob.H_data, candidates, C_diag, ref, settings, at_rest)
     for j in range(d):
         for k in range(d):
@@ -439,7 +459,8 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     models, group_fits = [], []
     for gdofs in _components(kept, d):
         entries = [(j, k) for (j, k) in kept if j in gdofs]
-        gm = _fit_group(prob, H_base, smp, entries, plan, binf_data, settings, band, at_rest, d)
+        gm = _fit_group(prob, H_base, smp, entries, plan, binf_data, settings, band, at_rest, d, restoring_terms,
+                        binf_known, low_damping)
         group_fits.append(gm)
         models.append(gm.record.pop("_realisation"))
         for jk in entries:
@@ -465,9 +486,14 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
         sound = ptest["passive"]
     else:
         lam = np.linalg.eigvals(model[0]) if model[0].size else np.zeros(0)
-        ptest = {"passive": None, "stable": bool(np.all(lam.real < 0)),
-                 "note": "passivity is a zero-speed property; at speed the model must be stable"}
+        vessel = vessel_stability(prob, ainf, binf, E, model)
+        ptest = {"passive": None, "stable": bool(np.all(lam.real < 0)) and vessel["stable"],
+                 "memory_stable": bool(np.all(lam.real < 0)), "vessel": vessel,
+                 "note": "passivity is a zero-speed property; at speed the assembled vessel model must be stable"}
         sound = ptest["stable"]
+        if not vessel["stable"]:
+            notes.append(f"the assembled vessel model at U = {data.speed:g} m/s is unstable: eigenvalue(s) "
+                         f"{vessel['unstable'][:3]} (DOFs {', '.join(dofs[i] for i in vessel['dofs'])})")
     worst = float(np.nanmax(errors)) if np.isfinite(errors).any() else 0.0
     converged = bool(worst <= settings.target and sound)
     record = {"forward_speed": float(data.speed), "band": list(band), "band_note": band_note, "method": "vf",
@@ -475,13 +501,54 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
               "response_error_max": worst,
               "passivity": _jsonable_ptest(ptest), "states": int(model[0].shape[0]),
               "ainf_plan": {f"{dofs[j]}-{dofs[k]}": note for (j, k), (_, _, note) in plan.items()},
-              "binf_source": ("zero (at rest)" if at_rest else
-                              "dataset" if binf_data is not None else "identified with the memory"),
+              "binf_source": ("zero (at rest)" if at_rest else "dataset" if binf_known else
+                              "per DOF group: 0, else the data's high-frequency limit (groups[].ainf)"),
               "forcing": prob.forcing, "notes": notes + list(prob.notes), "converged": converged,
-              "reciprocity_response_error": reciprocity,
+              "reciprocity_response_error": reciprocity, "removed_at_speed": speed_removed,
               "time_s": time.perf_counter() - start}
     return SpeedFit(float(data.speed), ainf, binf, E, estimated, model, group_fits, prob, errors, statuses,
                     ptest, converged, record)
+
+
+def vessel_stability(prob: ResponseProblem, ainf, binf, E, model, dofs=None) -> dict:
+    """Eigenvalues of the linear vessel the simulator builds at this speed, x = [eta, nu, x_r]:
+    (M + A_inf) nu' + (B_inf + B_x) nu + (C + E) eta + C_r x_r = 0, x_r' = A_r x_r + B_r nu, with M,
+    B_x and C everything the source gives besides radiation (not the metric's light damping).
+    Stable when no eigenvalue has Re > 1e-8 |lambda|max (rigid-body integrators are 0). ``dofs``:
+    the sub-vessel of those DOFs only (a group's own check)."""
+    M, Bx, C = prob.mass, prob.damping, prob.stiffness
+    act = np.flatnonzero(prob.active)
+    if dofs is not None:
+        act = np.intersect1d(act, dofs)
+    A_r, B_r, C_r = model
+    n, nr = act.size, A_r.shape[0]
+    Mt = (M + np.nan_to_num(ainf))[np.ix_(act, act)]
+    try:
+        Minv = np.linalg.inv(Mt)
+    except np.linalg.LinAlgError:
+        return {"stable": False, "unstable": ["singular M + A_inf"], "dofs": act.tolist()}
+    F = np.zeros((2 * n + nr, 2 * n + nr))
+    F[:n, n:2 * n] = np.eye(n)
+    F[n:2 * n, :n] = -Minv @ (C + E)[np.ix_(act, act)]
+    F[n:2 * n, n:2 * n] = -Minv @ (Bx + binf)[np.ix_(act, act)]
+    F[n:2 * n, 2 * n:] = -Minv @ C_r[act]
+    F[2 * n:, n:2 * n] = B_r[:, act]
+    F[2 * n:, 2 * n:] = A_r
+    lam, vec = np.linalg.eig(F)
+    scale = max(float(np.abs(lam).max()), 1e-12) if lam.size else 1.0
+    bad = np.flatnonzero(lam.real > 1e-8 * scale)
+    dofs = sorted({int(act[i]) for q in bad for i in np.flatnonzero(np.abs(vec[:2 * n, q]).reshape(2, n).max(axis=0)
+                                                                   > 0.1 * np.abs(vec[:2 * n, q]).max())})
+    return {"stable": not bad.size, "max_real_part": float(lam.real.max()) if lam.size else 0.0,
+            "unstable": [complex(v) for v in lam[bad]], "dofs": dofs}
+
+
+def _group_stable(prob, gm: GroupModel, d) -> bool:
+    mats = np.zeros((3, d, d))
+    for (j, k), f in zip(gm.entries, gm.fits):
+        mats[:, j, k] = f.h, f.d, f.E
+    real = realise(gm.poles, gm.residue_matrices_general(d))
+    return vessel_stability(prob, *mats, real, dofs=gm.dofs)["stable"]
 
 
 def _keep_mask(prep, omega_data, band, d, symmetric) -> np.ndarray:
@@ -536,10 +603,80 @@ def _significance(prob, H_data, candidates, C_diag, ref, settings, symmetric):
     return statuses, kept
 
 
+LIMIT_POINTS = 6           # data points of each asymptote of an entry at speed
+RESTORING_EVIDENCE = 10.0  # the 1/w term must lower the low-end residual tenfold
+LOW_DAMPING = 0.05         # B extrapolated to w = 0 above 5 % of its peak: a finite low-frequency damping
+
+
+def _lstsq_fit(basis, y):
+    col = np.linalg.norm(basis, axis=0)
+    col[col == 0] = 1.0
+    coef, *_ = np.linalg.lstsq(basis / col, y, rcond=None)
+    coef = coef / col
+    return coef, float(np.linalg.norm(basis @ coef - y))
+
+
+def _speed_limits(smp: Samples, plan, prep, binf_data, entries, settings):
+    """The asymptotes of the data at U > 0, fixed before the memory is fitted (they make the
+    assembled model physical: M + A_inf positive definite, no negative B_inf traded against a far
+    pole, no spring the data do not show):
+
+    * A_inf and B_inf from the top of the band, A ~ A_inf + a/w^2 and B ~ B_inf + b/w^2 (the tails
+      of a strictly proper K~ and of E/s), where the dataset gives none;
+    * E/s only on entries whose lowest points need it: Im H = -E/w + a w + c w^3 fits them at least
+      RESTORING_EVIDENCE times better than without -E/w (the STF U^2/w^2 terms), and the term's
+      response effect max_w S_jk |E|/w reaches the significance.
+
+    Returns (plan, B_inf matrix, set of entries with E)."""
+    x_all = smp.x[smp.data] if smp.data is not None else smp.x
+    H_all = smp.H[smp.data] if smp.data is not None else smp.H
+    order = np.argsort(x_all)
+    x_all, H_all = x_all[order], H_all[order]
+    top = slice(max(x_all.size - LIMIT_POINTS, 0), None)
+    low = slice(0, min(LIMIT_POINTS + 2, x_all.size))
+    xt, xl = x_all[top], x_all[low]
+    tail = np.stack([np.ones_like(xt), 1.0 / xt ** 2], axis=1)
+    d = smp.H.shape[1]
+    binf = np.zeros((d, d)) if binf_data is None else np.array(binf_data, float)
+    plan = dict(plan)
+    restoring = set()
+    for j, k in entries:
+        Ht = H_all[top, j, k]
+        if binf_data is None:
+            binf[j, k] = _lstsq_fit(tail, Ht.real)[0][0]
+        y = H_all[low, j, k].imag
+        if xl.size < 5 or not np.any(y):
+            continue
+        with_e, r1 = _lstsq_fit(np.stack([-1.0 / xl, xl, xl ** 3], axis=1), y)
+        _, r0 = _lstsq_fit(np.stack([xl, xl ** 3], axis=1), y)
+        effect = float(np.max(np.maximum(smp.S[:, j, k], smp.S[:, k, j]) * abs(with_e[0]) / smp.x))
+        if r0 > RESTORING_EVIDENCE * r1 and effect >= settings.significance:
+            restoring.add((j, k))
+    low_damping = set()
+    for j, k in entries:
+        # B(w) = b0 + b2 w^2 + b4 w^4 at the low end (Re H is even in w): a damping that stays
+        # finite at w -> 0 (the STF U A33 of B35) leaves K~(0) free; elsewhere B(0) = 0
+        b = H_all[low, j, k].real
+        if xl.size >= 5 and np.any(b):
+            b0 = _lstsq_fit(np.stack([np.ones_like(xl), xl ** 2, xl ** 4], axis=1), b)[0][0]
+            if abs(b0) > LOW_DAMPING * np.abs(H_all[:, j, k].real).max():
+                low_damping.add((j, k))
+    for j, k in entries:
+        # Kramers-Kronig holds for A, B without speed terms; where E/s (or a non-decaying B) is
+        # present, the high-frequency limit of A is the estimate
+        a, estimated, note = plan[(j, k)]
+        if estimated and ((j, k) in restoring or abs(binf[j, k]) > 0.5 * np.abs(H_all[top, j, k].real).max()):
+            Ht = H_all[top, j, k]
+            plan[(j, k)] = (_lstsq_fit(tail, Ht.imag / xt)[0][0], True,
+                            "estimated: the high-frequency limit of A at speed (A ~ A_inf + a/w^2)")
+    return plan, binf, restoring, low_damping
+
+
 STALL = 6                  # a variant stops when 6 more orders did not lower its best error
 
 
-def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, band, at_rest, d) -> GroupModel:
+def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, band, at_rest, d,
+               restoring_terms=None, binf_known=False, low_damping=()) -> GroupModel:
     """The order loop of one DOF group (see the module docstring): the first order whose
     response error is below margin x target and that is (made) passive is accepted; failing
     that, the best candidates below the target are made passive; failing that, the best
@@ -552,7 +689,9 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
     # "fixed": every entry at its plan value (the data's, or the Kramers-Kronig estimate);
     # "estimated": A_inf identified with the memory (the s-term of the fit)
     variants = [] if settings.ainf == "estimate" else [("fixed", [True] * len(entries))]
-    if settings.ainf != "data":
+    if settings.ainf != "data" and (at_rest or settings.ainf == "estimate"):
+        # at speed A_inf is the data's high-frequency limit (_speed_limits): an s-term traded
+        # against the memory can make M + A_inf indefinite
         variants.append(("estimated", [False] * len(entries)))
     enforce = at_rest and settings.passivity == "enforce"
     tried, candidates, notes = [], [], []
@@ -585,11 +724,24 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
         c["entry"].update(repair=how, response_error_after_repair=worst)
         return fixed, real, worst
 
-    for name, use in variants:
-        terms = [Terms(s=not u, const=(not at_rest and binf_data is None), inverse=not at_rest,
-                       zero_at_origin=at_rest) for u in use]
+    if not at_rest:
+        # at speed A_inf is the data's (or its high-frequency limit, _speed_limits): an s-term traded
+        # against the memory can make M + A_inf indefinite; B_inf is the dataset's, else 0 (entries
+        # the speed leaves alone) or, failing that, the data's high-frequency limit
+        if binf_known:
+            options = [("dataset", binf_data)]
+        else:
+            options = [("zero", np.zeros((d, d))), ("tail", binf_data)]
+        variants = [(f"fixed, B_inf {label}", [True] * len(entries), Bm) for label, Bm in options]
+    else:
+        variants = [(name, use, None) for name, use in variants]
+    for vi, (name, use, binf_matrix) in enumerate(variants):
         known_a = {jk: (plan[jk][0] if u else 0.0) for jk, u in zip(entries, use)}
-        known_b = {jk: (float(binf_data[jk]) if binf_data is not None else 0.0) for jk in entries}
+        known_b = {jk: (float(binf_matrix[jk]) if binf_matrix is not None else 0.0) for jk in entries}
+        # K~(0) = -B_inf where the data's damping vanishes at zero frequency (always at rest)
+        terms = [Terms(s=not u, const=False, inverse=(not at_rest and jk in restoring_terms),
+                       zero_at_origin=at_rest or jk not in low_damping,
+                       origin=0.0 if at_rest else -known_b[jk]) for jk, u in zip(entries, use)]
         F = np.stack([smp.H[:, j, k] - sx * known_a[(j, k)] - known_b[(j, k)] for j, k in entries], axis=1)
         W = _sample_weights(smp.S, F, entries, settings.target, settings.weight_floor)
         sx_fit, real_only = sx, None
@@ -599,7 +751,7 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
                 notes.append(f"the data's damping matrix is not positive semidefinite (unit-scaled lambda_min "
                              f"down to {projected:.2e}); the fit targets its nearest PSD part")
         ctx = {"sx": sx_fit, "F": F, "W": W, "real_only": real_only, "known_a": known_a, "known_b": known_b}
-        last = SWITCH_POLES if (name == "fixed" and len(variants) > 1) else settings.max_poles
+        last = SWITCH_POLES if vi < len(variants) - 1 else settings.max_poles
         P, best_here, since = max(settings.min_poles, 2), np.inf, 0
         while P <= last and since < STALL:
             poles = vectorfit.relocate(sx_fit, F, W, vectorfit.initial_poles(band[0], band[1], P), terms,
@@ -610,6 +762,11 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
             err = prob.error_of(_group_H(prob, H_base, gm, at_rest))
             worst = float(np.nanmax(err)) if np.isfinite(err).any() else 0.0
             entry = {"ainf": name, "poles": int(P), "response_error": worst}
+            if not at_rest and worst <= settings.margin * settings.target:
+                # at speed nothing makes the memory passive: the group's own vessel must be stable
+                entry["stable"] = _group_stable(prob, gm, d)
+                if not entry["stable"]:
+                    worst = max(worst, settings.target * (1 + 1e-9))     # not acceptable as it is
             tried.append(entry)
             c = {"model": gm, "worst": worst, "name": name, "ctx": ctx, "entry": entry}
             candidates.append(c)

@@ -735,7 +735,7 @@ def _fit_vf(ds, *, ainf, omega_range, exclude_frequencies, detect_spikes, signif
             for s in range(ds.sizes[SPEED]):
                 prep = prepare_speed(ds, s, settings, pairs, "all", scale)
                 f = engine.fit_speed(ds, s, prep, vf, bar)
-                f.record["removed"] = prep.cleaning.removed if f.speed == 0 else []
+                f.record["removed"] = prep.cleaning.removed if f.speed == 0 else f.record.pop("removed_at_speed")
                 f.record["couplings"] = _vf_coupling_records(f, prep, pairs)
                 fits.append(f)
                 records.append(f.record)

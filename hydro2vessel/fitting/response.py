@@ -137,6 +137,9 @@ class ResponseProblem:
     natural_frequency: np.ndarray  # (d,) rad/s, NaN without restoring
     unit: np.ndarray | None = None   # (d,) 1 for translations, L for rotations
     notes: list = field(default_factory=list)
+    mass: np.ndarray | None = None       # (d, d) M_RB and extra mass (first grid point), SI
+    damping: np.ndarray | None = None    # (d, d) the source's damping besides radiation (no light damping)
+    stiffness: np.ndarray | None = None  # (d, d) restoring, SI
     xi_data: np.ndarray | None = None
     peak: np.ndarray | None = None
     judged: np.ndarray | None = None  # (h, d) responses above the noise level
@@ -302,6 +305,7 @@ def build_problem(ds: xr.Dataset, s: int, band=None, *, points: int = POINTS, ke
         zeta = light.get(dof.mode, 0.0) if dof.mode else 0.0
         if zeta and np.isfinite(wn[i]):
             light_b[i] = 2.0 * zeta * wn[i] * (M0[i, i] + np.interp(wn[i], omega_data, Am[:, i, i]))
+    B0 = Bx[0, 0].copy() if omega.size else np.zeros((d, d))
     Bx = Bx + np.diag(light_b)[None, None]
     w = osc[..., None, None]
     Z_rest = C - w ** 2 * M + 1j * w * Bx
@@ -319,7 +323,7 @@ def build_problem(ds: xr.Dataset, s: int, band=None, *, points: int = POINTS, ke
     if forcing != "excitation_force":
         valid[:, ~active] = False
     return ResponseProblem(U, omega, cases_h, forcing, osc, Z_rest, H_data, F, valid, active, dofs,
-                           (lo, hi), light_b, wn, unit, notes)
+                           (lo, hi), light_b, wn, unit, notes, mass=M0, damping=B0, stiffness=C0)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -37,7 +37,8 @@ class Terms:
     s: bool = False        # s h (A_inf estimated)
     const: bool = False    # d (B_inf at forward speed)
     inverse: bool = False  # E / s (fixed pole at the origin: restoring at forward speed)
-    zero_at_origin: bool = False   # constraint f^(0) = 0 on the pole part (K(0) = 0 at rest)
+    zero_at_origin: bool = False   # constraint f^(0) = origin on the pole part (K(0) = 0 at rest)
+    origin: float = 0.0            # the value of that constraint (-B_inf at speed: B(0) = 0)
     positive_tails: bool = False   # Re f^ >= 0 asymptotically at 0 and infinity (a diagonal at rest)
 
     @property
@@ -200,12 +201,15 @@ def fit_residues(s, F, W, poles, terms: list[Terms], real_only=None) -> list[Ent
         w = W[:, e]
         Ar = np.vstack([(X * w[:, None]).real, (X * (w * wi)[:, None]).imag])
         br = np.concatenate([(F[:, e] * w).real, (F[:, e] * w * wi).imag])
-        Nmat = None
+        Nmat, x0 = None, 0.0
         if t.zero_at_origin:
             g = np.concatenate([constraint_row(poles), np.zeros(t.count)])
             # null space of g: an orthonormal basis (Householder-free: via SVD of the row)
             _, _, Vt = np.linalg.svd(g[None, :])
             Nmat = Vt[1:].T
+            if t.origin:
+                x0 = t.origin * g / float(g @ g)
+                br = br - Ar @ x0
             Ar = Ar @ Nmat
         col = np.linalg.norm(Ar, axis=0)
         col[col == 0] = 1.0
@@ -221,7 +225,7 @@ def fit_residues(s, F, W, poles, terms: list[Terms], real_only=None) -> list[Ent
                     z = constrained_least_squares(Ar, br, E)
                 except (ValueError, np.linalg.LinAlgError):
                     pass
-        x = Nmat @ z if Nmat is not None else z
+        x = Nmat @ z + x0 if Nmat is not None else z
         out.append(_unpack(x, P, t))
     return out
 
