@@ -173,7 +173,7 @@ def fit_stores_speed_terms() -> bool:
     from hydro2vessel import fitting
 
     probe = stf_dataset(supply_at_rest(), speeds=(5.0,))
-    return "radiation_restoring" in fitting.fit(probe, couplings=["Heave-Heave"])
+    return "radiation_restoring" in fitting.fit(probe, max_poles=4)
 
 
 @functools.lru_cache(maxsize=None)

@@ -66,7 +66,7 @@ INVOCATIONS = {
     "convert": (lambda f, o, w: ["convert", f, "-o", f"{o}/x.nc"], (HYDRO,)),
     "info": (lambda f, o, w: ["info", f], (VESSEL, FITTED, HYDRO)),
     "check": (lambda f, o, w: ["check", f], (VESSEL, FITTED)),
-    "fit": (lambda f, o, w: ["fit", f, "-o", f"{o}/x.nc", "--couplings", "3-3"], (VESSEL, FITTED)),
+    "fit": (lambda f, o, w: ["fit", f, "-o", f"{o}/x.nc", "--method", "fdi", "--couplings", "3-3"], (VESSEL, FITTED)),
     "report": (lambda f, o, w: ["report", f, "-o", f"{o}/x.html", "--dpi", "30"], (VESSEL, FITTED)),
     **{f"plot {k}": ((lambda k: lambda f, o, w: ["plot", k, f, "-o", f"{o}/x.png", "--dof", "Heave"])(k), kinds)
        for k, kinds in PLOTS.items()},

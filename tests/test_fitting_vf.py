@@ -244,3 +244,23 @@ def test_regular_waves_at_the_supply_resonances_follow_the_data_rao():
         if amp > 0.02:
             failures.append(f"{name} at {omega:.4f} rad/s: {100 * amp:.2f} %")
     assert not failures, "; ".join(failures)
+
+
+def test_fdi_only_options_are_refused_by_the_vf_route_not_ignored(tmp_path):
+    """r2, max_order, couplings steer the FDI route; the default route chooses orders and couplings by
+    the response, and says so instead of ignoring them (library and CLI); an unknown -O name is a
+    clear error (exit 2), not a traceback."""
+    from hydro2vessel.cli import main
+    from hydro2vessel.errors import Hydro2VesselError
+
+    ds = fixture_dataset("capytaine-cylinder")
+    for option in ({"r2": 0.9}, {"max_order": 6}, {"couplings": ["Heave-Heave"]}):
+        with pytest.raises(Hydro2VesselError, match="belong to methods fdi and hankel"):
+            fit(ds, **option)
+    with pytest.raises(Hydro2VesselError, match="unknown fit option"):
+        fit(ds, "fdi", bogus=1)
+    src = tmp_path / "cyl.nc"
+    h2v.save(ds, src)
+    for argv in (["--r2", "0.9"], ["--max-order", "6"], ["--couplings", "3-3"], ["-O", "bogus=1"]):
+        result = CliRunner().invoke(main, ["fit", str(src), "-o", str(tmp_path / "x.nc"), *argv])
+        assert result.exit_code == 2 and "Traceback" not in result.output, (argv, result.output)

@@ -12,7 +12,7 @@ import xarray as xr
 
 from hydro2vessel import io as h2v_io
 from hydro2vessel.simulation import scenario as scn
-from hydro2vessel.simulation._blas import single_threaded_blas
+from hydro2vessel._blas import single_threaded_blas
 
 
 def test_scenario_toml_quotes_keys_and_keeps_dotted_keys():

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Hydro2VesselError
-from ..simulation._blas import single_threaded_blas
+from .._blas import single_threaded_blas
 from ..simulation.kinematics import linear_to_ned
 from ..simulation.runner import _check_speed, execute
 from ..simulation.setup import build_setup, read_scenario

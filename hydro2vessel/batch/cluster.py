@@ -6,7 +6,7 @@
   datasets (:meth:`map`'s ``shared``) are scattered from the client — up to four are copied to every
   worker, more are placed once and copied where needed — never read from paths by the workers.
 * BLAS: dask's nanny starts local workers with OPENBLAS/OMP/MKL_NUM_THREADS=1, and every case runs
-  inside :func:`~hydro2vessel.simulation._blas.single_threaded_blas` as well. Our LocalCluster does
+  inside :func:`~hydro2vessel._blas.single_threaded_blas` as well. Our LocalCluster does
   not set dask's MALLOC_TRIM_THRESHOLD_ (it slows the simulator's large temporaries, see below)
   and turns off the workers' statistical profiler (it competes for the GIL).
 * Faults: results are fetched as soon as each case finishes, so a worker that dies holds at most

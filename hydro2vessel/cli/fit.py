@@ -44,15 +44,15 @@ def _r2(text: str):
 @click.option("--ainf", type=click.Choice(["auto", "data", "estimate"]), default="auto", show_default=True,
               help="A(inf): auto = the data's where it is consistent and suffices, estimated with the memory "
                    "otherwise; data = always the data's (where it has one); estimate = always estimated.")
-@click.option("--max-order", type=click.IntRange(2, 40), default=20, show_default=True,
-              help="fdi/hankel: highest model order tried per coupling.")
-@click.option("--r2", "r2", default="0.99", show_default=True,
-              help="fdi/hankel: R^2 threshold on A and B (one value, or R_A,R_B).")
+@click.option("--max-order", type=click.IntRange(2, 40), default=None,
+              help="fdi/hankel: highest model order tried per coupling (default 20; vf: -O max_poles=N).")
+@click.option("--r2", "r2", default=None,
+              help="fdi/hankel: R^2 threshold on A and B (one value, or R_A,R_B; default 0.99).")
 @click.option("--omega-range", default="auto", show_default=True,
               help="Frequency band, auto or MIN,MAX in rad/s.")
-@click.option("--couplings", default="auto", show_default=True,
-              help="fdi/hankel: auto (negligible couplings skipped), all, or a list such as 3-3,3-5,5-5 "
-                   "(1-based DOF numbers) or Heave-Pitch.")
+@click.option("--couplings", default=None,
+              help="fdi/hankel: auto (default: negligible couplings skipped), all, or a list such as "
+                   "3-3,3-5,5-5 (1-based DOF numbers) or Heave-Pitch.")
 @click.option("-O", "--option", "fit_options", multiple=True, metavar="KEY=VALUE",
               help="Any option of hydro2vessel.fitting.fit (repeatable), as in 'batch fit', e.g. "
                    "-O max_poles=30 -O passivity=check.")
@@ -79,19 +79,22 @@ def fit(input_file, output, method, target, ainf, max_order, r2, omega_range, co
 
     options = parse_options(fit_options)
     if method == "vf":
+        given = [name for name, v in (("--max-order", max_order), ("--r2", r2), ("--couplings", couplings))
+                 if v is not None]
+        if given:
+            raise click.BadParameter(f"{', '.join(given)}: option(s) of --method fdi/hankel; vf raises its order "
+                                     "until the response target holds (use --target, -O max_poles=N)")
         if target is not None:
             options.setdefault("target", target)
         options.setdefault("ainf", ainf)
     else:
-        options = {"max_order": max_order, "r2": _r2(r2), "couplings": couplings,
-                   "ainf": "estimate" if ainf == "estimate" else "auto", **options}
+        options = {"max_order": 20 if max_order is None else max_order, "r2": _r2(r2 or "0.99"),
+                   "couplings": couplings or "auto", "ainf": "estimate" if ainf == "estimate" else "auto",
+                   **options}
     options.setdefault("omega_range", _omega_range(omega_range))
     guard_outputs("fit", [input_file], {"-o": output, "--report": report_file}, stdout={"-o": None, "--report": None})
     ds = open_input(input_file, "fit", VESSEL)
-    try:
-        out = fit_dataset(ds, method, **options)
-    except TypeError as why:
-        raise click.BadParameter(f"-O: {why}") from None
+    out = fit_dataset(ds, method, **options)     # unknown -O names: a Hydro2VesselError naming them
     with output_path(output, ".nc") as target:
         h2v.save(out, target)
     rep = load_report(out)

@@ -631,11 +631,16 @@ def _mimo_record(results, data, cleaning, d, states) -> dict:
 VF_OPTIONS = ("target", "max_poles", "passivity", "points", "margin")
 
 
-def fit(ds: xr.Dataset, method: str = "vf", *, max_order: int = 20, min_order: int = 2, r2=0.99,
-        omega_range="auto", couplings="auto", order_rule: str = "both", order=None, cost_space: str = "F",
-        ainf: str = "auto", exclude_frequencies=None, detect_spikes: bool = True,
-        significance=None, iterations: int = fdi.SK_ITERATIONS,
-        mss_compat: bool = False, mimo_passivity: str = "repair", **vf_options) -> xr.Dataset:
+FDI_DEFAULTS = {"max_order": 20, "min_order": 2, "r2": 0.99, "couplings": "auto", "order_rule": "both",
+                "order": None, "cost_space": "F", "iterations": fdi.SK_ITERATIONS, "mss_compat": False,
+                "mimo_passivity": "repair"}
+
+
+def fit(ds: xr.Dataset, method: str = "vf", *, max_order: int | None = None, min_order: int | None = None,
+        r2=None, omega_range="auto", couplings=None, order_rule: str | None = None, order=None,
+        cost_space: str | None = None, ainf: str = "auto", exclude_frequencies=None, detect_spikes: bool = True,
+        significance=None, iterations: int | None = None, mss_compat: bool | None = None,
+        mimo_passivity: str | None = None, **vf_options) -> xr.Dataset:
     """Identify the fluid-memory model of every coupling and forward speed; return a new dataset.
 
     method: ``"vf"`` (default): vector fitting with common poles per DOF group, orders and
@@ -661,15 +666,31 @@ def fit(ds: xr.Dataset, method: str = "vf", *, max_order: int = 20, min_order: i
     mimo_passivity: ``"repair"`` (default: the assembled model's Hermitian part made positive
         semidefinite by a joint numerator refit, see :mod:`.mimo`) or ``"check"`` (report only).
     """
+    given = {"max_order": max_order, "min_order": min_order, "r2": r2, "couplings": couplings,
+             "order_rule": order_rule, "order": order, "cost_space": cost_space, "iterations": iterations,
+             "mss_compat": mss_compat, "mimo_passivity": mimo_passivity}
     if method == "vf":
         unknown = set(vf_options) - set(VF_OPTIONS)
         if unknown:
             raise Hydro2VesselError(f"unknown fit option(s) {', '.join(sorted(unknown))} for method vf; "
                                     f"use {', '.join(VF_OPTIONS)} or the common ones")
+        foreign = sorted(k for k, v in given.items() if v is not None)
+        if foreign:
+            # not silently ignored: the vf route chooses orders and couplings by the response
+            raise Hydro2VesselError(f"option(s) {', '.join(foreign)} belong to methods fdi and hankel, not vf "
+                                    "(vf raises its order until the response target holds: use target or max_poles)")
         return _fit_vf(ds, ainf=ainf, omega_range=omega_range, exclude_frequencies=exclude_frequencies,
                        detect_spikes=detect_spikes, significance=significance, **vf_options)
     if vf_options:
-        raise Hydro2VesselError(f"option(s) {', '.join(sorted(vf_options))} belong to method vf, not {method}")
+        known = set(VF_OPTIONS)
+        raise Hydro2VesselError("; ".join(
+            [f"option(s) {', '.join(sorted(set(vf_options) & known))} belong to method vf, not {method}"]
+            * bool(set(vf_options) & known) +
+            [f"unknown fit option(s) {', '.join(sorted(set(vf_options) - known))}"] * bool(set(vf_options) - known)))
+    given = {k: (FDI_DEFAULTS[k] if v is None else v) for k, v in given.items()}
+    max_order, min_order, r2, couplings = given["max_order"], given["min_order"], given["r2"], given["couplings"]
+    order_rule, order, cost_space, iterations = given["order_rule"], given["order"], given["cost_space"], given["iterations"]
+    mss_compat, mimo_passivity = given["mss_compat"], given["mimo_passivity"]
     if significance is None:
         significance = (prepare.EPS_DIAGONAL, prepare.EPS_OFF_DIAGONAL)
     if mimo_passivity not in ("repair", "check"):
@@ -707,7 +728,7 @@ def fit(ds: xr.Dataset, method: str = "vf", *, max_order: int = 20, min_order: i
 
 def _fit_vf(ds, *, ainf, omega_range, exclude_frequencies, detect_spikes, significance, **options):
     """The default route (:mod:`.engine`): every speed, the stored dataset (:mod:`.storage`)."""
-    from ..simulation._blas import single_threaded_blas
+    from .._blas import single_threaded_blas
     from . import engine, storage
 
     if ainf not in ("auto", "data", "estimate"):
