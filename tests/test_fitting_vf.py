@@ -185,6 +185,27 @@ def test_forward_speed_impedance_reproduces_the_stf_data(stf_fit):
         assert np.abs(H[:, i, k] - data[:, i, k]).max() <= 0.02 * np.abs(data[:, i, k]).max(), (i, k)
 
 
+def test_the_fit_s_vessel_stability_check_agrees_with_the_simulator_and_catches_a_negative_spring(stf_fit):
+    """engine.vessel_stability (the fit's check of the assembled model at speed) against the
+    simulator's own state matrix; a negative sway spring (E22 < 0, no restoring) makes it unstable,
+    and both see it."""
+    from hydro2vessel.fitting.engine import vessel_stability
+    from hydro2vessel.simulation.model import CumminsModel
+
+    _, out = stf_fit
+    prob, _ = response.comparison(out, 1)
+    ainf, binf, E, model = response.fitted_terms(out, 1)
+    assert vessel_stability(prob, ainf, binf, E, model)["stable"]
+    bad = out.copy()
+    E_bad = E.copy()
+    E_bad[1, 1] = -1e5
+    bad["radiation_restoring"] = bad.radiation_restoring.copy(data=np.stack([out.radiation_restoring.values[0], E_bad]))
+    check = vessel_stability(prob, ainf, binf, E_bad, model)
+    assert not check["stable"] and 1 in check["dofs"]
+    lam = CumminsModel.from_dataset(bad, 1).eigenvalues()
+    assert lam.real.max() > 1e-8 * np.abs(lam).max()
+
+
 def test_forward_speed_response_within_two_percent(stf_fit, capsys):
     _, out = stf_fit
     with capsys.disabled():
