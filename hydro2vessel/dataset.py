@@ -4,7 +4,7 @@ One registry (:data:`VARIABLES`) says, for every variable hydro2vessel knows, wh
 (``kind``), its core dimensions and its units. Transforms, I/O, validation and ``info`` all work
 from this table, so a new quantity is added in one place.
 
-Frame (``../shared/docs/conventions.md``): body axes x forward, y starboard, z down; time
+Frame (``docs/conventions.md``): body axes x forward, y starboard, z down; time
 convention x(t) = Re{X exp(+i omega t)}; wave direction = propagation direction from +x towards
 +y; SI units, radians; matrices X[i, j] = force in DOF i per unit motion of DOF j.
 """

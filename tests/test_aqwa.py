@@ -1,4 +1,4 @@
-"""AQWA .AH1 and .LIS import (formats/capytaine-nemoh-aqwa-hams.md §3)."""
+"""AQWA .AH1 and .LIS import (formats/aqwa.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Capytaine netCDF import (formats/capytaine-nemoh-aqwa-hams.md §1, conventions §10.4)."""
+"""Capytaine netCDF import (formats/capytaine.md, conventions §10.4)."""
 
 from __future__ import annotations
 

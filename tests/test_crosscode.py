@@ -34,7 +34,7 @@ def codes():
     WAMIT 7.2's .out does not print the water density and its .frc (alternative 1) has none, so
     the reader needs it: rho = 1000 kg/m3 is what the WEC-Sim case used for its Nemoh and
     capytaine runs (and what BEMIO assumes). The comparison below normalises every code by its
-    own rho and g (A/rho, B/rho, X/(rho g), as in formats/capytaine-nemoh-aqwa-hams.md §6), so
+    own rho and g (A/rho, B/rho, X/(rho g), as in formats/README.md §6), so
     the WAMIT numbers compared are the file's non-dimensional values whatever rho is chosen.
     """
     with pytest.warns(UserWarning):  # capytaine 2.3.1: no rotation_center; AQWA: placeholder inertia
@@ -74,7 +74,7 @@ def on_grid(omega_src, values, omega):
     return one(values)
 
 
-RADIUS, DRAFT = 0.35, 0.63   # the cylinder (formats/capytaine-nemoh-aqwa-hams.md)
+RADIUS, DRAFT = 0.35, 0.63   # the cylinder (formats/README.md §6)
 
 
 def first_irregular_frequency(radius=RADIUS, draft=DRAFT, g=9.81):

@@ -2,8 +2,8 @@
 
 The references are MSS's conversions of the same raw files (``mss-reference/*.mat``, made by
 ``wamit2vessel``/``veres2vessel`` and ``vessel2ss``): the field tree, shapes and MATLAB classes must
-be MSS's, and the values agree where MSS is right (mss-export.md §7.1). Where MSS is wrong
-(mss-export.md §5, formats/veres.md §9) the default export differs and ``mss_compat=True``
+be MSS's, and the values agree where MSS is right (formats/mss.md §7.1). Where MSS is wrong
+(formats/mss.md §5, formats/veres.md §9) the default export differs and ``mss_compat=True``
 reproduces MSS; each such deviation has a named test that shows both values. The vesselABC of
 hydro2vessel's own fit is compared with MSS's in structure and with the fit's own frequency
 response in value; its models differ from MSS's (other orders, another A(inf) estimator for the
@@ -213,13 +213,13 @@ def test_field_tree_shapes_and_classes_are_mss(case, mat_dtype, which):
         assert ours[key][:2] == (kind, shape), key
         assert ours[key][3] == names, key
         if kind == "numeric":
-            assert ours[key][2] == "<f8", key  # doubles only (mss-export.md §7) ...
+            assert ours[key][2] == "<f8", key  # doubles only (formats/mss.md §7) ...
             if mat_dtype:
                 assert dtype == "<f8", key  # ... the MATLAB class of MSS's own file
 
 
 def test_structural_rules(case):
-    """mss-export.md §7.1: headings, cell sizes, WAMIT-style slots, phases wrapped, empty speed slots."""
+    """formats/mss.md §7.1: headings, cell sizes, WAMIT-style slots, phases wrapped, empty speed slots."""
     ds, spec = case.ds, case.spec
     v = _cells(case.paths["default"])
     np.testing.assert_array_equal(v["headings"], np.deg2rad(np.arange(0, 360, 10)))
@@ -408,7 +408,7 @@ def test_D4_roll_damping_from_the_following_sea_block(supply):
 
 
 def test_D6_radii_of_gyration_about_the_motion_reference_point(supply):
-    """main.k_ii = sqrt(MRB_ii / m) with MRB about CO (mss-export.md §2.1). MSS takes M_RB before
+    """main.k_ii = sqrt(MRB_ii / m) with MRB about CO (formats/mss.md §2.1). MSS takes M_RB before
     moving it to CO, about the VERES point (LCG, 0, waterline): its k55 is sqrt(r55^2 + z_g^2) of
     the .hyd's r55 = 20.7 m about the CG, without the 5.386 m lever to CO."""
     ours, compat = _cells(supply.paths["default"])["main"], _cells(supply.paths["compat"])["main"]
@@ -439,7 +439,7 @@ def test_D8_minv_with_the_added_mass_at_the_highest_frequency(supply):
 
 
 # ---------------------------------------------------------------------------------------------
-# the exporter's choices (mss-export.md §4)
+# the exporter's choices (formats/mss.md §4)
 # ---------------------------------------------------------------------------------------------
 def _struct(ds, **options):
     with warnings.catch_warnings():
@@ -544,7 +544,7 @@ def test_missing_values_are_zero_with_a_warning_not_silently(tanker):
 # vesselABC
 # ---------------------------------------------------------------------------------------------
 def test_tf2ss_is_matlabs_controllable_canonical_form():
-    """mss-export.md §3: K33 of tankerABC.mat."""
+    """formats/mss.md §3: K33 of tankerABC.mat."""
     A, B, C, D = mss.tf2ss([3.962e7, 0.0], [1.0, 0.5085, 0.1823])
     np.testing.assert_array_equal(A, [[-0.5085, -0.1823], [1.0, 0.0]])
     np.testing.assert_array_equal(B, [[1.0], [0.0]])

@@ -1,4 +1,4 @@
-"""Nemoh v2 results and capytaine's Nemoh-format export (formats/capytaine-nemoh-aqwa-hams.md §2)."""
+"""Nemoh v2 results and capytaine's Nemoh-format export (formats/nemoh.md)."""
 
 from __future__ import annotations
 

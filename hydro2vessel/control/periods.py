@@ -400,7 +400,7 @@ def _outwards(values: np.ndarray, design_value: float) -> list[int]:
 
 def design_metacentric_heights(coef: Coefficients, g: float) -> tuple[float, float]:
     """GM_T = C44 / (m g), GM_L = (C55 - C35^2 / C33) / (m g) from the restoring about the reference
-    point (gravity terms included; mss-export.md §2.1)."""
+    point (gravity terms included; formats/mss.md §2.1)."""
     C = coef.stiffness[0]
     m = coef.rigid_mass[0, 0]
     i3, i4, i5 = (coef.index(d) for d in RESTORING_DOFS)

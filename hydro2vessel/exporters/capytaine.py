@@ -1,4 +1,4 @@
-"""A capytaine-style netCDF from a canonical dataset (``formats/capytaine-nemoh-aqwa-hams.md`` §1).
+"""A capytaine-style netCDF from a canonical dataset (``formats/capytaine.md``).
 
 The file is what capytaine 3.0's ``assemble_dataset`` + ``save_dataset_as_netcdf`` write, so
 capytaine users open it with ``xarray.open_dataset`` and ``capytaine.io.xarray.merge_complex_values``:

@@ -1,9 +1,9 @@
 """The Marine Systems Simulator's MAT-files: ``vessel`` (``<name>.mat``) and ``vesselABC``
 (``<name>ABC.mat``), as MSS's ``wamit2vessel``/``veres2vessel`` and ``vessel2ss`` write them
-(``../shared/docs/mss-export.md``).
+(``docs/formats/mss.md``).
 
 MSS uses the canonical axes, time convention, units and wave direction, so the export is mostly a
-relabelling. What it does (mss-export.md §1, §4):
+relabelling. What it does (formats/mss.md §1, §4):
 
 * moves everything to CO, phase reference included (conventions §8), when the dataset is elsewhere;
 * puts the RAOs on MSS's 36 headings 0:10:350 deg (copied when the data have exactly those,
@@ -13,7 +13,7 @@ relabelling. What it does (mss-export.md §1, §4):
 * ``main.CG``/``main.CB`` third component = height above keel (T - z), drift cells surge, sway, yaw;
 * doubles only, row vectors, MSS's field names and field order.
 
-``mss_compat=True`` reproduces MSS's known defects (mss-export.md §5; for VERES data formats/veres.md
+``mss_compat=True`` reproduces MSS's known defects (formats/mss.md §5; for VERES data formats/veres.md
 §9: RAOs and drift left at the VERES motion reference point (D2), the yaw drift copied when mirrored
 (D3), the roll damping of one heading block (D4), k_ii about the VERES point (D6), Minv with
 A(w_max) (D8)) and its interactive defaults (viscous damping, the GM_L approximation) only to
@@ -151,7 +151,7 @@ def _require_single_rigid_body(ds: xr.Dataset) -> None:
 
 
 def to_co(ds: xr.Dataset, log: list) -> xr.Dataset:
-    """The dataset with every matrix, RAO and phase referred to CO (mss-export.md §4.3)."""
+    """The dataset with every matrix, RAO and phase referred to CO (formats/mss.md §4.3)."""
     ref = np.asarray(ds["reference_point"].values, float) if "reference_point" in ds else np.zeros(3)
     phase = np.asarray(ds["phase_reference_point"].values, float) if "phase_reference_point" in ds else np.zeros(3)
     if np.all(np.abs(ref) < 1e-12) and np.all(np.abs(phase[:2]) < 1e-12):
@@ -217,7 +217,7 @@ def on_mss_headings(values: np.ndarray, beta: np.ndarray, axis: int) -> tuple[np
 # the vessel structure
 # ---------------------------------------------------------------------------------------------
 def _frequency_grid(ds: xr.Dataset, ainf_slot: str, a0_slot: str, log: list):
-    """(data frequency indices, WAMIT style?, A(0) slot?) following mss-export.md §4.1."""
+    """(data frequency indices, WAMIT style?, A(0) slot?) following formats/mss.md §4.1."""
     omega = ds[OMEGA].values
     keep = np.nonzero(omega < INFINITY_PLACEHOLDER)[0]
     if keep.size < omega.size:
@@ -296,7 +296,7 @@ def _matrices(ds: xr.Dataset, keep, wamit_style: bool, zero_slot: bool, log: lis
 
 
 def mss_default_viscous_damping(freqs, A, B, C, MRB, log: list | None = None) -> np.ndarray:
-    """MSS's importer defaults for ``Bv`` (6 x 6 x Nf; mss-export.md §2.3), on MSS's own arrays
+    """MSS's importer defaults for ``Bv`` (6 x 6 x Nf; formats/mss.md §2.3), on MSS's own arrays
     (first speed): Bv_ii(w) = beta_i exp(-w), beta_i = (MRB_ii + A_ii(freqs(1)))/T_i with
     T = 50, 100, 20 s in surge, sway and yaw; in roll a constant that raises the damping ratio at
     the roll natural frequency to the next of 0.05, 0.10, ... 0.25."""
@@ -376,7 +376,7 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
         M_k = transforms.H_matrix(-veres_point).T @ MRB @ transforms.H_matrix(-veres_point)
         log.append("k44, k55, k66 from M_RB about the VERES motion reference point (MSS, mss_compat)")
     for k, label in ((3, "k44"), (4, "k55"), (5, "k66")):
-        main[label] = np.sqrt(M_k[k, k] / m)  # about CO (mss-export.md §2.1)
+        main[label] = np.sqrt(M_k[k, k] / m)  # about CO (formats/mss.md §2.1)
     if str(ds.attrs.get("wamit_frc_alternative", "")) == "1":
         # wamit2vessel writes k46 for a .frc alternative 1 (the XPRDCT(1,3) radius, M46 = m k46|k46|);
         # here signed in MSS's axes and about CO like k44..k66; MSS copies the WAMIT-axes number
@@ -430,7 +430,7 @@ def _heading_block(ds: xr.Dataset, variable: str, beta: float, log: list) -> xr.
 
 
 def _roll_struct(ds: xr.Dataset, keep, mss_compat: bool, log: list) -> dict | None:
-    """``vessel.roll`` (mss-export.md §2.6) from the VERES roll-damping variables, over the
+    """``vessel.roll`` (formats/mss.md §2.6) from the VERES roll-damping variables, over the
     exported frequencies: ``Bv44`` = max(VISCDL + VISCDNL, 0) (Nf x Nv) and ``veres`` = the raw
     line VISCDL, VISCDN, VISCDNL (1 x 3 x Nf x Nv). MSS's layout has no heading: the default takes
     the beam-sea block, ``mss_compat`` MSS's following-sea block (D4)."""
@@ -465,7 +465,7 @@ def _rao_struct(values: np.ndarray, omega: np.ndarray, style: str) -> dict:
 
 
 def _mss_drift_mirroring(D: np.ndarray, style: str) -> np.ndarray:
-    """MSS's drift mirroring defects on the 36-heading grid (mss-export.md §5, bugs 1 and 2).
+    """MSS's drift mirroring defects on the 36-heading grid (formats/mss.md §5, bugs 1 and 2).
     D: (Nv, Nr, 36, 3) surge, sway, yaw."""
     D = D.copy()
     if style == "wamit":  # 190..350 deg copied from 10..170 deg (no reversal), signs +, -, -
@@ -542,7 +542,7 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
     interactive defaults); ``ainf_slot``: ``"computed"`` (WAMIT style only when A(inf) was
     computed by the source), ``"estimated"`` (force the WAMIT style with an estimated A(inf)) or
     ``"none"``; ``a0_slot``: ``"computed"`` or ``"estimated"`` (allow an estimated A(0) in the zero
-    slot); ``mss_compat``: reproduce MSS's defects (mss-export.md §5, veres.md §9) and its
+    slot); ``mss_compat``: reproduce MSS's defects (formats/mss.md §5, veres.md §9) and its
     defaults; ``veres_motion_reference_point``: the VERES point (m from CO, canonical axes) that
     ``mss_compat`` leaves the RAOs at (default: the dataset's ``source_reference_point``).
     """
@@ -716,7 +716,7 @@ def transfer_functions_from_fit(ds: xr.Dataset, speed_index: int = 0) -> tuple[d
 
 def abc_struct(transfer_functions: dict, *, MRB, MA, G, r_g, Minv=None, symmetric_copies: bool = True,
                ndof: int = 6) -> dict:
-    """The MSS ``vesselABC`` structure (mss-export.md §3).
+    """The MSS ``vesselABC`` structure (formats/mss.md §3).
 
     ``transfer_functions``: {(i, k): (numerator, denominator)} with 0-based DOF indices, or
     {(i, k): None} for a coupling with no data (scalar zeros, as ``supplyABC.mat``); couplings not

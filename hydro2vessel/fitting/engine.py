@@ -1,7 +1,7 @@
 """The default identification (``method="vf"``): the radiation impedance of one forward speed fitted
 by vector fitting with common poles per DOF group, accepted by the vessel's response.
 
-Model (one structure for every speed; docs section "Fluid memory at rest and at speed"):
+Model (one structure for every speed; ``fluid-memory.md`` §10.1, §13):
 
     H^(s) = s A_inf + B_inf + E / s + K~(s),      K~(s) = sum_p R_p / (s - a_p)  (strictly proper)
 

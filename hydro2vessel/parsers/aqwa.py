@@ -1,4 +1,4 @@
-"""ANSYS AQWA results (``formats/capytaine-nemoh-aqwa-hams.md`` §3).
+"""ANSYS AQWA results (``formats/aqwa.md``).
 
 ``.AH1`` (the hydrodynamic database, 5 significant digits) is the primary source: frequencies,
 directions, environment, CoG, CoB, mass, stiffness, added mass and damping per frequency (with

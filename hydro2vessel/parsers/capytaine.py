@@ -1,4 +1,4 @@
-"""Capytaine netCDF datasets (``formats/capytaine-nemoh-aqwa-hams.md`` §1).
+"""Capytaine netCDF datasets (``formats/capytaine.md``).
 
 Both layouts in use are read, addressing every variable by dimension name: Capytaine 3.0
 (``added_mass`` over omega, influenced_dof, radiating_dof; ω = 0 and ∞ in the omega coordinate)

@@ -1,4 +1,4 @@
-"""HAMS's WAMIT-format output (``formats/capytaine-nemoh-aqwa-hams.md`` §4, ``wamit.md`` P7).
+"""HAMS's WAMIT-format output (``formats/hams.md``, ``wamit.md`` P7).
 
 HAMS writes ``Output/Wamit_format/*.1 .3 .hst`` in WAMIT's layout and non-dimensionalisation, but
 with the opposite sign of the imaginary part of the excitation (HAMS issue #26). This module is a

@@ -1,4 +1,4 @@
-"""Nemoh results (``formats/capytaine-nemoh-aqwa-hams.md`` §2).
+"""Nemoh results (``formats/nemoh.md``).
 
 A Nemoh v2 case folder holds ``Nemoh.cal`` (ρ, g, depth, bodies, DOF definitions with their
 rotation points, frequencies, headings), ``Results/RadiationCoefficients.tec``,

@@ -1,4 +1,4 @@
-"""Time-domain simulation of vessels from canonical datasets (``../shared/docs/simulation.md``).
+"""Time-domain simulation of vessels from canonical datasets (``docs/simulation.md``).
 
 >>> from hydro2vessel.simulation import simulate
 >>> run = simulate("scenario.toml")            # or simulate(mapping, vessel=dataset)

@@ -102,7 +102,7 @@ class CumminsModel:
         return self.restoring + self.mooring_stiffness + self.radiation_restoring
 
     def low_frequency_added_mass(self) -> np.ndarray:
-        """A(0): the dataset's when given, else A_inf - C_r A_r^-2 B_r from the memory model (P10)."""
+        """A(0): the dataset's when given, else A_inf - C_r A_r^-2 B_r from the memory model (fluid-memory P10)."""
         if self.added_mass_zero is not None and np.isfinite(self.added_mass_zero).all():
             return self.added_mass_zero
         if self.n_memory == 0:
