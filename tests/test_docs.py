@@ -10,8 +10,10 @@ A citation is a document name, with or without ``.md`` and a path (``conventions
   deviations).
 
 A bare ``§4.7`` (no document named before it) refers to the file's home document: the first
-document the file cites (in a document of ``docs/``: the document itself). Sections of other publications (``DNV-RP-C205 §2.3.5``) are listed in
-:data:`EXTERNAL`. A document named without a label only has to exist.
+document the file cites, or in a document of ``docs/`` the document itself. Sections of other
+publications (``DNV-RP-C205 §2.3.5``) are listed in :data:`EXTERNAL`. A document named without a
+label only has to exist; a citation of the specifications outside the repository
+(``../shared/docs/...``) is a defect.
 
 Scanned: the package (code, messages, templates), the tests, the benchmarks, README.md, the
 Makefile and the documentation itself (its cross-references).
@@ -54,7 +56,7 @@ NAMES = ("conventions", "fluid-memory", "simulation", "exports", "checks", "cli"
 
 
 @functools.lru_cache(maxsize=1)
-def _names() -> list[str]:
+def _names() -> tuple[str, ...]:
     """Document names that may be cited without ``.md`` (only with a label after them)."""
     return tuple(sorted({p.stem for p in DOCS.rglob("*.md") if p.stem not in ("README", "index")} | set(NAMES),
                         key=len, reverse=True))
@@ -94,7 +96,7 @@ def _patterns():
     no_md = re.compile(rf"(?<![\w/.-])(?P<doc>{names})(?![\w.-]){closing}\s+(?P<rest>{label_run})")
     hyphenated = "|".join(re.escape(n) for n in _names() if "-" in n)
     numbered = re.compile(rf"(?<![\w/.-])(?P<doc>{hyphenated})(?![\w.-]){closing}\s+(?P<rest>{NUMBER}(?![\w.]))")
-    bare = re.compile(rf"(?P<before>[^\s(]*\s*)(?<![\w.])§\s*(?P<rest>{RANGE}(?:{JOIN}§?\s*{RANGE})*)")
+    bare = re.compile(rf"(?<![\w.])§\s*(?P<rest>{RANGE}(?:{JOIN}§?\s*{RANGE})*)")
     return with_md, no_md, numbered, bare
 
 
