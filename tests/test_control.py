@@ -34,6 +34,7 @@ from scipy.signal import welch
 import hydro2vessel as h2v
 import hydro2vessel.dataset as dsm
 from hydro2vessel import completion, fitting, plotting
+from hydro2vessel.control import periods as periods_module
 from hydro2vessel.cli import main
 from hydro2vessel.control import (SeaState, add_maneuvering_model, control_plant_model, equivalent_matrices,
                                   loading_conditions, natural_periods, read_control_model)
@@ -409,18 +410,20 @@ def test_ship_pitch_decay_is_the_simulators_model_pole(name):
                                                                          damped_period(model))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured with the default (vector) fit: the pitch pole of simulate's decay is 3.0 % (tanker, 8.78 "
-    "vs 9.06 s) and 4.5 % (supply, 6.13 vs 6.41 s) shorter than periods' damped pitch period (5.0 % and "
-    "7.4 % with the former FDI fit). The fitted A55, B55 match the data at resonance within 0.5 %; "
-    "periods continues A(w), B(w) to the complex root to first order, which at 22-34 % of critical misses "
-    "the model's pole (on the model's own A, B it gives 9.04 and 6.37 s); real-axis data do not fix the "
-    "damped period of such a mode better than a few per cent (docs/control-models.md section 5)"))
 @pytest.mark.parametrize("name", list(MSS_FILES))
 def test_ship_pitch_damped_period_equals_the_free_decay(name):
-    """The damped pitch period of ``periods`` equals the pitch-dominant mode of the free decay of
-    ``simulate`` (heave and pitch records identified jointly) within 2 %."""
+    """The damped pitch period of ``periods`` (on a fitted dataset: the pole of the fitted vessel
+    model) equals the pitch-dominant mode of the free decay of ``simulate`` (heave and pitch records
+    identified jointly, a time-domain measurement) within 2 %. Negative control: the first-order
+    continuation of A(w), B(w), which periods gives for data without a fit, misses the decay by more
+    than 2 % on these heavily damped modes (3.0 % tanker, 4.5 % supply measured)."""
     mode, measured, _ = ship_pitch_decay(name)
+    assert mode.root_source == periods_module.MODEL_POLE
+    ds = fitted_dataset(name)
+    coef = periods_module.coefficients(ds, 0, None, purpose="natural periods")
+    continued = periods_module.periods_of(coef, *periods_module.low_frequency_added_mass(ds, coef)).coupled["Pitch"]
+    assert continued.root_source == periods_module.CONTINUATION
+    assert abs(damped_period(measured) / continued.damped_period - 1) > 0.02
     assert abs(damped_period(measured) / mode.damped_period - 1) < 0.02, (damped_period(measured),
                                                                            mode.damped_period)
 

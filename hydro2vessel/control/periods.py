@@ -45,6 +45,7 @@ class Mode:
     note: str = ""
     shape: np.ndarray | None = None   # coupled modes: the undamped mode shape, entry of ``dof`` = 1
     root: complex = complex("nan")    # complex natural frequency omega_d + i sigma of the free decay
+    root_source: str = ""             # how ``root`` was found (first-order continuation or model pole)
 
 
     @property
@@ -64,6 +65,8 @@ class Mode:
                "damped_period": _number(self.damped_period),
                "decay_rate": _number(self.root.imag if np.isfinite(self.root) else float("nan")),
                "converged": bool(self.converged), "in_band": bool(self.in_band)}
+        if self.root_source:
+            out["damped_root_from"] = self.root_source
         if self.shape is not None:
             out["mode_shape"] = [float(v) for v in self.shape]
         if self.note:
@@ -202,7 +205,8 @@ def decoupled_modes(coef: Coefficients, dofs=RESTORING_DOFS, damped: bool = True
             note = (note + "; " if note else "") + f"{roots} roots of omega^2 M(omega) = C; the lowest is given"
         zeta = float(B[i, i] / (2 * w * M[i, i]))
         root = complex_root(at_cg, [i], 0, w, zeta) if damped else complex("nan")
-        out[dof] = Mode(dof, w, zeta, True, at_cg.in_band(w), note, root=root)
+        out[dof] = Mode(dof, w, zeta, True, at_cg.in_band(w), note, root=root,
+                        root_source=CONTINUATION if damped else "")
     return out
 
 
@@ -278,7 +282,8 @@ def coupled_modes(coef: Coefficients, dofs=RESTORING_DOFS, guesses: dict | None 
         if not converged:
             note = (note + "; " if note else "") + "the iteration omega^2 = lambda(omega) did not converge"
         root = complex_root(coef, list(range(coef.n)), i, w, zeta) if damped else complex("nan")
-        out[dof] = Mode(dof, w, zeta, converged, coef.in_band(w), note, x / x[i], root)
+        out[dof] = Mode(dof, w, zeta, converged, coef.in_band(w), note, x / x[i], root,
+                        CONTINUATION if damped else "")
     return out
 
 
@@ -349,7 +354,62 @@ def natural_periods(ds, speed_index: int = 0, heading: float | None = None) -> P
     the time constants of surge, sway and yaw, at forward speed ``speed_index``; heading-dependent
     terms at ``heading`` (rad; default beam seas)."""
     coef = coefficients(ds, speed_index, heading, purpose="natural periods")
-    return periods_of(coef, *low_frequency_added_mass(ds, coef, speed_index))
+    result = periods_of(coef, *low_frequency_added_mass(ds, coef, speed_index))
+    if "radiation_model_A" in ds:
+        result.notes += model_roots(ds, speed_index, heading, result.coupled)
+    return result
+
+
+CONTINUATION = "first-order continuation of A(w), B(w) into the complex plane"
+MODEL_POLE = "pole of the fitted fluid-memory model (the vessel simulate integrates)"
+DOMINANT_SHARE = 2.0 / 3.0   # a pole is "the" mode's when it carries this share of its free response
+
+
+def model_roots(ds, speed_index: int, heading: float | None, modes: dict) -> list:
+    """Replace the damped root of each coupled mode by the pole of the dataset's fitted vessel
+    model (M + A_inf, memory, B, C: the state matrix of ``simulate``) that carries the most of the
+    mode's free response: the decay started in the undamped mode shape, x(t) = sum_k r_k e^{lambda_k t},
+    r_k = v_k (w_k^H x0) / (w_k^H v_k), weighted by sqrt(C_ii) so that DOF channels compare as
+    energies, among the poles within 30 % of the continued root — when one pole carries at least
+    two thirds of it; a mode spread over several poles keeps the continued root, with a note. Heavily damped modes (pitch of a ship at 20-35 % of critical) are not fixed by
+    real-axis data to better than a few per cent (docs/control-models.md §5); the model's pole is
+    exact for the model every run uses. Extra matrices at Re omega* and ``heading`` as
+    :func:`complex_root` holds them. Returns notes."""
+    import warnings
+
+    from ..simulation.model import CumminsModel
+
+    notes: list = []
+    for mode in modes.values():
+        if mode.shape is None or not np.isfinite(mode.root):
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = CumminsModel.from_dataset(ds, speed_index, linearisation_frequency=mode.root.real,
+                                              heading=np.pi / 2 if heading is None else heading)
+        n = model.n
+        lam, left, right = scipy.linalg.eig(model.system_matrices()[0], left=True, right=True)
+        x0 = np.zeros(lam.size, complex)
+        x0[:n] = mode.shape
+        share = (left.conj().T @ x0) / np.einsum("ij,ij->j", left.conj(), right)
+        weight = np.sqrt(np.clip(np.diag(model.stiffness), 0.0, None))
+        energy = np.abs(right[:n] * share[None]) * weight[:, None]
+        i = model.dofs.index(mode.dof)
+        # near the continued root (within 30 %): memory states have their own poles whose large,
+        # mutually cancelling residues would otherwise win
+        candidates = np.nonzero((lam.imag > 0) & (np.abs(lam - 1j * mode.root) < 0.3 * abs(mode.root)))[0]
+        if not candidates.size:
+            continue
+        k = candidates[int(np.argmax(energy[i, candidates]))]
+        dominance = energy[i, k] / energy[i, candidates].sum()
+        if dominance < DOMINANT_SHARE:
+            notes.append(f"coupled {mode.dof}: the mode is spread over several poles of the fitted model (the "
+                         f"largest carries {100 * dominance:.0f} % of its free response): damped root from the "
+                         "continuation")
+            continue
+        mode.root = complex(lam[k].imag, -lam[k].real)
+        mode.root_source = MODEL_POLE
+    return notes
 
 
 def periods_of(coef: Coefficients, A0: np.ndarray, A0_source: str = "") -> Periods:
