@@ -27,6 +27,8 @@ The checks and what they measure:
   (:func:`hydro2vessel.physics.solve_motion_rao`, conventions §5.2).
 * ``model_stability``, ``model_passivity``: the stored fluid-memory model (eigenvalues of A_r;
   Re K(i w) on a dense logarithmic grid, fluid-memory P1 and P6).
+* ``model_response``: the fitted vessel's motion RAO against the one solved from the data
+  (fluid-memory §11, :func:`hydro2vessel.fitting.response.response_error`), every speed and heading.
 """
 
 from __future__ import annotations
@@ -464,6 +466,33 @@ def _passivity(ds) -> CheckResult:
     return CheckResult("model_passivity", title, PASS, worst_diag, message)
 
 
+def _response(ds) -> CheckResult:
+    title = "fitted model responds like its data"
+    if "radiation_model_A" not in ds:
+        return CheckResult("model_response", title, NA, None, "no fitted radiation model")
+    from .errors import Hydro2VesselError
+    from .fitting.response import TARGET, response_error
+
+    try:
+        err = response_error(ds)
+    except (Hydro2VesselError, KeyError, ValueError, np.linalg.LinAlgError) as why:
+        return CheckResult("model_response", title, NA, None, f"the response cannot be compared: {why}")
+    e = err["response_error"]
+    if not np.isfinite(e.values).any():
+        return CheckResult("model_response", title, NA, None, "no DOF has a response to compare")
+    idx = np.unravel_index(int(np.nanargmax(e.values)), e.shape)
+    worst = float(e.values[idx])
+    case_dim = e.dims[1]
+    case = err[case_dim].values[idx[1]]
+    where = (f"{e[RADIATING].values[idx[2]]} at U = {float(err[SPEED].values[idx[0]]):g} m/s, "
+             + (f"heading {np.degrees(float(case)):.0f} deg" if case_dim == DIRECTION else f"unit force in {case}")
+             + f", {float(err['omega_at_max_error'].values[idx]):.3g} rad/s")
+    message = (f"max |xi_model - xi_data| / max |xi_data| per DOF (fluid-memory.md §11), worst "
+               f"{100 * worst:.2f} % ({where}); target {100 * TARGET:g} %"
+               + (f"; {err.attrs['notes']}" if err.attrs["notes"] else ""))
+    return CheckResult("model_response", title, PASS if worst <= TARGET else FAIL, worst, message)
+
+
 def run_checks(ds: xr.Dataset) -> list[CheckResult]:
     """Every check of the module docstring, in a fixed order."""
     findings = validate(ds)
@@ -480,6 +509,7 @@ def run_checks(ds: xr.Dataset) -> list[CheckResult]:
         _rao_equation(ds),
         _stability(ds),
         _passivity(ds),
+        _response(ds),
     ]
 
 

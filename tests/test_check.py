@@ -54,7 +54,7 @@ EXPECTED_FAILURES = {
 @pytest.mark.parametrize("name", list(FIXTURE_CASES))
 def test_fixtures_pass_or_fail_only_where_their_data_are_unusual(name):
     results = _fixture_checks(name)
-    assert len(results) == 12 and all(r.status in ("pass", "warn", "fail", "n/a", "not available") for r in results)
+    assert len(results) == 13 and all(r.status in ("pass", "warn", "fail", "n/a", "not available") for r in results)
     assert _failing(results) == EXPECTED_FAILURES.get(name, set()), check.format_table(results)
     assert _by_name(results)["structure"].status == "pass"
 
@@ -70,7 +70,7 @@ def test_tanker_numbers():
     for name in ("symmetry_radiation_damping", "damping_positive"):
         assert r[name].status == "warn" and "irregular" in r[name].message
     assert r["inertia_cg"].status == "warn" and "M(2,6) = 0" in r["inertia_cg"].message
-    assert r["model_stability"].status == r["model_passivity"].status == "n/a"
+    assert r["model_stability"].status == r["model_passivity"].status == r["model_response"].status == "n/a"
     assert r["kramers_kronig"].status == "pass" and r["kramers_kronig"].value < 0.1
 
 
@@ -297,8 +297,12 @@ def test_checks_on_hydro2vessel_fits(name):
     reports a non-passive model the check must not pass it."""
     fitted = fitted_dataset(name)
     results = check.run_checks(fitted)
-    assert _failing(results) - {"model_passivity"} == EXPECTED_FAILURES.get(name, set()), check.format_table(results)
+    assert _failing(results) - {"model_passivity", "model_response"} == EXPECTED_FAILURES.get(name, set()), \
+        check.format_table(results)
     r = _by_name(results)
+    # the response row agrees with the fit's own acceptance (engine) through the public metric
+    converged = str(fitted.attrs.get("radiation_model_converged")) == "1"
+    assert (r["model_response"].status == "pass") == converged, r["model_response"].message
     assert r["model_stability"].status == "pass" and r["structure"].status == "pass"
     poles = fitted.radiation_model_poles.values
     assert r["model_stability"].value == pytest.approx(np.nanmax(poles.real), rel=1e-6)
@@ -306,6 +310,19 @@ def test_checks_on_hydro2vessel_fits(name):
         assert r["model_passivity"].status == "pass", r["model_passivity"].message
     else:
         assert r["model_passivity"].status in ("warn", "fail"), r["model_passivity"].message
+
+
+def test_response_row_fails_a_model_with_a_wrong_heave_memory():
+    """Negative control of ``model_response``: the fitted tanker passes; its heave memory scaled by
+    1.3 (the C_r row of heave: every K_3k of its DOF group) moves the response well beyond 2 %, and
+    the row fails."""
+    fitted = fitted_dataset("mss-tanker-wamit")
+    assert _by_name(check.run_checks(fitted))["model_response"].status == "pass"
+    bad = fitted.copy(deep=True)
+    heave = list(bad.influenced_dof.values).index("Heave")
+    bad["radiation_model_C"][:, heave, :] *= 1.3
+    r = _by_name(check.run_checks(bad))["model_response"]
+    assert r.status == "fail" and r.value > 2 * 0.02, r.message
 
 
 def test_published_non_passive_kernel_fails_the_check(mss_models):
