@@ -48,7 +48,8 @@ from conftest import sample  # noqa: E402
 import hydro2vessel as h2v  # noqa: E402
 from hydro2vessel import fitting  # noqa: E402
 
-from hydro2vessel.simulation import runner  # noqa: E402
+from hydro2vessel.simulation.api import execute  # noqa: E402
+from hydro2vessel.simulation.setup import build_setup  # noqa: E402
 from hydro2vessel.simulation import scenario as scn  # noqa: E402
 from hydro2vessel.simulation.output import make_output  # noqa: E402
 
@@ -67,15 +68,15 @@ def hydro2vessel_run(ds, duration, output_interval=H, repeat=3):
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
-        setup = runner.build_setup(scenario(duration, output_interval), "", ds)
-        out = make_output(setup, runner.execute(setup, False))
+        setup = build_setup(scenario(duration, output_interval), "", ds)
+        out = make_output(setup, execute(setup, False))
         best = min(best, time.perf_counter() - start)
     return best, out
 
 
 def baseline_run(ds, duration):
     """Plain Python RK4 of the same equations: x = [eta, nu, x_r], loads from the same components."""
-    setup = runner.build_setup(scenario(duration), "", ds)
+    setup = build_setup(scenario(duration), "", ds)
     F, G = setup.model.system_matrices(setup.memory_input)
     Gt = G[:, :setup.n]
     waves = setup.waves
@@ -152,8 +153,8 @@ def nonlinear_run(ds, sc, repeat=3):
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
-        setup = runner.build_setup(sc, "", ds)
-        out = make_output(setup, runner.execute(setup, False))
+        setup = build_setup(sc, "", ds)
+        out = make_output(setup, execute(setup, False))
         best = min(best, time.perf_counter() - start)
     return best, out, setup
 
@@ -217,7 +218,7 @@ def reference_loop(ds, seconds, time_step):
     """Seconds per simulated second of the previous RK4 loop and its motions over ``seconds``."""
     import reference_rk4
 
-    setup = runner.build_setup(nonlinear_scenario(seconds, time_step), "", ds)
+    setup = build_setup(nonlinear_scenario(seconds, time_step), "", ds)
     start = time.perf_counter()
     ref = reference_rk4.run(setup)
     return (time.perf_counter() - start) / seconds, ref
@@ -285,8 +286,8 @@ def steps_case(ds, args):
 
     def run(h, previous=False):
         sc = nonlinear_scenario(NONLINEAR_DURATION, h, output_interval=3.0)
-        setup = runner.build_setup(sc, "", ds)
-        return setup, (reference_rk4.run(setup)["eta"] if previous else runner.execute(setup, False).motion[:, :6])
+        setup = build_setup(sc, "", ds)
+        return setup, (reference_rk4.run(setup)["eta"] if previous else execute(setup, False).motion[:, :6])
 
     auto, _ = run("auto")
     rules = {name: round(rule["limit"], 4) for name, rule in auto.guidance["rules"].items()}

@@ -26,10 +26,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import KindError
+from .filetype import is_netcdf
 
 VESSEL, FITTED, SIMULATION, BATCH, HYDRO = "vessel", "fitted", "simulation", "batch", "hydro"
 UNKNOWN_NETCDF, UNKNOWN = "netcdf", "unknown"
-NETCDF_MAGIC = (b"CDF\x01", b"CDF\x02", b"CDF\x05", b"\x89HDF")
 
 SIMULATION_TITLE = "hydro2vessel time-domain simulation"
 BATCH_TITLE = "hydro2vessel batch results"
@@ -53,16 +53,6 @@ KINDS = {
     UNKNOWN_NETCDF: Kind("a netCDF file that is neither a hydro2vessel file nor capytaine results", ""),
     UNKNOWN: Kind("not a file hydro2vessel knows (no hydro2vessel netCDF, no known hydrodynamic format)", ""),
 }
-
-
-def is_netcdf(path) -> bool:
-    if os.path.isdir(path):
-        return False
-    try:
-        with open(path, "rb") as handle:
-            return handle.read(4) in NETCDF_MAGIC
-    except OSError:
-        return False
 
 
 def kind_of_dataset(ds) -> str:

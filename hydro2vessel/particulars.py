@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import os
 import tomllib
-from typing import Mapping
+from collections.abc import Mapping
 
 from .errors import Hydro2VesselError
 

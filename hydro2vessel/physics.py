@@ -171,23 +171,44 @@ def rao_agreement(reference: xr.DataArray, candidate: xr.DataArray, significance
             for dof, rel in rao_relative_errors(reference, candidate, significance).items()}
 
 
+NO_LENGTH = "none (L = 1 m: no Lpp or displaced volume in the dataset)"
+
+
+def length_scale_and_source(ds: xr.Dataset) -> tuple[float, str]:
+    """(L in m, where it came from) for unit-consistent comparisons (fluid-memory §3.2): rotations
+    are compared with translations as L x angle. The first that exists, finite and positive:
+
+    1. the ``Lpp`` variable (several bodies: the largest) -> ``"Lpp"``;
+    2. the cube root of the ``displacement_volume`` variable (several bodies: the largest) ->
+       ``"displacement_volume"``;
+    3. the ``Lpp`` attribute (particulars recorded as attributes) -> ``"Lpp"``;
+    4. 1 m -> :data:`NO_LENGTH` (no length in the dataset: the comparison is in the data's units).
+
+    Entries that are NaN (a body without particulars) are skipped, not fatal. ``check``, ``fit``,
+    the fit's acceptance and the control models all use this one function."""
+    for name, power in (("Lpp", 1.0), ("displacement_volume", 1.0 / 3.0)):
+        if name in ds:
+            values = np.atleast_1d(np.asarray(ds[name].values, float))
+            values = values[np.isfinite(values) & (values > 0)]
+            if values.size:
+                return float(values.max() ** power), name
+    try:
+        L = float(ds.attrs.get("Lpp", np.nan))
+    except (TypeError, ValueError):
+        L = np.nan
+    if np.isfinite(L) and L > 0:
+        return L, "Lpp"
+    return 1.0, NO_LENGTH
+
+
 def length_scale(ds: xr.Dataset) -> float:
-    """A length for unit-consistent comparisons (m): Lpp, else the cube root of the displaced
-    volume, else 1."""
-    if "Lpp" in ds and ds["Lpp"].ndim == 0:
-        L = float(ds["Lpp"].values)
-        if np.isfinite(L) and L > 0:
-            return L
-    if "displacement_volume" in ds:
-        volume = np.atleast_1d(np.asarray(ds["displacement_volume"].values, float))
-        volume = volume[np.isfinite(volume) & (volume > 0)]
-        if volume.size:
-            return float(volume.max() ** (1 / 3))
-    return 1.0
+    """L (m) of :func:`length_scale_and_source`."""
+    return length_scale_and_source(ds)[0]
 
 
-def unit_consistent_factors(ds: xr.Dataset) -> np.ndarray:
+def unit_consistent_factors(ds: xr.Dataset, L: float | None = None) -> np.ndarray:
     """Per-DOF factors f making matrix entries f_i X_ij f_j comparable across DOFs
-    (fluid-memory §3.2): 1 for translations, 1/L for rotations (L from :func:`length_scale`)."""
-    L = length_scale(ds)
+    (fluid-memory §3.2): 1 for translations, 1/L for rotations (L from :func:`length_scale`
+    unless given)."""
+    L = length_scale(ds) if L is None else L
     return np.array([1.0 / L if d.rigid is not None and d.rigid >= 3 else 1.0 for d in dof_info(ds[INFLUENCED].values)])

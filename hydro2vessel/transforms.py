@@ -25,10 +25,10 @@ import numpy as np
 import xarray as xr
 
 from . import dataset as dsm
+from .constants import STANDARD_GRAVITY, TWO_PI
 from .dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM, SPEED, VARIABLES
 from .errors import ConventionError
 
-TWO_PI = 2.0 * np.pi
 
 
 class ConventionWarning(UserWarning):
@@ -36,6 +36,23 @@ class ConventionWarning(UserWarning):
 
 # Headings closer than this (rad) are the same heading.
 HEADING_TOL = 1e-6
+
+
+def periodic_heading_weights(headings, target) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lo, hi, w): linear interpolation over headings, periodic over 2 pi, as
+    x(target) = (1 - w) x[lo] + w x[hi]. ``headings`` (rad) ascending in [0, 2 pi); ``target``
+    (rad) any angle or array of angles (wrapped). Between the last heading and the first the
+    interval wraps through 2 pi; one heading gives lo = hi = 0. The one implementation for the MSS
+    export's grid and the simulator's load tables (:class:`.simulation.loads.DirectionalTable`;
+    the compiled RK4 kernel :func:`.simulation.rk4.heading_interval` is its scalar form, tested
+    equal)."""
+    headings = np.asarray(headings, float)
+    ext = np.concatenate([headings, [headings[0] + TWO_PI]])
+    t = np.mod(np.asarray(target, float) - headings[0], TWO_PI) + headings[0]
+    hi = np.clip(np.searchsorted(ext, t, side="right"), 1, ext.size - 1)
+    lo = hi - 1
+    w = (t - ext[lo]) / (ext[hi] - ext[lo])
+    return lo, np.mod(hi, headings.size), w
 
 
 # ---------------------------------------------------------------------------------------------
@@ -54,8 +71,6 @@ def H_matrix(r) -> np.ndarray:
     return H
 
 
-STANDARD_GRAVITY = 9.80665  # m/s2, where a dataset gives no g
-
 
 def dispersion_parameters(ds: xr.Dataset) -> tuple[float, float]:
     """(water depth h in m, np.inf for deep water; gravity g in m/s2) of a dataset: the two numbers
@@ -65,7 +80,7 @@ def dispersion_parameters(ds: xr.Dataset) -> tuple[float, float]:
     return depth, g
 
 
-def wavenumber(omega, depth=np.inf, g=9.81) -> np.ndarray:
+def wavenumber(omega, depth=np.inf, g=STANDARD_GRAVITY) -> np.ndarray:
     """Wavenumber k (rad/m) solving omega^2 = g k tanh(k h); deep water when depth is inf or <= 0."""
     omega = np.asarray(omega, float)
     k_deep = omega**2 / g

@@ -87,7 +87,6 @@ def run(setup):
     model, n, h = setup.model, setup.n, setup.h
     assert setup.kinematics == "nonlinear" and setup.controller is None and not setup.feedback
     setup.waves.prepare_nonlinear()
-    nr = model.n_memory
     Minv = np.linalg.inv(model.total_mass)
     Ar, Br, Cr = model.memory_A, model.memory_B, model.memory_C
     B_lin, K = model.damping, model.stiffness

@@ -35,7 +35,7 @@ def mss_memory_model(path, ndof: int = 6):
     return fitting.assemble_mimo(blocks, ndof)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def fitted_tanker():
     """The MSS tanker (canonical, at CO) with a stored fluid-memory model."""
     import hydro2vessel as h2v
@@ -48,7 +48,7 @@ def fitted_tanker():
     return fitting.fit(tanker)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def supply_from_mss():
     """TEMPORARY development stand-in for ``hydro2vessel.read(<supply input.re7>) + fit``: a
     canonical supply-vessel dataset built from MSS's ``supply.mat`` (veres2vessel) and the memory

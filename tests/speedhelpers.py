@@ -39,7 +39,7 @@ DROPPED = ("added_mass_additional", "radiation_damping_additional", "hydrostatic
            "roll_damping_wave_amplitude", "motion_rao", "encounter_omega")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def supply_at_rest():
     from hydro2vessel import completion
 
@@ -142,7 +142,7 @@ def _store_speed_models(ds, models, A_inf, method):
     return out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def exact_speed_dataset(speeds=SPEEDS):
     """The supply at ``speeds`` with coefficients its stored models reproduce exactly: a zero-speed
     model's own A = A_inf + Im K/w, B = Re K (:func:`mss_model_at_rest`), plus the STF terms; the
@@ -166,7 +166,7 @@ def exact_speed_dataset(speeds=SPEEDS):
     return _store_speed_models(ds, models, A_inf, "exact STF test model (speedhelpers)")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def fit_stores_speed_terms() -> bool:
     """Whether ``hydro2vessel fit`` stores the forward-speed terms the simulator needs at U > 0
     (B_inf(U) and E_U: the fit side of issue 13), probed on one coupling at one speed."""
@@ -176,7 +176,7 @@ def fit_stores_speed_terms() -> bool:
     return "radiation_restoring" in fitting.fit(probe, max_poles=4)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def fitted_stf_dataset(speeds=SPEEDS):
     """The supply's own data with the STF terms at ``speeds``, fitted by the default fit."""
     from hydro2vessel import fitting

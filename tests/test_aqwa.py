@@ -62,7 +62,7 @@ def test_lis_split_and_raos(cylinder):
     solved = physics.solve_motion_rao(ds)
     agreement = physics.rao_agreement(ds["motion_rao"], solved, significance=0.1)
     assert set(agreement) == {"Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"}
-    for dof, (median, worst) in agreement.items():
+    for dof, (median, _worst) in agreement.items():
         assert median < 0.01, (dof, median)
     # long waves: heave -1, surge -i coth(kh) (shallow water: the particle excursion), pitch -i k
     rao = ds["motion_rao"].isel(forward_speed=0, omega=0).sel(wave_direction=0.0)

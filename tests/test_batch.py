@@ -419,10 +419,11 @@ def test_automatic_skip_follows_the_restoring_modes_not_every_memory_pole():
     200 s, whatever the memory poles (the FDI route's order-17 surge-heave entry had lightly damped
     ones that would have given ~1300 s; the vf model's slowest memory pole decays in ~70 s)."""
     from hydro2vessel.batch.case import decay_skip
-    from hydro2vessel.simulation import runner, scenario
+    from hydro2vessel.simulation import scenario
+    from hydro2vessel.simulation.setup import build_setup
 
     sc = scenario.validate({"waves": {"spectrum": "jonswap", "Hs": 3.0, "Tp": 10.0}, "simulation": {"duration": 600.0}})
-    setup = runner.build_setup(sc, "", fitted_tanker())
+    setup = build_setup(sc, "", fitted_tanker())
     skip = decay_skip(setup)
     lam = setup.model.eigenvalues()
     slowest_pole = float(np.max(-1.0 / lam[(np.abs(lam.imag) > 1e-6) & (lam.real < 0)].real))

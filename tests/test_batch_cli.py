@@ -191,7 +191,7 @@ def test_batch_fit_runs_the_fit_on_every_input_and_reports_failures(tmp_path):
     assert result.exit_code == 1, result.output
     assert sorted(p.name for p in (tmp_path / "fits").iterdir()) == ["one.nc", "summary.csv", "two.nc"]
     assert "broken" in result.output and "not a readable netCDF file" in result.output
-    for name, ds in (("one", tanker), ("two", cylinder)):
+    for name in ("one", "two"):
         fitted = h2v.load(tmp_path / "fits" / f"{name}.nc")
         direct = fitting.fit(h2v.load(tmp_path / f"{name}.nc"))
         np.testing.assert_array_equal(fitted["radiation_model_C"].values, direct["radiation_model_C"].values)

@@ -160,7 +160,7 @@ def test_batch_fit_on_the_cluster_ships_each_dataset_and_reports_failures(cluste
     ds, _ = decoupled_box()
     bad = ds.copy()
     bad.attrs = {**ds.attrs, "bad_fit": "1"}
-    cases = [FileCase(i, name, f"{name}.nc", {"states": 3}, data, fake_fit)
+    cases = [FileCase(index=i, name=name, source=f"{name}.nc", options={"states": 3}, dataset=data, function=fake_fit)
              for i, (name, data) in enumerate([("a", ds), ("b", bad), ("c", ds)])]
     rows = run_files(cases, fit_task, clusters[2], tmp_path / "dask", lambda d: "ok", label="fit")
     assert [r.status for r in rows] == ["ok", "failed", "ok"]

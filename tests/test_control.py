@@ -14,12 +14,10 @@ References, independent of ``hydro2vessel.control``:
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -28,8 +28,7 @@ from hydro2vessel import transforms
 from hydro2vessel.errors import ConventionError
 from hydro2vessel.exporters import mss
 from hydro2vessel.fitting.statespace import (assemble_mimo, coupling_transfer_functions, frequency_response,
-                                             radiation_state_space, split_mimo,
-                                             store_state_space)
+                                             radiation_state_space, store_state_space)
 
 
 @dataclasses.dataclass(frozen=True)

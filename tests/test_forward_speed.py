@@ -110,8 +110,9 @@ def test_heading_dependent_coefficients_are_used_at_their_own_heading():
 def _components(omega, chi, amplitude=1.0):
     omega = np.atleast_1d(np.asarray(omega, float))
     chi = np.broadcast_to(np.asarray(chi, float), omega.shape)
-    return WaveComponents(omega, chi.copy(), np.full(omega.shape, amplitude), np.zeros(omega.shape),
-                          omega**2 / G, np.inf, {"frequency_method": "regular"})
+    return WaveComponents(omega=omega, direction=chi.copy(), amplitude=np.full(omega.shape, amplitude),
+                          phase=np.zeros(omega.shape), wavenumber=omega**2 / G, repetition_period=np.inf,
+                          attrs={"frequency_method": "regular"})
 
 
 @pytest.mark.parametrize("kinematics", ["linear", "nonlinear"])

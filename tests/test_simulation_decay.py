@@ -134,7 +134,8 @@ M33 = 1.0e8         # kg: a representative rigid-body mass (the check does not d
 
 def heave_only(kernel):
     A_r, B_r, C_r = kernel
-    return CumminsModel(["Heave"], [[M33]], [[A33_INF]], [[0.0]], [[0.0]], A_r, B_r, C_r)
+    return CumminsModel(dofs=["Heave"], mass=[[M33]], added_mass=[[A33_INF]], damping=[[0.0]], restoring=[[0.0]],
+                        memory_A=A_r, memory_B=B_r, memory_C=C_r)
 
 
 def test_prescribed_velocity_exposes_the_non_passive_kernel():

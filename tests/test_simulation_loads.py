@@ -231,13 +231,14 @@ def test_nonlinear_kinematics_rk4_matches_the_linear_model_for_small_motions():
 
 
 def test_rigid_body_coriolis_does_no_work():
-    from hydro2vessel.simulation import runner, scenario
+    from hydro2vessel.simulation import rk4, scenario
+    from hydro2vessel.simulation.setup import build_setup
     sc = scenario.validate({"simulation": {"kinematics": "nonlinear", "coriolis": True}})
-    setup = runner.build_setup(sc, "", fitted_tanker())
+    setup = build_setup(sc, "", fitted_tanker())
     rng = np.random.default_rng(0)
     for _ in range(5):
         nu = rng.normal(size=6)
-        tau = runner.coriolis_load(setup, nu, nu)
+        tau = rk4.coriolis_load(setup, nu, nu)
         assert abs(nu @ tau) < 1e-9 * np.abs(tau).max() * np.abs(nu).max()
 
 

@@ -13,6 +13,7 @@ import scipy.linalg
 
 import reference_rk4
 from hydro2vessel.simulation import rk4, runner
+from hydro2vessel.simulation.setup import build_setup
 from hydro2vessel.simulation import scenario as scn
 from hydro2vessel.simulation.integrate import memory_propagators, rk4_accuracy_limit
 from hydro2vessel.simulation.loads import ramp
@@ -26,7 +27,7 @@ def setup_of(sim=None, waves=None, **sections):
     sc = {"simulation": {"kinematics": "nonlinear", "seed": 3, **(sim or {})},
           "waves": {"spectrum": "jonswap", "Hs": 3.0, "Tp": 10.0, "direction_deg": 150.0, "n_frequencies": 60,
                     "drift": "newman", **(waves or {})}, **sections}
-    return runner.build_setup(scn.validate(sc), "", fitted_tanker())
+    return build_setup(scn.validate(sc), "", fitted_tanker())
 
 
 def motions(setup, plain=False):
@@ -144,7 +145,7 @@ def test_rk4_equals_the_previous_loop_at_forward_speed():
                        "simulation": {"kinematics": "nonlinear", "duration": 120.0, "output_interval": 1.0},
                        "waves": {"spectrum": "jonswap", "Hs": 2.0, "Tp": 8.0, "direction_deg": 150.0,
                                  "n_frequencies": 40, "drift": "none"}})
-    setup = runner.build_setup(sc, "", ds)
+    setup = build_setup(sc, "", ds)
     assert setup.speed == pytest.approx(5.0)
     new, old = motions(setup), reference_rk4.run(setup)
     old = np.concatenate([old["eta"], old["nu"]], axis=1)
@@ -283,7 +284,7 @@ def test_memory_poles_are_exempt_from_the_step_rules():
     lam_vessel = np.abs(setup.model.vessel_eigenvalues()).max()
     assert lam_vessel < 1.0 < lam_memory  # the tanker: vessel modes < 1 rad/s, memory poles ~2.9 rad/s
     assert setup.guidance["rules"]["stability"]["limit"] == pytest.approx(2.5 / lam_vessel)
-    exact = runner.build_setup(scn.validate({"simulation": {"duration": 10.0}}), "", fitted_tanker())
+    exact = build_setup(scn.validate({"simulation": {"duration": 10.0}}), "", fitted_tanker())
     assert exact.h == 0.05 and exact.guidance["method"] == "exact"
 
 
@@ -297,10 +298,10 @@ def test_a_heading_outside_the_data_is_a_clear_error():
     sc = {"simulation": {"kinematics": "nonlinear", "duration": 30.0, "heading_deg": 10.0,
                          "initial_velocity": [0, 0, 0, 0, 0, -0.02]},
           "waves": {"spectrum": "regular", "omega": 0.5, "direction_deg": 180.0, "drift": "none"}}
-    setup = runner.build_setup(scn.validate(sc), "", half)
+    setup = build_setup(scn.validate(sc), "", half)
     for plain in (False, True):
         with pytest.raises(Hydro2VesselError, match=r"relative wave direction 18\d\.\d deg lies outside"):
             rk4.run(setup, plain=plain)
     sc["simulation"]["heading_deg"] = -60.0
     with pytest.raises(Hydro2VesselError, match="relative wave direction 240.0 deg lies outside"):
-        runner.build_setup(scn.validate(sc), "", half)
+        build_setup(scn.validate(sc), "", half)

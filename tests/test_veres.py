@@ -460,7 +460,7 @@ def write_synthetic_run(folder: Path, speeds) -> None:
     (folder / "synth.re7").write_text("\r\n".join(out) + "\r\n")
     drift = recs["re2"]
     out = lines["re2"][:8] + [f"{nv:6d}{nh:6d}{nf:6d}"]
-    for vel, xm, zm, f in speeds:
+    for vel, _xm, _zm, f in speeds:
         for h in range(nh):
             out.append(f"{vel:11.5f}{drift.headings_deg[h]:11.2f}")
             for w in range(nf):

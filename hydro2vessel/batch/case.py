@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import Hydro2VesselError
 from .._blas import single_threaded_blas
 from ..simulation.kinematics import linear_to_ned
-from ..simulation.runner import _check_speed, execute
+from ..simulation.api import check_speed, execute
 from ..simulation.setup import build_setup, read_scenario
 from . import shipping
 from .spectral import spectral_statistics
@@ -27,7 +27,7 @@ from .statistics import record_statistics
 METHODS = ("time", "spectral")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class CaseSpec:
     """A case as shipped to a worker (everything but the vessel dataset)."""
 
@@ -87,7 +87,7 @@ def perturbation(setup, record) -> np.ndarray:
 
 def _time_domain(setup, start):
     record = execute(setup, progress=False)
-    _check_speed(setup, record)
+    check_speed(setup, record)
     t = record.steps * setup.h
     keep = t >= start - 1e-9 * max(start, 1.0)
     dt = setup.h * setup.output_every

@@ -24,7 +24,7 @@ import time
 import uuid
 
 from ..errors import Hydro2VesselError
-from .executor import Outcome, describe_error
+from .outcome import Outcome, describe_error
 
 BROADCAST = 4  # shared datasets up to which each is copied to every worker
 
@@ -156,7 +156,7 @@ class DaskExecutor:
         for future, result in completed:
             index, attempt = owner.pop(future.key)
             if future.status == "finished":
-                yield Outcome(index, result, attempts=attempt)
+                yield Outcome(index=index, value=result, attempts=attempt)
             else:
                 exc = result[1] if isinstance(result, tuple) and len(result) > 1 else None
                 # no exception: the task was lost with its worker or with the data it needed.
@@ -171,7 +171,7 @@ class DaskExecutor:
                     if killed:
                         error = (f"the case killed its worker each time it ran (dask's allowed-failures = "
                                  f"{_allowed_failures(client)}): {error}")
-                    yield Outcome(index, error=error, attempts=attempt)
+                    yield Outcome(index=index, error=error, attempts=attempt)
             future.release()
         losses = _unexpected_removals(client, since)
         if losses is None:  # no event log: workers of this map that went away, however they went

@@ -29,7 +29,7 @@ STATISTICS = {"mean": "eta_mean", "std": "eta_std", "max": "eta_max", "mpm": "et
 LABELS = {"eta_mean": "|mean|", "eta_std": "std", "eta_max": "max", "eta_mpm": "most probable maximum"}
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Criterion:
     name: str          # the key as written
     dof: str           # DOF label of the dataset (e.g. Roll, body__Roll)
@@ -71,5 +71,6 @@ def parse_criteria(section, dofs, origin: str = "scenario") -> list:
             raise Hydro2VesselError(f"{origin}: [criteria] {name} must be a positive number, not {value!r}")
         units = "deg" if degrees else ("rad" if rotation else "m")
         limit = math.radians(value) if degrees else float(value)
-        out.append(Criterion(name, labels[dof_key], STATISTICS[parts[-1]], limit, float(value), units))
+        out.append(Criterion(name=name, dof=labels[dof_key], statistic=STATISTICS[parts[-1]], limit=limit,
+                             given=float(value), units=units))
     return out

@@ -9,28 +9,14 @@ results (every case is deterministic and BLAS is single-threaded inside it).
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 
 from ..errors import Hydro2VesselError
 from ..progress import Progress
+from .cluster import DaskExecutor
+from .outcome import Outcome
+from .serial import SerialExecutor
 
-
-@dataclass
-class Outcome:
-    index: int               # position of the item in the submitted list
-    value: object = None
-    error: str | None = None
-    attempts: int = 1
-
-    @property
-    def ok(self) -> bool:
-        return self.error is None
-
-
-def describe_error(exc: BaseException) -> str:
-    if isinstance(exc, Hydro2VesselError):
-        return str(exc)
-    return f"{type(exc).__name__}: {exc}"
+__all__ = ["Outcome", "collect", "dask_available", "make_executor"]
 
 
 def dask_available() -> bool:
@@ -46,8 +32,6 @@ def make_executor(scheduler: str | None = None, workers: int | None = None, seri
                   retries: int = 2, scheduler_file: str | None = None):
     """The serial executor (``serial``, or dask not installed) or a :class:`~.cluster.DaskExecutor`
     on the cluster at ``scheduler`` or on a new LocalCluster of ``workers`` processes."""
-    from .serial import SerialExecutor
-
     if scheduler and scheduler_file:
         raise Hydro2VesselError("--scheduler and --scheduler-file exclude each other")
     scheduler_given = scheduler or scheduler_file
@@ -61,8 +45,6 @@ def make_executor(scheduler: str | None = None, workers: int | None = None, seri
         warnings.warn("dask is not installed: the batch runs serially in this process "
                       "(pip install 'hydro2vessel[dask]' for a local or remote cluster)", stacklevel=2)
         return SerialExecutor()
-    from .cluster import DaskExecutor
-
     return DaskExecutor(scheduler=scheduler, workers=workers, retries=retries, scheduler_file=scheduler_file)
 
 

@@ -30,7 +30,7 @@ from .executor import collect
 GLOB_CHARS = set("*?[")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class FileCase:
     index: int
     name: str                   # output stem
@@ -142,7 +142,7 @@ def fitting_function():
     return fit
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Row:
     case: str
     input: str
@@ -161,22 +161,25 @@ def run_files(cases, task, executor, outdir, describe, progress: bool | None = N
     runnable = [c for c in cases if not isinstance(c.dataset, Exception)]
     for case in cases:
         if isinstance(case.dataset, Exception):
-            rows[case.index] = Row(case.name, case.source, "", "failed", 0.0, str(case.dataset))
+            rows[case.index] = Row(case=case.name, input=case.source, output="", status="failed", seconds=0.0,
+                                   message=str(case.dataset))
     outcomes = collect(executor.map(task, runnable, label=label), len(runnable), label, progress)
     for position, case in enumerate(runnable):
         outcome = outcomes.get(position)
         if outcome is None or not outcome.ok:
-            rows[case.index] = Row(case.name, case.source, "", "failed", 0.0,
-                                   outcome.error if outcome is not None else "not run")
+            rows[case.index] = Row(case=case.name, input=case.source, output="", status="failed", seconds=0.0,
+                                   message=outcome.error if outcome is not None else "not run")
             continue
         ds, seconds = outcome.value
         path = os.path.join(outdir, case.name + ".nc")
         try:
             save(ds, path)
         except (OSError, TypeError, ValueError, Hydro2VesselError) as exc:
-            rows[case.index] = Row(case.name, case.source, "", "failed", seconds, f"writing {path}: {exc}")
+            rows[case.index] = Row(case=case.name, input=case.source, output="", status="failed", seconds=seconds,
+                                   message=f"writing {path}: {exc}")
             continue
-        rows[case.index] = Row(case.name, case.source, path, "ok", seconds, describe(ds))
+        rows[case.index] = Row(case=case.name, input=case.source, output=path, status="ok", seconds=seconds,
+                               message=describe(ds))
     return [rows[c.index] for c in cases]
 
 

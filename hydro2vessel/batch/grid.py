@@ -44,7 +44,7 @@ UNITS = {"Hs": "m", "Tp": "s", "T1": "s", "Tz": "s", "duration": "s", "time_step
          "wind_speed": "m s-1", "gamma": "1", "amplitude": "m", "omega": "rad s-1", "period": "s"}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Dimension:
     """One swept scenario key."""
 
@@ -66,7 +66,7 @@ class Dimension:
         return UNITS.get(self.key)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Grid:
     """The product of the swept keys, with optional scatter-diagram weights."""
 
@@ -169,7 +169,7 @@ def _dimensions(data: dict, origin: str) -> list:
             name = f"{section}_{key}"
         else:
             name = key
-        dims.append(Dimension(name, section, key, values))
+        dims.append(Dimension(name=name, section=section, key=key, values=values))
     angle_stems = {}
     for d in dims:
         stem = d.key[:-4] if d.key.endswith("_deg") else d.key
@@ -247,7 +247,8 @@ def parse_grid(data: dict, origin: str = "grid", text: str = "", base: str | Non
     for d in dims:
         if d.path == "vessel.file" and base:
             d.values = [v if os.path.isabs(v) else os.path.join(base, v) for v in d.values]
-    return Grid(dims, _weights(data, dims, origin), _statistics(data, origin), text, origin)
+    return Grid(dims=dims, weights=_weights(data, dims, origin), statistics=_statistics(data, origin), text=text,
+                origin=origin)
 
 
 def load_grid(source) -> Grid:

@@ -106,8 +106,9 @@ def case_specs(grid, raw, methods, raos, fitted=None) -> list:
         if problems:
             raise Hydro2VesselError(f"{where}: the spectral method covers the linear model with known loads only; "
                                     f"the scenario has {', '.join(problems)} (use --method time)")
-        specs.append(CaseSpec(index, point, seed, vessel_key, scenario, tuple(methods), dict(grid.statistics),
-                              raos[vessel_key], shipping.pack(scenario), fitted[vessel_key]))
+        specs.append(CaseSpec(index=index, point=point, seed=seed, vessel=vessel_key, scenario=scenario,
+                              methods=tuple(methods), statistics=dict(grid.statistics), rao=raos[vessel_key],
+                              files=shipping.pack(scenario), fitted=fitted[vessel_key]))
     return specs
 
 

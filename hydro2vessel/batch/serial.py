@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .executor import Outcome, describe_error
+from .outcome import Outcome, describe_error
 
 
 class SerialExecutor:
@@ -23,6 +23,6 @@ class SerialExecutor:
             try:
                 value = function(item, shared[key(item)]) if shared is not None else function(item)
             except Exception as exc:  # noqa: BLE001 - one failed case never stops the batch
-                yield Outcome(index, error=describe_error(exc))
+                yield Outcome(index=index, error=describe_error(exc))
             else:
-                yield Outcome(index, value)
+                yield Outcome(index=index, value=value)

@@ -24,14 +24,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import TWO_PI
 from ..dataset import INFLUENCED, OMEGA, RADIATING, SPEED
 from ..errors import Hydro2VesselError
-from ..simulation.kinematics import current_body
+from ..simulation.rk4 import current_body
 from ..simulation.waves import direction_set
 from ..transforms import encounter_frequency, wavenumber
 from .statistics import most_probable_maximum
 
-TWO_PI = 2.0 * np.pi
 
 
 def check_linear(setup) -> None:

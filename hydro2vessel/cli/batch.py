@@ -191,7 +191,8 @@ def convert_many(inputs, outdir, summary_path, scheduler, scheduler_file, worker
 
     paths = find_inputs(inputs, "hydro")
     kwargs = read_options(**options)
-    cases = [FileCase(i, name, str(p), kwargs) for i, (p, name) in enumerate(zip(paths, output_names(paths)))]
+    cases = [FileCase(index=i, name=name, source=str(p), options=kwargs)
+             for i, (p, name) in enumerate(zip(paths, output_names(paths)))]
     _guard_cases("batch convert", cases, outdir, summary_path, [options.get("particulars")])
     with _executor(scheduler, workers, serial, retries, scheduler_file) as executor:
         rows = run_files(cases, convert_task, executor, outdir, summary, label="convert")
@@ -232,7 +233,7 @@ def fit_cases(paths, function, options):
             ds = open_input(path, "batch fit", VESSEL)
         except Hydro2VesselError as exc:
             ds = exc
-        cases.append(FileCase(i, name, str(path), options, ds, function))
+        cases.append(FileCase(index=i, name=name, source=str(path), options=options, dataset=ds, function=function))
     return cases
 
 

@@ -10,7 +10,7 @@ import click
 from ._common import guard_outputs, output_path, parse_options, report_errors, say, shown
 
 
-def load_input(path: str, fmt: str | None, options, command: str, fitted: bool = False) -> "xarray.Dataset":  # noqa: F821
+def load_input(path: str, fmt: str | None, options, command: str, fitted: bool = False) -> xarray.Dataset:  # noqa: F821
     """A canonical dataset from a hydro2vessel vessel netCDF (``fitted``: with its memory model),
     or from any importable file (read with the defaults of ``hydro2vessel convert``); any other
     kind of file is refused (:mod:`hydro2vessel.kinds`)."""

@@ -61,7 +61,7 @@ def heading_index(betas: np.ndarray, heading: float) -> int:
     return int(np.argmin(np.abs(np.angle(np.exp(1j * (np.asarray(betas, float) - heading))))))
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Coefficients:
     """Matrices of one forward speed about the dataset's reference point (SI; n DOFs, N frequencies).
 
@@ -128,7 +128,7 @@ class Coefficients:
         A, B, A_x, B_x, C = self.at(w)
         return self.rigid_mass + A + A_x, B + B_x, C
 
-    def moved(self, point) -> "Coefficients":
+    def moved(self, point) -> Coefficients:
         """The same coefficients about ``point`` (m from CO, canonical axes): X -> H(-d)^T X H(-d)
         with d = point - reference point (conventions §8.2)."""
         from ..transforms import H_matrix
@@ -139,11 +139,14 @@ class Coefficients:
         def move(X):
             return None if X is None else H.T @ X @ H
 
-        return Coefficients(self.dofs, self.omega, move(self.rigid_mass), move(self.added_mass),
-                            move(self.damping), move(self.extra_mass), move(self.extra_damping), move(self.stiffness),
-                            move(self.added_mass_zero), move(self.added_mass_infinite), move(self.damping_infinite),
-                            self.center_of_gravity, np.asarray(point, float), self.forward_speed, self.heading,
-                            self.missing, list(self.notes))
+        return Coefficients(dofs=self.dofs, omega=self.omega, rigid_mass=move(self.rigid_mass),
+                            added_mass=move(self.added_mass), damping=move(self.damping),
+                            extra_mass=move(self.extra_mass), extra_damping=move(self.extra_damping),
+                            stiffness=move(self.stiffness), added_mass_zero=move(self.added_mass_zero),
+                            added_mass_infinite=move(self.added_mass_infinite),
+                            damping_infinite=move(self.damping_infinite), center_of_gravity=self.center_of_gravity,
+                            reference_point=np.asarray(point, float), forward_speed=self.forward_speed,
+                            heading=self.heading, missing=self.missing, notes=list(self.notes))
 
 
 def _matrix_stack(ds: xr.Dataset, name: str, speed: int, heading: float | None, omega: np.ndarray,
@@ -239,9 +242,11 @@ def coefficients(ds: xr.Dataset, speed_index: int = 0, heading: float | None = N
     if str(ds.attrs.get("restoring_includes_gravity", "")).lower() == "false" and not hydrodynamics_only:
         notes.append("the restoring matrix excludes the gravity terms (restoring_includes_gravity = false): roll "
                      "and pitch use it as given")
-    return Coefficients([str(d) for d in ds[INFLUENCED].values], omega, rigid, stack("added_mass"),
-                        stack("radiation_damping"), extra_mass, extra_damping, stiffness,
-                        _fixed(ds, "added_mass_zero_frequency", speed),
-                        _fixed(ds, "added_mass_infinite_frequency", speed),
-                        _fixed(ds, "radiation_damping_infinite_frequency", speed),
-                        cg, reference, float(ds[SPEED].values[speed]), heading, missing, notes)
+    return Coefficients(dofs=[str(d) for d in ds[INFLUENCED].values], omega=omega, rigid_mass=rigid,
+                        added_mass=stack("added_mass"), damping=stack("radiation_damping"), extra_mass=extra_mass,
+                        extra_damping=extra_damping, stiffness=stiffness,
+                        added_mass_zero=_fixed(ds, "added_mass_zero_frequency", speed),
+                        added_mass_infinite=_fixed(ds, "added_mass_infinite_frequency", speed),
+                        damping_infinite=_fixed(ds, "radiation_damping_infinite_frequency", speed),
+                        center_of_gravity=cg, reference_point=reference, forward_speed=float(ds[SPEED].values[speed]),
+                        heading=heading, missing=missing, notes=notes)

@@ -23,6 +23,7 @@ import numpy as np
 import xarray as xr
 
 from .. import dataset as dsm
+from ..constants import STANDARD_GRAVITY
 from ..dataset import INFLUENCED, PEAK, RADIATING, SPEED
 from ..errors import Hydro2VesselError
 from ..transforms import dispersion_parameters
@@ -34,7 +35,7 @@ DEFAULT_GAMMA = 3.3
 OUTSIDE_BAND_WARNING = 0.01   # fraction of m0
 
 
-def weighting_spectrum(kind: str, omega_p: float, gamma: float | None = None, g: float = 9.80665):
+def weighting_spectrum(kind: str, omega_p: float, gamma: float | None = None, g: float = STANDARD_GRAVITY):
     """S(omega) of the weighting (unnormalised): ``pm`` as MSS, ``jonswap`` peaked at omega_p."""
     if not omega_p > 0:
         raise Hydro2VesselError(f"peak frequencies must be positive (rad/s), not {omega_p!r}")

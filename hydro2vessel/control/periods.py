@@ -26,6 +26,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
+from ..constants import SEAWATER_DENSITY
 from ..transforms import dispersion_parameters
 from .coefficients import Coefficients, coefficients
 
@@ -75,7 +76,7 @@ def _number(x):
     return float(x) if x is not None and np.isfinite(x) else None
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Periods:
     """Result of :func:`natural_periods`."""
 
@@ -313,8 +314,10 @@ def low_frequency_added_mass(ds, coef: Coefficients, speed_index: int = 0) -> tu
         from ..simulation.model import CumminsModel
 
         n = coef.n
-        model = CumminsModel(coef.dofs, coef.rigid_mass, coef.added_mass_infinite, np.zeros((n, n)),
-                             np.zeros((n, n)), *radiation_state_space(ds, speed_index))
+        A_r, B_r, C_r = radiation_state_space(ds, speed_index)
+        model = CumminsModel(dofs=coef.dofs, mass=coef.rigid_mass, added_mass=coef.added_mass_infinite,
+                             damping=np.zeros((n, n)), restoring=np.zeros((n, n)), memory_A=A_r, memory_B=B_r,
+                             memory_C=C_r)
         return model.low_frequency_added_mass(), "fitted memory model (A_inf - C_r A_r^-2 B_r)"
     return coef.added_mass[0], f"A at the lowest data frequency {coef.omega[0]:.4g} rad/s (A(0) not known)"
 
@@ -362,8 +365,9 @@ def periods_of(coef: Coefficients, A0: np.ndarray, A0_source: str = "") -> Perio
         notes.append(f"{name}: entries not provided by the source taken as 0: {labels}")
     for kind, modes in (("coupled", coupled), ("decoupled", decoupled)):
         notes += [f"{kind} {d}: {m.note}" for d, m in modes.items() if m.note]
-    return Periods(coupled, decoupled, taus, coef.forward_speed, coef.reference_point.tolist(),
-                   coef.center_of_gravity.tolist(), A0_source, notes)
+    return Periods(coupled=coupled, decoupled=decoupled, time_constants=taus, forward_speed=coef.forward_speed,
+                   reference_point=coef.reference_point.tolist(), center_of_gravity=coef.center_of_gravity.tolist(),
+                   added_mass_zero_source=A0_source, notes=notes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -424,7 +428,7 @@ def loading_conditions(ds, speed_index: int = 0, heading: float | None = None, g
                                 "KG) cannot be taken from it")
     coef = coefficients(ds, speed_index, heading, purpose="the loading-condition periods")
     g = dispersion_parameters(ds)[1]
-    rho = float(ds["rho"].values) if "rho" in ds else 1025.0
+    rho = float(ds["rho"].values) if "rho" in ds else SEAWATER_DENSITY
     T0 = float(ds["draught"].values) if "draught" in ds and np.isfinite(ds["draught"].values) else None
     GM_T0, GM_L0 = design_metacentric_heights(coef, g)
     if not GM_T0 > 0:

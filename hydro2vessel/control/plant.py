@@ -69,7 +69,7 @@ class SeaState:
                 "direction_deg": float(np.degrees(self.direction)), "spectrum": self.spectrum, "gamma": self.gamma}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class ControlPlantModel:
     """The control-plant model of one forward speed (SI units, body axes at the reference point)."""
 
@@ -430,9 +430,12 @@ def control_plant_model(ds: xr.Dataset, dofs: int = 3, sea: SeaState | None = No
         drift = _mean_drift(ds, sea, speed_index, idx, notes)
     else:
         notes.append("no sea state given: no wave-frequency model")
-    return ControlPlantModel(labels, M, D, G, coef.rigid_mass[sub], A0[sub] + coef.extra_mass[0][sub], source, T_b,
-                             drift, omega_0, lam, gain, sigma, std, wave_source, sea, coef.forward_speed,
-                             coef.reference_point, str(ds.attrs.get("vessel_name", "")), method, notes)
+    return ControlPlantModel(dofs=labels, M=M, D=D, G=G, rigid_mass=coef.rigid_mass[sub],
+                             added_mass=A0[sub] + coef.extra_mass[0][sub], added_mass_source=source,
+                             bias_time_constants=T_b, mean_wave_drift=drift, omega_0=omega_0, damping_ratio=lam,
+                             gain=gain, sigma=sigma, response_std=std, wave_source=wave_source, sea=sea,
+                             forward_speed=coef.forward_speed, reference_point=coef.reference_point,
+                             vessel=str(ds.attrs.get("vessel_name", "")), method=method, notes=notes)
 
 
 def _mean_drift(ds, sea: SeaState, speed_index: int, idx, notes) -> np.ndarray:

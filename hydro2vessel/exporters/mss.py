@@ -191,13 +191,7 @@ def _headings_complete(ds: xr.Dataset, log: list) -> xr.Dataset:
 def periodic_interpolation_weights(beta, target):
     """Indices (lo, hi) into ``beta`` and weights w so that x(target) = (1 - w) x[lo] + w x[hi]:
     linear interpolation, periodic over 2 pi (``beta`` ascending in [0, 2 pi))."""
-    beta = np.asarray(beta, float)
-    ext = np.concatenate([beta, [beta[0] + 2 * np.pi]])
-    t = np.mod(np.asarray(target, float) - beta[0], 2 * np.pi) + beta[0]
-    hi = np.clip(np.searchsorted(ext, t, side="right"), 1, ext.size - 1)
-    lo = hi - 1
-    w = (t - ext[lo]) / (ext[hi] - ext[lo])
-    return lo, np.mod(hi, beta.size), w
+    return transforms.periodic_heading_weights(beta, target)
 
 
 def on_mss_headings(values: np.ndarray, beta: np.ndarray, axis: int) -> tuple[np.ndarray, bool]:
@@ -623,21 +617,9 @@ def tf2ss(numerator, denominator):
     first row [-q_{n-1} ... -q_0] and ones on the sub-diagonal, B = [1, 0, ..., 0]^T, C the
     numerator coefficients padded to n (so C ends with 0 when K(0) = 0) and D = 0.
     """
-    den = np.trim_zeros(np.atleast_1d(np.asarray(denominator, float)), "f")
-    num = np.trim_zeros(np.atleast_1d(np.asarray(numerator, float)), "f")
-    if den.size < 2:
-        raise ValueError("the denominator must have degree >= 1")
-    if num.size >= den.size:
-        raise ValueError("K(s) must be strictly proper (deg numerator < deg denominator)")
-    n = den.size - 1
-    den, num = den / den[0], num / den[0]
-    A = np.zeros((n, n))
-    A[0] = -den[1:]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros((n, 1))
-    B[0, 0] = 1.0
-    C = np.concatenate([np.zeros(n - num.size), num]).reshape(1, n)
-    return A, B, C, np.zeros((1, 1))
+    from ..lti import tf2ss as canonical_form
+
+    return canonical_form(numerator, denominator)
 
 
 def transfer_function(A, B, C, *, zero_tol: float = 1e-9):
@@ -646,20 +628,9 @@ def transfer_function(A, B, C, *, zero_tol: float = 1e-9):
     The constant numerator coefficient is set to exactly 0 when |K(0)| <= ``zero_tol`` times the
     peak |K(i w)| (round-off of a model with the zero at s = 0, fluid-memory P2).
     """
-    from scipy.signal import ss2tf
+    from ..lti import ss2tf
 
-    A = np.atleast_2d(np.asarray(A, float))
-    num, den = ss2tf(A, np.asarray(B, float).reshape(-1, 1), np.asarray(C, float).reshape(1, -1), np.zeros((1, 1)))
-    num = num[0, 1:] / den[0]  # strictly proper: drop the (zero) s^n term
-    den = den / den[0]
-    if den[-1] != 0:
-        scale = np.abs(np.linalg.eigvals(A))
-        w = np.logspace(np.log10(max(scale.min(), 1e-6)) - 2, np.log10(max(scale.max(), 1e-6)) + 2, 200)
-        peak = np.max(np.abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w)))
-        if abs(num[-1] / den[-1]) <= zero_tol * peak:
-            num = num.copy()
-            num[-1] = 0.0
-    return num, den
+    return ss2tf(A, B, C, zero_tol=zero_tol)
 
 
 def transfer_functions_from_dataset(ds: xr.Dataset, speed_index: int = 0) -> dict:

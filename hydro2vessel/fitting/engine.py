@@ -45,7 +45,7 @@ COUPLING_NOISE = 1e-3          # a coupling below 0.1 % of its diagonal partners
 KK_INCONSISTENT = 0.1         # |A_inf(KK) - A_inf| > 10 % of the range of A: estimate A_inf
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Settings:
     target: float = TARGET
     margin: float = MARGIN
@@ -86,7 +86,7 @@ class GroupModel:
 # ---------------------------------------------------------------------------------------------
 # realisation
 # ---------------------------------------------------------------------------------------------
-def realise(poles: np.ndarray, R: np.ndarray, rtol: float = 1e-12):
+def realise(poles: np.ndarray, R: np.ndarray, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Real state space (A, B, C) of sum_p R_p / (s - a_p), R (P, d, d) complex, poles in
     :func:`vectorfit.sort_poles` order (pairs adjacent): one state per singular value of each
     residue matrix (Gilbert), 2 per complex pair."""
@@ -117,7 +117,7 @@ def realise(poles: np.ndarray, R: np.ndarray, rtol: float = 1e-12):
     return block_diag(*blocks_A), np.vstack(blocks_B), np.hstack(blocks_C)
 
 
-def stack(models: list, d: int):
+def stack(models: list, d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Block-diagonal union of realisations (A, B, C) that act on all d DOFs."""
     from scipy.linalg import block_diag
 
@@ -137,7 +137,7 @@ def _sample_weights(sens: np.ndarray, F: np.ndarray, entries, target: float, flo
     closely."""
     own = {jk: float(np.abs(F[:, e]).max()) for e, jk in enumerate(entries)}
     cols = []
-    for e, (j, k) in enumerate(entries):
+    for j, k in entries:
         w = np.maximum(sens[:, j, k], sens[:, k, j])
         scale = np.sqrt(own.get((j, j), 0.0) * own.get((k, k), 0.0)) if j != k else own[(j, k)]
         scale = scale if scale > 0 else own[(j, k)]
@@ -224,7 +224,7 @@ def _components(pairs, d) -> list:
     for j, k in pairs:
         used |= {j, k}
         parent[find(j)] = find(k)
-    groups = {}
+    groups: dict = {}
     for a in sorted(used):
         groups.setdefault(find(a), []).append(a)
     return [sorted(g) for g in groups.values()]
@@ -321,11 +321,10 @@ def _speed_samples(ds, s, prob: ResponseProblem, sens, band) -> Samples:
 
 def _encounter(ds, s) -> np.ndarray:
     """Signed encounter frequency (n_omega, n_beta) of speed index s (conventions §6.3)."""
-    from ..transforms import wavenumber
+    from ..transforms import dispersion_parameters, wavenumber
 
     omega = np.asarray(ds[OMEGA].values, float)
-    g = float(ds["g"].values) if "g" in ds else 9.81
-    depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+    depth, g = dispersion_parameters(ds)
     U = float(ds[SPEED].values[s])
     beta = np.asarray(ds[DIRECTION].values, float)
     return omega[:, None] - wavenumber(omega, depth, g)[:, None] * U * np.cos(beta)[None, :]
@@ -694,7 +693,9 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
         # against the memory can make M + A_inf indefinite
         variants.append(("estimated", [False] * len(entries)))
     enforce = at_rest and settings.passivity == "enforce"
-    tried, candidates, notes = [], [], []
+    tried: list = []
+    candidates: list = []
+    notes: list = []
     budget = {"repairs": 0}
 
     def make_passive(c):
@@ -945,7 +946,7 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
     Nmat = Vt[1:].T                                    # (P, P - 1)
     blocks, rhs = [], []
     wi = np.ones(s_grid.size) if real_only is None else np.where(real_only, 0.0, 1.0)
-    for e, (f, t) in enumerate(zip(gm.fits, gm.terms)):
+    for e, (f, _t) in enumerate(zip(gm.fits, gm.terms)):
         w = W[:, e]
         Ar = np.vstack([(Phi * w[:, None]).real, (Phi * (w * wi)[:, None]).imag]) @ Nmat
         Q, R = np.linalg.qr(Ar)

@@ -55,7 +55,7 @@ class KernelData:
     def K(self) -> np.ndarray:
         return (self.B - self.binf) + 1j * self.omega * (self.A - self.ainf)
 
-    def with_ainf(self, ainf: float) -> "KernelData":
+    def with_ainf(self, ainf: float) -> KernelData:
         return KernelData(self.omega, self.A, self.B, float(ainf), self.binf, self.u)
 
 

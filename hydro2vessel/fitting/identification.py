@@ -22,6 +22,7 @@ from .. import dataset as dsm
 from .._version import __version__
 from ..dataset import INFLUENCED, SPEED
 from ..errors import Hydro2VesselError
+from ..lti import ascending, ss2tf
 from . import ainf as ainf_mod
 from . import fdi, hankel, mimo, passivity, prepare, report, spikes
 from .kramers_kronig import ainf_estimate
@@ -33,7 +34,7 @@ METHODS = {"vf": "vf-common-poles", "fdi": "fdi-sk", "hankel": "realisation-hank
 MIMO_GRID_POINTS = 600
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Settings:
     method: str = "fdi"
     max_order: int = 20
@@ -288,17 +289,18 @@ class _ResponseModel:
 
 
 def _ss2tf(A, B, C):
-    """Numerator and denominator (physical, ascending) of C (sI - A)^-1 B."""
-    from scipy.signal import ss2tf
-
-    num, den = ss2tf(A, B[:, None], C[None, :], np.zeros((1, 1)))
-    return np.asarray(num[0], float)[::-1][:-1] if num.shape[1] > 1 else np.zeros(1), np.asarray(den, float)[::-1]
+    """Numerator and denominator (physical, ascending, as the FDI route stores them) of
+    C (sI - A)^-1 B (:func:`hydro2vessel.lti.ss2tf`, descending, turned at this boundary)."""
+    if np.shape(A)[0] == 0:
+        return np.zeros(1), np.ones(1)
+    num, den = ss2tf(A, B, C)
+    return ascending(num), ascending(den)
 
 
 # ---------------------------------------------------------------------------------------------
 # one forward speed
 # ---------------------------------------------------------------------------------------------
-@dataclass
+@dataclass(kw_only=True)
 class Prepared:
     """One forward speed's data, ready for the identification: the band, the couplings to fit
     (diagonal entries and the upper triangle at rest), the statuses of the others, the cleaning."""
@@ -327,7 +329,7 @@ class Prepared:
                               self.ainf_known[i, k], self.data.binf[i, k])
 
 
-def prepare_speed(ds, s: int, settings: Settings, pairs, requested, scale) -> "Prepared":
+def prepare_speed(ds, s: int, settings: Settings, pairs, requested, scale) -> Prepared:
     """Couplings to fit, their statuses, band and wild points at speed index ``s`` (§3)."""
     data = prepare.speed_data(ds, s)
     dofs = [str(d) for d in ds[INFLUENCED].values]
@@ -392,8 +394,9 @@ def prepare_speed(ds, s: int, settings: Settings, pairs, requested, scale) -> "P
         reference_A=np.array([reference(i, k, "A") for i, k in to_fit]).reshape(len(to_fit), omega.size),
         reference_B=np.array([reference(i, k, "B") for i, k in to_fit]).reshape(len(to_fit), omega.size),
         exclude=settings.exclude_frequencies, detect=settings.detect_spikes and not settings.mss_compat)
-    return Prepared(data, dofs, at_rest, asym, omega, A_all, B_all, ainf_known, A0, sig, results, to_fit,
-                    fit_labels, cleaning)
+    return Prepared(data=data, dofs=dofs, at_rest=at_rest, asym=asym, omega=omega, A=A_all, B=B_all,
+                    ainf_known=ainf_known, A0=A0, significance=sig, results=results, to_fit=to_fit, labels=fit_labels,
+                    cleaning=cleaning)
 
 
 def _speed(ds, s, settings, pairs, requested, estimated_data, scale, bar):
@@ -702,9 +705,12 @@ def fit(ds: xr.Dataset, method: str = "vf", *, max_order: int | None = None, min
         raise Hydro2VesselError(f"R2 thresholds must lie in (0, 1], not {r2}")
     if not 2 <= min_order <= max_order:
         raise Hydro2VesselError(f"orders must satisfy 2 <= min_order <= max_order (got {min_order}, {max_order})")
-    settings = Settings("hankel" if method != "fdi" else "fdi", int(max_order), int(min_order), r2, omega_range,
-                        couplings, order_rule, order, cost_space, ainf, exclude_frequencies, detect_spikes,
-                        tuple(significance), int(iterations), bool(mss_compat), mimo_passivity)
+    settings = Settings(method="hankel" if method != "fdi" else "fdi", max_order=int(max_order),
+                        min_order=int(min_order), r2=r2, omega_range=omega_range, couplings=couplings,
+                        order_rule=order_rule, order=order, cost_space=cost_space, ainf=ainf,
+                        exclude_frequencies=exclude_frequencies, detect_spikes=detect_spikes,
+                        significance=tuple(significance), iterations=int(iterations), mss_compat=bool(mss_compat),
+                        mimo_passivity=mimo_passivity)
     labels, pairs = prepare.coupling_labels(ds)
     dofs = [str(d) for d in ds[INFLUENCED].values]
     requested = parse_couplings(couplings, dofs)

@@ -125,7 +125,7 @@ def repair(entries, d: int, grid: np.ndarray, scale: np.ndarray) -> dict:
         if bad.size:
             # local minima first, then the worst points
             order = bad[np.argsort(lam[bad])]
-            picked = []
+            picked: list = []
             for j in order:
                 if all(abs(j - q) > 2 for q in picked):
                     picked.append(j)

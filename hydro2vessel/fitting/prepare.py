@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, dof_info
+from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
 from ..errors import Hydro2VesselError
+from ..physics import length_scale_and_source, unit_consistent_factors
 
 EPS_DIAGONAL = 1e-4     # OpenFAST SS_Fitting defaults (§3.2)
 EPS_OFF_DIAGONAL = 5e-4
@@ -92,30 +93,21 @@ def _model_estimate(ds: xr.Dataset) -> bool:
     return str(ds.attrs.get("added_mass_infinite_frequency_source", "")).startswith("estimated")
 
 
-def length_scale(ds: xr.Dataset) -> tuple[float, str]:
-    """L for unit-consistent comparisons: Lpp, else the cube root of the displaced volume."""
-    for name, fn in (("Lpp", float), ("displacement_volume", lambda v: float(v) ** (1 / 3))):
-        if name in ds and np.size(ds[name].values) and np.isfinite(ds[name].values).all():
-            value = fn(np.max(ds[name].values))
-            if value > 0:
-                return value, name
-    for name in ("Lpp",):
-        if np.isfinite(float(ds.attrs.get(name, np.nan))):
-            return float(ds.attrs[name]), name
-    return 1.0, "none (L = 1 m: no Lpp or displaced volume in the dataset)"
+# (L, source): the one definition is :func:`hydro2vessel.physics.length_scale_and_source`
+length_scale = length_scale_and_source
 
 
 def dof_scale(ds: xr.Dataset, L: float) -> np.ndarray:
-    """1 for translations, 1/L for rotations: X_ik s_i s_k puts every entry in the same units."""
-    return np.array([1.0 / L if (d.rigid is not None and d.rigid >= 3) else 1.0
-                     for d in dof_info(ds[INFLUENCED].values)])
+    """1 for translations, 1/L for rotations: X_ik s_i s_k puts every entry in the same units
+    (:func:`hydro2vessel.physics.unit_consistent_factors`, the one definition)."""
+    return unit_consistent_factors(ds, L)
 
 
 def symmetrise(data: SpeedData) -> dict:
     """At rest: A, B (and A(inf) where both halves exist) replaced by (X + X^T)/2 (P12).
 
     Returns the relative asymmetry max|X_ik - X_ki| / max|X_ik| per unordered pair (i, k)."""
-    asym = {}
+    asym: dict = {}
     d = data.A.shape[1]
     for name in ("A", "B"):
         X = getattr(data, name)

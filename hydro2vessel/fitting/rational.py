@@ -83,7 +83,7 @@ class RationalModel:
         """All poles with Re < -margin * omega_n (P1)."""
         return bool(np.all(npoly.polyroots(self.q).real < -margin)) if self.order else True
 
-    def with_numerator(self, p) -> "RationalModel":
+    def with_numerator(self, p) -> RationalModel:
         return RationalModel(np.asarray(p, float), self.q, self.kappa, self.omega_n)
 
 

@@ -15,6 +15,9 @@ import numpy as np
 import xarray as xr
 
 REPORT_ATTR = "radiation_model_report"
+# The acceptance: response error <= 2 % per DOF, heading and speed (issue 12). Defined here, where the
+# reports are read and printed; the fit (:mod:`.response`, :mod:`.engine`) imports it.
+TARGET = 0.02
 
 
 def jsonable(value):
@@ -117,8 +120,6 @@ def table(report: dict, all_couplings: bool = False, errors=None) -> str:
 
 def _table_vf(report: dict, all_couplings: bool, errors) -> str:
     """Response error per DOF (worst case) and speed, then the DOF groups, then the couplings."""
-    from .response import TARGET
-
     lines = []
     target = report.get("settings", {}).get("target", TARGET)
     for s, speed in enumerate(report.get("speeds", [])):

@@ -40,11 +40,11 @@ import xarray as xr
 
 from .. import physics
 from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, dof_info
-from ..transforms import wavenumber
+from ..transforms import dispersion_parameters, wavenumber
+from .report import REPORT_ATTR, TARGET, load_report
 
 POINTS = 1000
 LIGHT_DAMPING = {"Heave": 0.02, "Roll": 0.05, "Pitch": 0.02}   # fraction of critical
-TARGET = 0.02            # issue 12: <= 2 % per DOF, heading and speed
 NOISE = 1e-3             # a DOF whose peak is below 0.1 % of the case's largest (rotations times L) is
                          # the data's numerical noise (sway of a symmetric hull in head seas): not judged
 UNIT_FORCE = "unit_force_dof"
@@ -265,8 +265,7 @@ def build_problem(ds: xr.Dataset, s: int, band=None, *, points: int = POINTS, ke
         osc = omega[:, None]
     else:
         beta = headings if headings is not None else np.array([np.pi / 2])
-        g = float(ds["g"].values) if "g" in ds else 9.81
-        depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+        depth, g = dispersion_parameters(ds)
         omega = np.linspace(float(omega_data.min()), float(omega_data.max()), points)
         osc = omega[:, None] - wavenumber(omega, depth, g)[:, None] * U * np.cos(beta)[None, :]
     hz = osc.shape[1]
@@ -329,7 +328,7 @@ def build_problem(ds: xr.Dataset, s: int, band=None, *, points: int = POINTS, ke
 # ---------------------------------------------------------------------------------------------
 # the model's radiation impedance
 # ---------------------------------------------------------------------------------------------
-def model_impedance(omega_e, ainf, binf, restoring, state_space) -> np.ndarray:
+def model_impedance(omega_e, ainf, binf, restoring, state_space: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
     """H^(i w_e) = i w_e A_inf + B_inf + E/(i w_e) + C_r (i w_e - A_r)^-1 B_r on an (n, hz) grid
     of signed frequencies: (n, hz, d, d)."""
     from .statespace import frequency_response
@@ -406,8 +405,6 @@ def comparison(ds_fit: xr.Dataset, s: int, *, points: int = POINTS, band=None):
     """(ResponseProblem, xi_model) of a fitted dataset at speed index ``s``: the data's RAO is
     ``problem.xi_data``, both (n, cases, d) on ``problem.omega``. The band and the removed data
     points are those of the fit's report (else the whole data range)."""
-    from .report import REPORT_ATTR, load_report
-
     rep = load_report(ds_fit) if REPORT_ATTR in ds_fit.attrs else {"speeds": []}
     rec = rep["speeds"][s] if s < len(rep.get("speeds", [])) else {}
     prob = build_problem(ds_fit, s, band or rec.get("band"), points=points, keep=_keep_mask(ds_fit, rec))

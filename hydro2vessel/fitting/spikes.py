@@ -246,7 +246,8 @@ def clean(omega, A, B, diagonal, labels, *, reference_A=None, reference_B=None, 
     A, B = np.asarray(A, float), np.asarray(B, float)
     diagonal = np.asarray(diagonal, bool)
     finite = np.isfinite(A) & np.isfinite(B)
-    removed, warnings = [], []
+    removed: list = []
+    warnings: list = []
     if exclude is not None:
         drop = np.zeros(omega.size, bool)
         for w in np.atleast_1d(np.asarray(exclude, float)):

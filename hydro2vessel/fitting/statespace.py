@@ -19,6 +19,7 @@ import numpy as np
 import xarray as xr
 
 from ..dataset import INFLUENCED, RADIATING, SPEED, set_attrs
+from ..lti import descending, ss2tf, tf2ss
 
 STATE = "memory_state"
 STATE_IN = "memory_state_in"
@@ -30,16 +31,8 @@ def companion(q, numerator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     q: Q in ascending powers (length n + 1, q[n] = 1); numerator: N in ascending powers, degree
     < n. A has first row [-q_{n-1} ... -q_0] and the identity below; B = e_1; C = [N_{n-1} ... N_0].
     """
-    q = np.asarray(q, float)
-    n = len(q) - 1
-    A = np.zeros((n, n))
-    A[0, :] = -q[:n][::-1]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros(n)
-    B[0] = 1.0
-    N = np.zeros(n)
-    N[:len(numerator)] = numerator
-    return A, B, N[::-1].copy()
+    A, B, C, _ = tf2ss(descending(numerator), descending(q))
+    return A, B[:, 0].copy(), C[0].copy()
 
 
 def realise_normalised(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -125,7 +118,7 @@ def store_state_space(ds: xr.Dataset, models: list, method: str) -> xr.Dataset:
         A_all[s, :n, :n] = A
         B_all[s, :n] = B
         C_all[s, :, :n] = C
-    out = ds.drop_vars([v for v in ds.data_vars if v.startswith("radiation_model_")] +
+    out = ds.drop_vars([v for v in ds.data_vars if str(v).startswith("radiation_model_")] +
                        [d for d in (STATE, STATE_IN) if d in ds.coords], errors="ignore")
     out["radiation_model_A"] = xr.Variable((SPEED, STATE, STATE_IN), A_all,
                                            {"long_name": "fluid-memory state matrix A_r", "units": "s-1"})
@@ -142,7 +135,7 @@ def store_state_space(ds: xr.Dataset, models: list, method: str) -> xr.Dataset:
     return out
 
 
-def radiation_state_space(ds: xr.Dataset, speed_index: int = 0):
+def radiation_state_space(ds: xr.Dataset, speed_index: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A_r, B_r, C_r) of the fitted memory model at one forward speed (unpadded)."""
     if "radiation_model_A" not in ds:
         raise KeyError("the dataset has no fitted radiation model: run 'hydro2vessel fit' first")
@@ -181,8 +174,8 @@ def split_mimo(A_r, B_r, C_r) -> dict:
                              f"{outputs.tolist()}: not a stack of SISO blocks")
         states.setdefault((int(outputs[0]), int(inputs[0])), []).extend(idx.tolist())
     blocks = {}
-    for (i, k), idx in sorted(states.items()):
-        idx = np.sort(idx)
+    for (i, k), members in sorted(states.items()):
+        idx = np.sort(members)
         blocks[(i, k)] = (A_r[np.ix_(idx, idx)], B_r[idx, k].reshape(-1, 1), C_r[i, idx].reshape(1, -1))
     return blocks
 
@@ -207,17 +200,14 @@ def modal_transfer_functions(A_r, B_r, C_r, rtol: float = 1e-12) -> dict:
     from its modal form (see :func:`coupling_transfer_functions`)."""
     from numpy.polynomial import polynomial as npoly
 
-    out = {}
+    out: dict = {}
     if A_r.shape[0] == 0:
         return out
     modal = modal_form(A_r, B_r, C_r)
     if modal is None:
         blocks = split_mimo(A_r, B_r, C_r)
-        from scipy.signal import ss2tf
-
         for key, (A, B, C) in blocks.items():
-            num, den = ss2tf(A, B, C, np.zeros((1, 1)))
-            out[key] = (num[0, 1:] / den[0], den / den[0])
+            out[key] = ss2tf(A, B, C)
         return out
     lam, left, right = modal
     d = C_r.shape[0]

@@ -69,7 +69,6 @@ def store(ds: xr.Dataset, fits: list, rep: dict, settings) -> xr.Dataset:
                        errors="ignore")
     out = store_state_space(out, [f.model for f in fits], "vf-common-poles")
     dofs = [str(d) for d in ds[INFLUENCED].values]
-    d = len(dofs)
     n_s = len(fits)
     mdims = (SPEED, INFLUENCED, RADIATING)
     # A_inf, B_inf, E

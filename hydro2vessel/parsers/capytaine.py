@@ -28,7 +28,7 @@ from .. import io as h2v_io
 from .. import transforms
 from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM
 from ..errors import FormatError, Hydro2VesselError, ParseError
-from ..kinds import is_netcdf
+from ..filetype import is_netcdf
 from ._text import stream_name
 
 FREQUENCY_DIMS = ("omega", "freq", "period", "wavenumber", "wavelength")

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import xarray as xr
 
 from ..dataset import INFLUENCED, OMEGA, PEAK, SPEED
@@ -16,7 +15,7 @@ def _name(ds: xr.Dataset) -> str:
     return str(ds.attrs.get("vessel_name") or ds.attrs.get("source_code", "vessel"))
 
 
-def periods(ds: xr.Dataset, dofs=None, *, speed=None, n: int = 25) -> "Figure":  # noqa: F821
+def periods(ds: xr.Dataset, dofs=None, *, speed=None, n: int = 25) -> Figure:  # noqa: F821
     """Roll period against GM_T, pitch period against GM_L and heave period against draught,
     computed for each value (coupled, solid; decoupled at the CG, dashed) with the
     loading-condition model of :data:`hydro2vessel.control.periods.LOADING_MODEL`; the design point
@@ -48,7 +47,7 @@ def periods(ds: xr.Dataset, dofs=None, *, speed=None, n: int = 25) -> "Figure": 
     return fig
 
 
-def maneuvering(ds: xr.Dataset, dofs=None, *, speed=None) -> "Figure":  # noqa: F821
+def maneuvering(ds: xr.Dataset, dofs=None, *, speed=None) -> Figure:  # noqa: F821
     """A_ij(w) and B_ij(w) with the equivalent A_eq,ij and B_eq,ij at each peak frequency w_p (red
     squares), as MSS's plotAB_eq: one row per DOF pair (the diagonal and the significant couplings
     among ``dofs``), columns A and B."""

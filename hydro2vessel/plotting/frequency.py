@@ -68,7 +68,7 @@ def significant_pairs(ds: xr.Dataset, labels, speed_index: int = 0, names=("adde
     return sorted(diagonal + couplings, key=lambda ij: (ij[0], ij[1]))
 
 
-def coefficients(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None) -> "Figure":  # noqa: F821
+def coefficients(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None) -> Figure:  # noqa: F821
     """Added mass A(w) and radiation damping B(w) per DOF pair, with A(0) (marker at w = 0) and
     A(inf) (dashed line) where the dataset has them.
 
@@ -131,7 +131,7 @@ def _vector_rows(ds, variable, dofs, headings, speed):
     return s, values, labels, chosen, select_headings(ds, headings)
 
 
-def rao(ds: xr.Dataset, dofs=None, *, kind: str = "motion", headings=None, speed=None) -> "Figure":  # noqa: F821
+def rao(ds: xr.Dataset, dofs=None, *, kind: str = "motion", headings=None, speed=None) -> Figure:  # noqa: F821
     """Amplitude and phase of the motion RAO (``kind="motion"``) or the excitation force
     (``kind="force"``) per DOF, one line per heading (degrees; default 0, 45, 90, 135, 180 where
     present). Rotational motions in deg/m, phases in degrees (lead relative to the wave at the
@@ -171,7 +171,7 @@ def rao(ds: xr.Dataset, dofs=None, *, kind: str = "motion", headings=None, speed
     return fig
 
 
-def drift(ds: xr.Dataset, dofs=None, *, headings=None, speed=None, variable: str = "mean_drift_force") -> "Figure":  # noqa: F821
+def drift(ds: xr.Dataset, dofs=None, *, headings=None, speed=None, variable: str = "mean_drift_force") -> Figure:  # noqa: F821
     """Mean drift force coefficients (signed, per unit amplitude squared) per DOF, one line per
     heading (degrees)."""
     if variable not in ds:

@@ -66,7 +66,7 @@ def _ainf_used(ds: xr.Dataset, s: int, labels: list[str]) -> np.ndarray:
     return ainf
 
 
-def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> "Figure":  # noqa: F821
+def fit(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, omega=None) -> Figure:  # noqa: F821
     """Data against the fitted model per coupling: A(w) and A_hat = Im H(iw)/w, B(w) and
     B_hat = Re H(iw) with H = iw A_inf + B_inf + E/(iw) + K(iw) the model's radiation impedance
     (the A_inf the fit used), the poles of the coupling (rad/s) and the fitted band shaded; then
@@ -207,7 +207,7 @@ def kernel_time_grid(omega, damping) -> np.ndarray:
     return t[t <= max(end, 10 * dt)]
 
 
-def irf(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, t=None, tail: bool = True) -> "Figure":  # noqa: F821
+def irf(ds: xr.Dataset, dofs=None, *, speed=None, pairs=None, t=None, tail: bool = True) -> Figure:  # noqa: F821
     """Memory kernels K_ik(t): from the data by the cosine transform of B (fluid-memory §7.1,
     with the w^-2 tail unless ``tail=False``) and, when the dataset is fitted, from the model
     (C_r exp(A_r t) B_r). t: times in s (automatic by default)."""

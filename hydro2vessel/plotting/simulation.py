@@ -106,7 +106,7 @@ def no_motion_tolerance(unit: str) -> float:
     return NO_MOTION.get(unit, 1e-6)
 
 
-def timeseries(sim: xr.Dataset, dofs=None, *, variable: str = "eta") -> "Figure":  # noqa: F821
+def timeseries(sim: xr.Dataset, dofs=None, *, variable: str = "eta") -> Figure:  # noqa: F821
     """The wave elevation and the pose (or ``variable="nu"``, the velocities) against time; angles
     in degrees. dofs: which components (names such as ``Heave`` or the output's labels). A record
     whose largest value stays below :data:`NO_MOTION` (1e-6 m, 1e-5 deg) is drawn as zero and
@@ -247,7 +247,7 @@ def _scale_to_wave_band(ax, w, S, band) -> None:
         ax.axvspan(lo, hi, color="0.9", zorder=0, lw=0)
 
 
-def spectrum(sim: xr.Dataset, dofs=None, *, variable: str = "eta", omega_max: float | None = None) -> "Figure":  # noqa: F821
+def spectrum(sim: xr.Dataset, dofs=None, *, variable: str = "eta", omega_max: float | None = None) -> Figure:  # noqa: F821
     """The wave elevation's spectrum estimated from the simulated record against the input
     spectrum (rebuilt from the component table), and the response spectra of the pose; the ramp
     (attribute ``T_ramp``) is left out. Rotations in deg^2 s. Hs from 4 sqrt(m0) in the legend."""

@@ -5,7 +5,7 @@
 """
 
 from .model import CumminsModel
-from .runner import simulate
+from .api import simulate
 from .spectra import make_spectrum
 from .waves import discretise, propagation_from_coming_from, regular
 

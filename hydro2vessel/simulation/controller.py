@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import TWO_PI
 from ..errors import Hydro2VesselError
 
-TWO_PI = 2.0 * np.pi
 
 
 def wrap(angle):

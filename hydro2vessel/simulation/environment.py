@@ -16,9 +16,9 @@ from importlib import resources
 
 import numpy as np
 
+from ..constants import TWO_PI
 from ..errors import Hydro2VesselError
 
-TWO_PI = 2.0 * np.pi
 RHO_AIR = 1.225  # kg/m3, ISO standard atmosphere at 15 C
 
 
@@ -305,3 +305,16 @@ class NonlinearDamping:
         vx = v + self.x * r
         q = 0.5 * self.rho * self.T * self.Cd * np.abs(vx) * vx * self.dx
         return np.array([-self.surge * abs(u) * u, -q.sum(), 0.0, 0.0, 0.0, -(q * self.x).sum()])
+
+
+def feedback_loads(setup, k, eta_ned, nu, nu_r, names_out=None):
+    """The sum of a setup's state-dependent loads (``setup.feedback``: wind, current coefficients,
+    mooring lines, nonlinear damping, user loads) at step k, body axes (n-vector); each load by
+    name into ``names_out`` when given."""
+    total = np.zeros(setup.n)
+    for name, f in setup.feedback:
+        value = f(k, eta_ned, nu, nu_r)
+        total += value
+        if names_out is not None:
+            names_out[name] = value
+    return total

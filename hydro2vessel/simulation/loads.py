@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import TWO_PI
 from ..errors import Hydro2VesselError
-from ..transforms import encounter_frequency
+from ..transforms import encounter_frequency, periodic_heading_weights
 
-TWO_PI = 2.0 * np.pi
 
 
 # ---------------------------------------------------------------------------------------------
@@ -71,13 +71,7 @@ class DirectionalTable:
                 raise Hydro2VesselError(f"{self.name}: the dataset has one heading "
                                         f"({np.degrees(self.heading[0]):.1f} deg); cannot evaluate others")
             return np.zeros(beta.shape, int), np.zeros(beta.shape, int), np.zeros(beta.shape)
-        ext = np.concatenate([self.heading, [self.heading[0] + TWO_PI]])
-        i = np.searchsorted(ext, beta, side="right") - 1
-        i = np.where(i < 0, nb - 1, i)  # beta below the first heading: interval wraps from the last
-        lo_h = np.where(beta < ext[0], ext[nb - 1] - TWO_PI, ext[np.minimum(i, nb)])
-        hi_h = np.where(beta < ext[0], ext[0], ext[np.minimum(i + 1, nb)])
-        i = np.minimum(i, nb - 1)
-        w = np.where(hi_h > lo_h, (beta - lo_h) / np.where(hi_h > lo_h, hi_h - lo_h, 1.0), 0.0)
+        i, i1, w = periodic_heading_weights(self.heading, beta)
         exact = np.isclose(w, 0.0, atol=1e-9) | np.isclose(w, 1.0, atol=1e-9)
         bad = self.gap_after[i] & ~exact
         if np.any(bad):
@@ -85,7 +79,7 @@ class DirectionalTable:
             raise Hydro2VesselError(f"{self.name}: relative wave direction {b:.1f} deg lies outside the "
                                     "dataset's headings; mirror the headings (symmetric hull) or compute "
                                     "the full circle")
-        return i, (i + 1) % nb, w
+        return i, i1, w
 
     def at_headings(self, omega):
         """Values for every data heading: (n_q, n_heading, n_dof). ``omega``: (n_q,), the same
@@ -349,7 +343,7 @@ class WaveLoads:
                     self.columns[f"newman_Z{b}"] = body_wave[b][:, None]
                     self.columns[f"newman_ZD{b}"] = body_wave[b][:, None] * self.D[:, 6 * b:6 * b + 6]
 
-    def sampler(self, h: float, chunk: int) -> "WaveSampler":
+    def sampler(self, h: float, chunk: int) -> WaveSampler:
         return WaveSampler(self, h, chunk)
 
     @property

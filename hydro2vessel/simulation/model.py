@@ -36,7 +36,7 @@ from ..fitting.statespace import modal_form
 DEFAULT_TIME_CONSTANTS = {"Surge": 50.0, "Sway": 100.0, "Yaw": 20.0}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class CumminsModel:
     """Matrices of the linear Cummins model (n = 6 N_bodies DOFs, n_r memory states), SI units."""
 
@@ -233,7 +233,7 @@ class CumminsModel:
                      roll_damping_ratio: float = 0.05, symmetrise_restoring: bool = False,
                      symmetrise_added_mass: bool = False,
                      linearisation_frequency: float | None = None, heading: float | None = None,
-                     include_additional: bool = True, mooring_stiffness=None) -> "CumminsModel":
+                     include_additional: bool = True, mooring_stiffness=None) -> CumminsModel:
         """Build the model from a canonical dataset with a fitted memory model.
 
         ``linearisation_frequency`` (rad/s) and ``heading`` (rad, relative wave direction) pick the
@@ -319,7 +319,8 @@ class CumminsModel:
         refs = np.atleast_2d(ds["reference_point"].values.astype(float)) if "reference_point" in ds \
             else np.zeros((len(bodies), 3))
         cgs = np.atleast_2d(ds["center_of_gravity"].values.astype(float)) if "center_of_gravity" in ds else None
-        model = cls(dofs, M, A_inf, B_lin, C_tot, A_r, B_r, C_r, extra_mass=extra_mass, added_mass_zero=A0,
+        model = cls(dofs=dofs, mass=M, added_mass=A_inf, damping=B_lin, restoring=C_tot, memory_A=A_r, memory_B=B_r,
+                    memory_C=C_r, extra_mass=extra_mass, added_mass_zero=A0,
                     bodies=bodies, reference_points=refs, centers_of_gravity=cgs,
                     forward_speed=U, notes=notes, radiation_restoring=E_U)
         if mooring_stiffness is not None:

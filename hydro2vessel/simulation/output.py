@@ -13,8 +13,8 @@ import xarray as xr
 from .._version import __version__
 from ..dataset import set_attrs
 from ..io import atomic_path, save
-from .kinematics import (coriolis_load, current_body, linear_to_ned, moving_equilibrium, restoring_displacement,
-                         speed_coupling)
+from .kinematics import linear_to_ned, moving_equilibrium
+from .rk4 import coriolis_load, current_body, restoring_displacement, speed_coupling
 from .runner import Record
 from .setup import Setup
 

@@ -58,9 +58,11 @@ import math
 
 import numpy as np
 
+from ..constants import TWO_PI
 from . import _jit
+from .environment import feedback_loads
+from .kinematics import linear_to_ned, measurement, pose_function
 
-TWO_PI = 2.0 * np.pi
 ANCHOR = 64  # steps between exact recomputations of the wave components' time factors
 
 # The kernels take a few packed arrays (numba compiles and calls those much faster than tuples
@@ -211,6 +213,64 @@ def coriolis_rows(nu, nu_r, mass, added_mass, frame_mass, U, coriolis, added_mas
     return out
 
 
+# the row kernels applied to a setup's poses and velocities: one row or whole records (the output)
+def _rows(x):
+    x = np.ascontiguousarray(x, float)
+    return x.reshape(1, -1) if x.ndim == 1 else x.reshape(-1, x.shape[-1])
+
+
+def current_body(setup, eta_ned):
+    """nu_c per body (n-vector, or (..., n) for poses (..., n)): R(Theta)^T [V_N, V_E, 0] (linear
+    kinematics: heading psi0, no roll/pitch; ``eta_ned`` may then be None)."""
+    n = setup.n
+    nonlinear = setup.kinematics != "linear"
+    if not np.any(setup.current_ned) or eta_ned is None or not nonlinear:
+        shape = (n,) if eta_ned is None else np.shape(eta_ned)
+        if not np.any(setup.current_ned):
+            return np.zeros(shape)
+        row = current_rows(np.zeros((1, n)), np.asarray(setup.current_ned, float), False, float(setup.psi0),
+                           setup.n_bodies)[0]
+        return np.broadcast_to(row, shape).copy()
+    rows = current_rows(_rows(eta_ned), np.asarray(setup.current_ned, float), True, float(setup.psi0),
+                        setup.n_bodies)
+    return rows.reshape(np.shape(eta_ned))
+
+
+def restoring_displacement(setup, eta_ned, eq):
+    """[Rz2(psi)^T ([N, E] - [N, E]_eq); D - D_eq; phi; theta; wrap(psi - psi_eq)] per body: the
+    displacement that the restoring matrix multiplies in nonlinear kinematics (simulation.md §2.1);
+    ``eta_ned`` (n,) or (..., n), ``eq`` (n,) or like eta_ned, e.g. :func:`.kinematics.moving_equilibrium`. At
+    speed it is the seakeeping displacement xi of the straight-course perturbation model."""
+    shape = np.shape(eta_ned)
+    eq = np.broadcast_to(np.asarray(eq, float), shape)
+    return restoring_rows(_rows(eta_ned), _rows(eq), setup.n_bodies).reshape(shape)
+
+
+def speed_coupling(setup, xi):
+    """U L xi per body, L xi = [0, psi, -theta, 0, 0, 0] (Fossen's unified model): the part of the
+    seakeeping velocity xi' = nu - U e1 + U L xi that a pitch or yaw angle adds at forward speed
+    (heave velocity of the hull w - U theta, sway v + U psi). Zero at rest."""
+    if not setup.speed:
+        return np.zeros(np.shape(xi))
+    return speed_coupling_rows(_rows(xi), float(setup.speed)).reshape(np.shape(xi))
+
+
+def coriolis_load(setup, nu, nu_r):
+    """C_RB(nu) nu + C_A(nu_r) nu_r (options of simulation.md §2.1), as it appears on the left-hand
+    side, for nu, nu_r (n,) or (..., n); at forward speed in nonlinear kinematics also the frame
+    term U M L nu of the straight-course perturbation model (Fossen's unified model: the
+    seakeeping acceleration is xi'' = nu' + U L nu, L nu = [0, r, -q, 0, 0, 0]) with
+    M = A_inf + A_ext, plus M_RB when the rigid-body C_RB(nu) nu (whose linearisation about U e1 it
+    is) is off. :func:`coriolis_row` has the formulas."""
+    model, sim = setup.model, setup.scenario["simulation"]
+    U = float(setup.speed) if setup.kinematics == "nonlinear" else 0.0
+    frame_mass = model.total_mass - (model.mass if sim["coriolis"] else 0.0)
+    out = coriolis_rows(_rows(nu), _rows(np.broadcast_to(nu_r, np.shape(nu))), np.ascontiguousarray(model.mass),
+                        np.ascontiguousarray(model.added_mass), np.ascontiguousarray(frame_mass), U,
+                        bool(sim["coriolis"]), bool(sim["added_mass_coriolis"]), setup.n_bodies)
+    return out.reshape(np.shape(nu))
+
+
 def pose_rates(eta, nu, nb):
     """eta' = J(Theta) nu per body: R(Theta) [u, v, w] and T(Theta) [p, q, r] (simulation.md §1.2)."""
     out = np.empty_like(nu)
@@ -351,8 +411,8 @@ def heading_interval(beta, hd):
     if nh == 1:
         return 0, 0, 0.0, abs(wrap_scalar(beta - hd[0, 0])) <= 1e-6
     ext = hd[1]
-    i = -1  # the last heading <= beta (ext is sorted; a short scan)
-    while i + 1 <= nh and ext[i + 1] <= beta:
+    i = -1  # the last heading <= beta (ext is sorted; a short scan); beta = 2 pi (what x % 2 pi
+    while i + 1 < nh and ext[i + 1] <= beta:  # gives for x = -1e-17) stays in the last interval
         i += 1
     if i < 0:
         i0, i1, lo, hi = nh - 1, 0, ext[nh - 1] - TWO_PI, ext[0]
@@ -817,9 +877,6 @@ class Hook:
     kinematics the exogenous wave loads sampled on the half-step grid."""
 
     def __init__(self, setup, n_out):
-        from .kinematics import current_body, measurement, pose_function
-        from .runner import feedback_loads
-
         self.setup, self.n = setup, setup.n
         self.h = setup.h
         self.nonlinear = setup.kinematics == "nonlinear"
@@ -922,7 +979,6 @@ def run(setup, bar=None, plain: bool = False) -> dict:
     n_out = N // every_out + 1
     x0 = setup.x0
     if ctrl is not None:
-        from .kinematics import linear_to_ned
         xc0 = ctrl.initial_state(0.0, x0[:n] if nonlinear else linear_to_ned(setup, x0[:n], 0.0), x0[n:2 * n])
     else:
         xc0 = np.zeros(0)

@@ -1,7 +1,8 @@
-"""Run a simulation (simulation.md §7): :func:`simulate` is the entry point.
+"""The integrators' runs of a :class:`.setup.Setup` (simulation.md §7); :func:`.api.simulate`
+is the entry point that builds the setup, calls :func:`run_exact` or :func:`run_rk4` and makes
+the output dataset (:mod:`.output`).
 
-Scenario (file, mapping or None) + vessel dataset with a fitted memory model -> :class:`Setup`
-(:mod:`.setup`) -> a run -> the output dataset (:mod:`.output`). Two integrators:
+Two integrators:
 
 * ``exact`` (default for linear kinematics): x_{k+1} = Phi x_k + Gamma0 u_k + Gamma1 (u_{k+1} - u_k)
   with the wave, drift, current and constant loads as first-order-hold inputs; state-dependent
@@ -23,23 +24,20 @@ both kinematics agree at small amplitudes; the mean speed is checked against U.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-import xarray as xr
 
-from ..progress import Progress
-from ._blas import single_threaded_blas
-from .run_checks import warn_about_run
-from . import scenario as scn
+from . import rk4
 from .controller import rk4_held
+from .environment import feedback_loads
 from .integrate import LinearRecursion, exact_discretisation
-from .kinematics import coriolis_load, current_body, linear_to_ned, measurement, pose_function  # noqa: F401
-from .setup import Setup, build_setup, read_scenario, load_vessel
+from .kinematics import linear_to_ned, measurement, pose_function
+from .rk4 import current_body
+from .setup import Setup
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Record:
     """What a run keeps at the output steps."""
 
@@ -50,16 +48,6 @@ class Record:
     feedback: dict                    # name -> (n_out, n)
     reference: list = field(default_factory=list)
     memory_states: np.ndarray | None = None  # (n_out, n_r) when asked for
-
-
-def feedback_loads(setup, k, eta_ned, nu, nu_r, names_out=None):
-    total = np.zeros(setup.n)
-    for name, f in setup.feedback:
-        value = f(k, eta_ned, nu, nu_r)
-        total += value
-        if names_out is not None:
-            names_out[name] = value
-    return total
 
 
 def run_exact(setup: Setup, bar=None) -> Record:
@@ -178,20 +166,20 @@ def run_exact(setup: Setup, bar=None) -> Record:
         out_pos += rows.size
         if bar is not None:
             bar.update(last - first)
-    return Record(steps_out, motion, memory_force, exo_out, fb_out, reference, memory_states)
+    return Record(steps=steps_out, motion=motion, memory_force=memory_force, exogenous=exo_out, feedback=fb_out,
+                  reference=reference, memory_states=memory_states)
 
 
 def run_rk4(setup: Setup, bar=None) -> Record:
     """Fixed-step RK4 on [eta, nu, x_c] with all loads at each stage and the fluid memory by
     exponential integration (:mod:`.rk4`)."""
-    from .rk4 import run
-
-    out = run(setup, bar)
+    out = rk4.run(setup, bar)
     exogenous = out["exogenous"]
     if setup.kinematics == "nonlinear" and "wave_elevation" not in exogenous:
         exogenous["wave_elevation"] = _elevation_nonlinear(setup, out_times(setup), out["motion"][:, :setup.n])
-    return Record(np.arange(0, setup.n_steps + 1, setup.output_every), out["motion"], out["memory_force"], exogenous,
-                  out["feedback"], out["reference"], out["memory_states"])
+    return Record(steps=np.arange(0, setup.n_steps + 1, setup.output_every), motion=out["motion"],
+                  memory_force=out["memory_force"], exogenous=exogenous, feedback=out["feedback"],
+                  reference=out["reference"], memory_states=out["memory_states"])
 
 
 def out_times(setup) -> np.ndarray:
@@ -214,76 +202,3 @@ def _elevation_nonlinear(setup, t, eta_ned, rows: int = 4096):
         out[sl, 0] = np.cos(time) @ c.amplitude
         out[sl, 1] = np.cos(time - c.wavenumber * (N[:, None] * cos_chi + E[:, None] * sin_chi)) @ c.amplitude
     return out
-
-
-# ---------------------------------------------------------------------------------------------
-# entry point
-# ---------------------------------------------------------------------------------------------
-def simulate(scenario=None, vessel: xr.Dataset | None = None, *, overrides=(), controller=None,
-             external_load=None, progress: bool | None = None) -> xr.Dataset:
-    """Run a time-domain simulation.
-
-    ``scenario``: a TOML path, a mapping (sections as in ``templates/scenario.toml``) or None
-    (defaults); ``vessel``: a canonical dataset with a fitted memory model (otherwise
-    ``[vessel] file``); ``overrides``: ``"section.key=value"`` strings; ``controller``: any
-    callable tau(t, eta, nu) or controller object (replaces ``[controller]``);
-    ``external_load``: a callable tau_ext(t, eta, nu) (n-vector, body axes). Returns the output
-    dataset of simulation.md §8.
-    """
-    from .output import make_output
-
-    sc, text, raw = read_scenario(scenario, overrides)
-    ds = load_vessel(sc, vessel)
-    setup = build_setup(sc, text, ds, controller=controller, external_load=external_load)
-    record = execute(setup, progress)
-    _check_speed(setup, record)
-    out = make_output(setup, record)
-    warn_about_run(out, ds)  # energy outside the data, large drift or yaw: on the terminal (issue 16)
-    if sc["simulation"]["step_check"]:
-        half = dict(raw)
-        half = scn.apply_overrides(half, [("simulation.time_step", setup.h / 2),
-                                          ("simulation.output_interval", setup.h * setup.output_every),
-                                          ("simulation.step_check", False)])
-        sc2 = scn.validate(half)
-        setup2 = build_setup(sc2, text, ds, controller=controller, external_load=external_load)
-        out2 = make_output(setup2, execute(setup2, progress))
-        diff = float(np.max(np.abs(out2["eta"].values - out["eta"].values)))
-        out.attrs["step_check_max_eta_difference"] = diff
-        out.attrs["step_check"] = f"rerun with h/2 = {setup.h / 2} s: max |eta difference| {diff:.3g}"
-    return out
-
-
-def speed_tolerance(setup: Setup) -> float:
-    """The departure of the mean speed that is warned about (m/s): the scenario's, or (auto) 1 % of
-    the forward speed (0.5 m/s at rest)."""
-    tolerance = setup.scenario["simulation"]["speed_tolerance"]
-    if tolerance == scn.AUTO:
-        return 0.01 * setup.speed if setup.speed else 0.5
-    return float(tolerance)
-
-
-def _check_speed(setup: Setup, record: Record) -> None:
-    """Warn when the mean speed of the run departs from the dataset speed it uses (§2.3)."""
-    u = record.motion[:, setup.n]  # surge velocity of the first body
-    mean = float(u.mean()) + (setup.speed if setup.kinematics == "linear" else 0.0)
-    tolerance = speed_tolerance(setup)
-    if abs(mean - setup.speed) > tolerance:
-        message = (f"the mean surge speed of the run, {mean:.3g} m/s, departs from the forward speed of the "
-                   f"hydrodynamic data, {setup.speed:.3g} m/s, by more than {tolerance:.3g} m/s")
-        setup.notes.append(message)
-        warnings.warn(message, stacklevel=3)
-
-
-def execute(setup: Setup, progress: bool | None = None) -> Record:
-    bar = Progress(setup.n_steps + 1, "simulate")
-    if progress is False:
-        bar.active = False
-    elif progress is True:
-        bar.active = True
-    try:
-        with single_threaded_blas():
-            if setup.integrator == "exact":
-                return run_exact(setup, bar)
-            return run_rk4(setup, bar)
-    finally:
-        bar.close()

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
+from ..constants import SEAWATER_DENSITY, STANDARD_GRAVITY, TWO_PI
 from ..errors import Hydro2VesselError
 from ..transforms import dispersion_parameters
 from . import scenario as scn
@@ -23,10 +24,9 @@ from .model import CumminsModel, check_stable
 from .spectra import make_spectrum
 from .waves import WaveComponents, discretise, regular, streams
 
-TWO_PI = 2.0 * np.pi
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Setup:
     """Everything a run needs, resolved from the scenario."""
 
@@ -58,7 +58,7 @@ class Setup:
     equilibrium: np.ndarray | None = None  # NED poses of the equilibrium (nonlinear kinematics)
     restoring_modes: list = field(default_factory=list)  # CumminsModel.restoring_modes() of model
     water_depth: float = np.inf        # m, the dataset's: dispersion of the wave field
-    g: float = 9.80665                 # m/s2, the dataset's
+    g: float = STANDARD_GRAVITY        # m/s2, the dataset's
     propulsion: np.ndarray | None = None  # constant body load balancing the resistance at U (nonlinear)
 
     @property
@@ -108,7 +108,8 @@ def _sea_state(sc, depth: float, g: float):
     kind = w["spectrum"]
     if kind == "none":
         empty = np.zeros(0)
-        return WaveComponents(empty, empty, empty, empty, empty, np.inf, {"frequency_method": "none"}), None, 0.0, None
+        return WaveComponents(omega=empty, direction=empty, amplitude=empty, phase=empty, wavenumber=empty,
+                              repetition_period=np.inf, attrs={"frequency_method": "none"}), None, 0.0, None
     if kind == "regular":
         if (w["omega"] is None) == (w["period"] is None):
             raise Hydro2VesselError("[waves] regular waves need exactly one of omega (rad/s) or period (s)")
@@ -283,7 +284,7 @@ def _state_loads(sc, parts, ds, model, h, n_steps, notes, external_load):
     Vc = float(current.get("speed") or 0.0)
     current_ned = Vc * np.array([np.cos(current["direction"]), np.sin(current["direction"])])
     B, T, Lpp = _scalar(ds, "beam"), _scalar(ds, "draught"), _scalar(ds, "Lpp")
-    rho = _scalar(ds, "rho", 1025.0)
+    rho = _scalar(ds, "rho", SEAWATER_DENSITY)
     if current.get("coefficients", "none") not in ("none", None) and Vc > 0:
         if sc["nonlinear_damping"]["enabled"]:
             raise Hydro2VesselError("current-load coefficients replace the nonlinear damping d_nl: use one, not both")
@@ -419,10 +420,12 @@ def build_setup(sc, text, ds, *, controller=None, external_load=None) -> Setup:
     propulsion = _propulsion(model, feedback, U, kinematics, sim, equilibrium, notes)
     digest = hashlib.sha256(b"".join(np.ascontiguousarray(m).tobytes()
                                      for m in (model.memory_A, model.memory_B, model.memory_C))).hexdigest()
-    setup = Setup(sc, text, ds, model, components, spectrum, wl, h, n_steps, output_every, integrator, kinematics,
-                  psi0, origin, U, current_ned, feedback, ctrl, constant, T_ramp, sim["memory_input"], x0, notes,
-                  memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes, water_depth=depth, g=g,
-                  propulsion=propulsion)
+    setup = Setup(scenario=sc, scenario_text=text, ds=ds, model=model, components=components, spectrum=spectrum,
+                  waves=wl, h=h, n_steps=n_steps, output_every=output_every, integrator=integrator,
+                  kinematics=kinematics, psi0=psi0, origin=origin, speed=U, current_ned=current_ned, feedback=feedback,
+                  controller=ctrl, constant_load=constant, T_ramp=T_ramp, memory_input=sim["memory_input"], x0=x0,
+                  notes=notes, memory_hash=digest, equilibrium=equilibrium, restoring_modes=modes, water_depth=depth,
+                  g=g, propulsion=propulsion)
     setup.guidance = step_guidance(h, eigenvalues=rule_eigenvalues, omega_max_encounter=rule_frequency,
                                    method=integrator, verification=sim["verification"], natural_frequencies=natural)
     if not setup.guidance["ok"]:

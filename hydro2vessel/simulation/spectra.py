@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import STANDARD_GRAVITY
 from ..errors import Hydro2VesselError
 
-G_STANDARD = 9.80665
 
 
 def dnv_gamma(Hs: float, Tp: float) -> float:
@@ -33,7 +33,7 @@ def _safe_power(omega, n):
         return np.where(omega > 0, np.abs(omega) ** n, np.inf)
 
 
-def pierson_moskowitz_AB(Hs=None, Tp=None, *, T1=None, Tz=None, wind_speed=None, g=G_STANDARD):
+def pierson_moskowitz_AB(Hs=None, Tp=None, *, T1=None, Tz=None, wind_speed=None, g=STANDARD_GRAVITY):
     """(A, B) of S = A w^-5 exp(-B w^-4) for the (Hs, Tp), (Hs, T1), (Hs, Tz) or wind-speed forms."""
     given = [x is not None for x in (Tp, T1, Tz, wind_speed)]
     if sum(given) != 1:
@@ -72,7 +72,7 @@ def jonswap(omega, Hs, Tp, gamma):
     return (1 - 0.287 * np.log(gamma)) * pierson_moskowitz(omega, A, B) * gamma**shape
 
 
-def torsethaugen_systems(Hs, Tp, g=G_STANDARD):
+def torsethaugen_systems(Hs, Tp, g=STANDARD_GRAVITY):
     """[(H_j, Tp_j, gamma_j)] of the two Torsethaugen systems (DNV-RP-C205 simplified form)."""
     Tf = 6.6 * Hs ** (1.0 / 3.0)
     if Tp <= Tf:  # wind dominated
@@ -88,7 +88,7 @@ def torsethaugen_systems(Hs, Tp, g=G_STANDARD):
     return [(H1, Tp, max(gamma1, 1.0)), (H2, 6.6 * H2 ** (1.0 / 3.0), 1.0)]
 
 
-def torsethaugen(omega, Hs, Tp, g=G_STANDARD):
+def torsethaugen(omega, Hs, Tp, g=STANDARD_GRAVITY):
     """Two-peaked Torsethaugen spectrum (DNV-RP-C205 simplified form; note the w^-4 tail)."""
     omega = np.asarray(omega, float)
     total = np.zeros_like(omega)
@@ -122,7 +122,7 @@ def moment(S, order: int = 0, omega_max: float | None = None, n: int = 40001) ->
     return m
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Spectrum:
     """A wave spectrum S(omega) (m^2 s) with its parameters.
 
@@ -144,7 +144,7 @@ class Spectrum:
         if self.kind == "pierson-moskowitz":
             return pierson_moskowitz(omega, p["A"], p["B"])
         if self.kind == "torsethaugen":
-            return torsethaugen(omega, self.Hs, self.Tp, p.get("g", G_STANDARD))
+            return torsethaugen(omega, self.Hs, self.Tp, p.get("g", STANDARD_GRAVITY))
         raise Hydro2VesselError(f"unknown spectrum {self.kind!r}")
 
     def __call__(self, omega):
@@ -182,7 +182,7 @@ ALIASES = {"pm": "pierson-moskowitz", "pierson-moskowitz": "pierson-moskowitz", 
 
 
 def make_spectrum(kind: str, *, Hs=None, Tp=None, gamma=None, T1=None, Tz=None, wind_speed=None,
-                  normalise: str = "parametric", g: float = G_STANDARD) -> Spectrum:
+                  normalise: str = "parametric", g: float = STANDARD_GRAVITY) -> Spectrum:
     """A spectrum by name. ``gamma=None`` for JONSWAP uses DNV's rule; ``normalise`` is
     ``"parametric"`` (the formula's own constant) or ``"exact"`` (m0 = Hs^2/16)."""
     name = ALIASES.get(str(kind).lower())
@@ -201,7 +201,8 @@ def make_spectrum(kind: str, *, Hs=None, Tp=None, gamma=None, T1=None, Tz=None, 
         gamma = float(gamma) if gamma is not None else dnv_gamma(Hs, Tp)
         if gamma < 1:
             raise Hydro2VesselError(f"JONSWAP gamma must be >= 1, not {gamma}")
-        spec = Spectrum(name, float(Hs), float(Tp), {"gamma": gamma, "gamma_rule": gamma_rule}, normalise)
+        spec = Spectrum(kind=name, Hs=float(Hs), Tp=float(Tp), params={"gamma": gamma, "gamma_rule": gamma_rule},
+                        normalise=normalise)
     elif name == "pierson-moskowitz":
         A, B = pierson_moskowitz_AB(Hs, Tp, T1=T1, Tz=Tz, wind_speed=wind_speed, g=g)
         form = "Tp" if Tp else "T1" if T1 else "Tz" if Tz else "wind_speed"
@@ -209,16 +210,16 @@ def make_spectrum(kind: str, *, Hs=None, Tp=None, gamma=None, T1=None, Tz=None, 
         if wind_speed:
             params["wind_speed"] = float(wind_speed)
             Hs = 4 * np.sqrt(A / (4 * B))  # m0 = A/(4B) of the PM form
-        spec = Spectrum(name, None if Hs is None else float(Hs), None if Tp is None else float(Tp), params,
-                        normalise)
+        spec = Spectrum(kind=name, Hs=None if Hs is None else float(Hs), Tp=None if Tp is None else float(Tp),
+                        params=params, normalise=normalise)
         if T1 or Tz:
             spec.params.update({"T1": T1} if T1 else {"Tz": Tz})
     else:
         if Hs is None or Tp is None:
             raise Hydro2VesselError("Torsethaugen needs Hs (m) and Tp (s)")
         systems = torsethaugen_systems(Hs, Tp, g)
-        spec = Spectrum(name, float(Hs), float(Tp), {"g": g, "systems": [list(map(float, s)) for s in systems]},
-                        normalise)
+        spec = Spectrum(kind=name, Hs=float(Hs), Tp=float(Tp),
+                        params={"g": g, "systems": [list(map(float, s)) for s in systems]}, normalise=normalise)
     if normalise == "exact":
         if spec.Hs is None:
             raise Hydro2VesselError("exact normalisation needs Hs")

@@ -113,7 +113,7 @@ def data_rao(ds, omega, speed_index: int = 0):
     return solve_motion_rao(fine).isel({SPEED: 0}).transpose(OMEGA, DIRECTION, RADIATING).values
 
 
-@dataclass
+@dataclass(kw_only=True)
 class EnergyReport:
     """Energy bookkeeping of a free run (simulation.md §9.4), in joules."""
 
@@ -155,8 +155,10 @@ def energy_balance(t, eta, nu, mu, model) -> EnergyReport:
     Wv = _cumulative_simpson(np.einsum("ti,ij,tj->t", nu, model.damping, nu), t)
     Wr = _cumulative_simpson(np.einsum("ti,ti->t", nu, mu), t)
     E0 = E[0]
-    return EnergyReport(t, E, Wv, Wr, float(np.max(np.abs(E + Wv + Wr - E0)) / E0),
-                        float(np.max(E - E0) / E0), float(np.min(Wr) / E0), model.restoring_asymmetry())
+    return EnergyReport(time=t, energy=E, viscous_work=Wv, memory_work=Wr,
+                        balance_error=float(np.max(np.abs(E + Wv + Wr - E0)) / E0),
+                        energy_excess=float(np.max(E - E0) / E0), memory_work_min=float(np.min(Wr) / E0),
+                        restoring_asymmetry=model.restoring_asymmetry())
 
 
 def run_energy_balance(run, model) -> EnergyReport:

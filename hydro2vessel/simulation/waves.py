@@ -16,12 +16,12 @@ import numpy as np
 import xarray as xr
 from scipy.special import gammaln
 
+from ..constants import STANDARD_GRAVITY, TWO_PI
 from ..dataset import set_attrs
 from ..errors import Hydro2VesselError
 from ..transforms import wavenumber
 from .spectra import Spectrum, moment
 
-TWO_PI = 2.0 * np.pi
 # SeedSequence child streams, by index (a fixed index: adding a stream never changes the others)
 STREAMS = {"frequency": 0, "direction": 1, "phase": 2, "amplitude": 3, "gust": 4}
 FREQUENCY_METHODS = ("random-in-bin", "equal-energy", "uniform")
@@ -89,7 +89,7 @@ def direction_set(kind: str | None, parameter: float, mean_direction: float, n_d
 # ---------------------------------------------------------------------------------------------
 # components
 # ---------------------------------------------------------------------------------------------
-@dataclass
+@dataclass(kw_only=True)
 class WaveComponents:
     """Regular wave components of a sea state; zeta = sum a cos(w t - k (N cos chi + E sin chi) + eps)."""
 
@@ -124,10 +124,11 @@ class WaveComponents:
                 raise Hydro2VesselError(text)
             warnings.warn(text, stacklevel=2)
 
-    def select(self, keep) -> "WaveComponents":
+    def select(self, keep) -> WaveComponents:
         keep = np.asarray(keep)
-        return WaveComponents(self.omega[keep], self.direction[keep], self.amplitude[keep], self.phase[keep],
-                              self.wavenumber[keep], self.repetition_period, dict(self.attrs))
+        return WaveComponents(omega=self.omega[keep], direction=self.direction[keep], amplitude=self.amplitude[keep],
+                              phase=self.phase[keep], wavenumber=self.wavenumber[keep],
+                              repetition_period=self.repetition_period, attrs=dict(self.attrs))
 
     def to_dataset(self) -> xr.Dataset:
         dim = "component"
@@ -160,7 +161,7 @@ def discretise(spectrum: Spectrum, *, n_frequencies: int = 200, mean_direction: 
                spreading: str | None = None, spreading_parameter: float = 2.0, n_directions: int = 1,
                direction_method: str = "equal", frequency_method: str = "random-in-bin",
                omega_range=None, seed: int = 0, random_amplitudes: bool = False,
-               energy_centroid: bool = False, depth: float = np.inf, g: float = 9.80665) -> WaveComponents:
+               energy_centroid: bool = False, depth: float = np.inf, g: float = STANDARD_GRAVITY) -> WaveComponents:
     """Components of an irregular sea (simulation.md §3.3).
 
     ``frequency_method``: ``random-in-bin`` (default; MSS), ``equal-energy`` or ``uniform``
@@ -220,8 +221,8 @@ def discretise(spectrum: Spectrum, *, n_frequencies: int = 200, mean_direction: 
         attrs["spreading_parameter"] = float(spreading_parameter)
     attrs["mean_direction"] = float(mean_direction)
     attrs.update(water_depth=float(depth), g=float(g))
-    return WaveComponents(omega2.ravel(), chi.ravel(), amplitude.ravel(), phase.ravel(), k.ravel(),
-                          repetition, attrs)
+    return WaveComponents(omega=omega2.ravel(), direction=chi.ravel(), amplitude=amplitude.ravel(), phase=phase.ravel(),
+                          wavenumber=k.ravel(), repetition_period=repetition, attrs=attrs)
 
 
 def moment_between(spectrum: Spectrum, lo: float, hi: float, n: int = 20001) -> float:
@@ -230,12 +231,13 @@ def moment_between(spectrum: Spectrum, lo: float, hi: float, n: int = 20001) -> 
 
 
 def regular(amplitude: float, omega: float, direction: float = 0.0, phase: float = 0.0,
-            depth: float = np.inf, g: float = 9.80665) -> WaveComponents:
+            depth: float = np.inf, g: float = STANDARD_GRAVITY) -> WaveComponents:
     """One regular wave: zeta = a cos(w t - k (N cos chi + E sin chi) + eps), omega^2 = g k tanh(k h)."""
     if not omega > 0:
         raise Hydro2VesselError(f"regular wave frequency must be positive, not {omega}")
     a = np.array([float(amplitude)])
     w = np.array([float(omega)])
-    return WaveComponents(w, np.array([float(direction)]), a, np.array([float(phase)]), wavenumber(w, depth, g),
-                          np.inf, {"frequency_method": "regular", "n_frequencies": 1, "n_directions": 1,
+    return WaveComponents(omega=w, direction=np.array([float(direction)]), amplitude=a, phase=np.array([float(phase)]),
+                          wavenumber=wavenumber(w, depth, g), repetition_period=np.inf,
+                          attrs={"frequency_method": "regular", "n_frequencies": 1, "n_directions": 1,
                                    "mean_direction": float(direction), "water_depth": float(depth), "g": float(g)})
