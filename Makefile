@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 DEMO   := build/demo
 
-.PHONY: demo test venv test-venv system-deps clean bench
+.PHONY: demo test lint venv test-venv system-deps clean bench
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,11 @@ system-deps:
 			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends octave >/dev/null; \
 		else echo "note: octave-cli not installed (needs root and apt-get); the Octave tests will skip"; fi; \
 	fi
+
+# ruff on the package, tests and benchmarks; mypy on fitting/ and formats/ (rules: pyproject.toml)
+lint: $(VENV)/.installed-test
+	$(BIN)/ruff check hydro2vessel tests benchmarks
+	$(BIN)/mypy hydro2vessel/fitting $(wildcard hydro2vessel/formats)
 
 test: $(VENV)/.installed-test system-deps
 	$(BIN)/python -m pytest -q
