@@ -97,7 +97,7 @@ def to_capytaine(ds: xr.Dataset, *, mesh_axes: str = "x-forward", co_in_mesh=(0.
     omega = src[OMEGA].values
     blocks_A, blocks_B, omegas = [], [], []
     limits = {}
-    for which in ("zero", "infinite"):
+    for which, w in (("zero", 0.0), ("infinite", np.inf)):
         name = f"added_mass_{which}_frequency"
         limits[which] = name in src and np.isfinite(src[name].values).any()
     if limits["zero"]:

@@ -13,8 +13,7 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import TextIO
-from collections.abc import Iterable
+from typing import Iterable, TextIO
 
 import numpy as np
 
@@ -43,7 +42,7 @@ def to_float(token: str) -> float:
 
 def open_text(path) -> TextIO:
     """Open an ASCII output file: universal newlines, undecodable bytes kept visible."""
-    return open(path, encoding="utf-8", errors="replace", newline=None)
+    return open(path, "r", encoding="utf-8", errors="replace", newline=None)
 
 
 class TextBuffer(io.TextIOBase):
@@ -119,12 +118,12 @@ class Lines:
         self.index = 0
 
     @classmethod
-    def from_stream(cls, stream: TextIO, name: str | None = None) -> Lines:
+    def from_stream(cls, stream: TextIO, name: str | None = None) -> "Lines":
         text = stream.read()
         return cls(text.splitlines(), name or stream_name(stream))
 
     @classmethod
-    def from_text(cls, text: str, name: str = "<text>") -> Lines:
+    def from_text(cls, text: str, name: str = "<text>") -> "Lines":
         return cls(io.StringIO(text).read().splitlines(), name)
 
     # -- position -------------------------------------------------------------------------

@@ -423,7 +423,7 @@ def _radiation(tec: TecFile, forces: list[str], dofs: list[str], per_body: list[
             raise ParseError(tec.name, zone.line, "one zone per radiating DOF", f"a second zone for {dofs[j]}")
         seen.add(j)
         w = _omega_column(tec, zone)
-        _check_same_grid(tec, zone, w, grid, "the first zone")
+        _check_same_grid(tec, zone, w, grid, f"the first zone")
         limit = (w == 0) | np.isinf(w)
         _finite_rows(tec, zone, zone.rows[:, 1::2], np.ones(w.size, bool), "added mass")
         _finite_rows(tec, zone, zone.rows[:, 2::2], ~limit, "damping")

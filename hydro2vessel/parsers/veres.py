@@ -1175,7 +1175,7 @@ def assemble_speeds(datasets, draught: float, notes: list[str], point_name: str)
                  for ds in datasets]
     common = converted[0]["reference_point"].values.astype(float)
     moved = []
-    for ds in converted:
+    for k, ds in enumerate(converted):
         here = ds["reference_point"].values.astype(float)
         if np.abs(here - common).max() > 1e-9:
             ds = transforms.move_reference_point(ds, common)
