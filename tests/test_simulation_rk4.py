@@ -304,3 +304,42 @@ def test_a_heading_outside_the_data_is_a_clear_error():
     sc["simulation"]["heading_deg"] = -60.0
     with pytest.raises(Hydro2VesselError, match="relative wave direction 240.0 deg lies outside"):
         runner.build_setup(scn.validate(sc), "", half)
+
+
+# ---------------------------------------------------------------------------------------------
+# the compiled stage loads (issue 18: DP and manoeuvring runs)
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("case", ["setpoints-saturation-feedforward", "motion-rao-wind"])
+def test_compiled_dp_controller_equals_the_python_controller(case):
+    """The DP controller inside the compiled stage (:mod:`.stage_loads`) against
+    :class:`DPController` through the Python hook (the reference): motions, control load and
+    reference at 1e-10 relative. First a setpoint step of heading across +-180 deg with saturation
+    (which binds: anti-windup), feed-forward and the wave filter; then the motion-RAO measurement
+    with a Python-level load (wind) beside the compiled controller. Negative control: a gain
+    changed in the compiled arrays moves the motions by far more than the tolerance."""
+    from hydro2vessel.simulation import stage_loads
+
+    if case.startswith("setpoints"):
+        setup = setup_of({"duration": 80.0, "output_interval": 1.0, "heading_deg": 170.0}, {"n_frequencies": 20},
+                         controller={"type": "dp", "setpoint": [5.0, 2.0, np.radians(170.0)],
+                                     "setpoints": [[30.0, 0.0, 0.0, np.radians(-170.0)]],
+                                     "saturation": [2e5, 2e5, 2e7], "feedforward": True})
+    else:
+        setup = setup_of({"duration": 40.0, "output_interval": 1.0, "load_mode": "motion-rao"},
+                         {"n_frequencies": 20, "drift": "mean"}, controller={"type": "dp", "setpoint": [5.0, 0.0, 0.1]},
+                         wind={"speed": 15.0, "direction_deg": 30.0, "frontal_area": 1000.0, "lateral_area": 4000.0})
+    assert stage_loads.compiles(setup.controller)
+    fast, reference = rk4.run(setup), rk4.run(setup, python_loads=True)
+    assert np.abs(relative_difference(fast["motion"], reference["motion"])).max() <= 1e-10
+    tau, tau_ref = fast["feedback"]["tau_control"], reference["feedback"]["tau_control"]
+    np.testing.assert_allclose(tau, tau_ref, rtol=0, atol=1e-10 * np.abs(tau_ref).max())
+    np.testing.assert_allclose(np.stack([r["reference"] for r in fast["reference"]]),
+                               np.stack([r["reference"] for r in reference["reference"]]), rtol=0, atol=1e-10)
+    if case.startswith("setpoints"):
+        assert np.isclose(np.abs(tau_ref[:, 5]).max(), 2e7)  # the yaw moment saturates
+        plain = rk4.run(setup, plain=True)  # the plain numpy kernels, the same law
+        assert np.abs(relative_difference(plain["motion"], reference["motion"])).max() <= 1e-10
+    else:
+        assert np.abs(fast["exogenous"]["eta_wf"]).max() > 0 and "tau_wind" in fast["feedback"]
+    setup.controller.Kp = setup.controller.Kp * 1.01  # negative control
+    assert np.abs(relative_difference(rk4.run(setup)["motion"], reference["motion"])).max() > 1e-6

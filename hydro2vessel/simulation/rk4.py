@@ -36,8 +36,9 @@ One step from t_k to t_k + h:
   r (tested on a turning vessel).
 
 The kernels are written once, as loops in the numpy subset numba compiles (:mod:`._jit`): with
-numba installed the whole time loop of a run without Python-level loads runs compiled; a run with
-a controller, wind, mooring lines, current coefficients, nonlinear damping or user callbacks (or
+numba installed the whole time loop of a run without Python-level loads runs compiled, the example
+DP controller included (:mod:`.stage_loads`, evaluated inside the compiled stage); a run with wind,
+mooring lines, current coefficients, nonlinear damping, user callbacks or a user controller (or
 linear kinematics with RK4) loops in Python and calls the compiled kernels per stage (:class:`Hook`).
 Without numba the same code runs as plain numpy (vectorised forms of the wave sums and of the
 small loop helpers, :data:`PLAIN_HELPERS`); tests hold both to round-off.
@@ -58,7 +59,9 @@ import math
 
 import numpy as np
 
-from . import _jit
+from . import _jit, stage_loads
+
+dp_law = stage_loads.dp_law  # the compiled DP controller of a stage (compiled with these kernels)
 
 TWO_PI = 2.0 * np.pi
 ANCHOR = 64  # steps between exact recomputations of the wave components' time factors
@@ -598,32 +601,39 @@ def rates(t, X, mu, tau, vm, vv, vp, out):
 
 
 def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion, mean, held,
-           spatial, base, wp, hook, wv, r_):
-    """One RK4 stage: the loads at (ts, Xs) and the rates into r_; False when the status was set."""
+           spatial, base, wp, cg, cf, cs, hook, wv, r_, dc, lo):
+    """One RK4 stage: the loads at (ts, Xs) and the rates into r_ (vessel) and dc (the compiled
+    controller's state), the compiled controller's load into lo[0]; False when the status was set."""
+    n = wv.shape[1]
     if vp[NONLINEAR] != 0.0:
         wave_loads(zs, ramp_value(ts, wp[T_RAMP]), Xs, s, s == 0 and k % ANCHOR == 0, update, comp, groups, dirs, hd,
                    force, drift, motion, mean, held, spatial, base, wp, wv)
         if wp[STATUS] != 0.0:
             return False
-    tau = np.empty(wv.shape[1])
+    tau = np.empty(n)
     if hook is not None:
         extra = hook.stage(k, s, ts, Xs, wv)  # fills wv in linear kinematics
-        for i in range(tau.size):
+        for i in range(n):
             tau[i] = wv[0, i] + wv[1, i] + vv[CONSTANT, i] + extra[i]
     else:
-        for i in range(tau.size):
+        for i in range(n):
             tau[i] = wv[0, i] + wv[1, i] + vv[CONSTANT, i]
+    if cg.shape[0]:
+        dp_law(ts, Xs[2 * n:], Xs[:n], Xs[n:2 * n], wv, cg, cf, cs, lo[0], dc)
+        add_scaled(tau, 1.0, lo[0])
     rates(ts, Xs, mus, tau, vm, vv, vp, r_)
     return True
 
 
 def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, groups, dirs, hd, force, drift, motion,
-            mean, held, spatial, base, wp, rot, every_heading, every_out, states, memory_force, memory_states,
-            waves_out, hook):
+            mean, held, spatial, base, wp, rot, cg, cf, cs, every_heading, every_out, states, memory_force,
+            memory_states, waves_out, loads_out, hook):
     """Steps k0 .. k1-1 of RK4 (vessel) + ETDRK4 (memory) from X = [eta, nu, x_c], x_r and the
     time factors zk = a e^{i(omega t_k0 + eps)} (all updated in place), recording every
     ``every_out`` steps (and step k1 itself when ``final``) into states, memory_force,
-    memory_states (when it has rows) and waves_out. ``hook`` (None when compiled) supplies the
+    memory_states (when it has rows), waves_out and loads_out (the compiled controller's load).
+    ``cg``, ``cf``, ``cs``: the compiled DP controller (:mod:`.stage_loads`; ``cg`` without rows:
+    none), its states X[2 n:]. ``hook`` (None when compiled) supplies the
     Python-level loads, the controller's rates and the linear kinematics' exogenous waves per
     stage. Returns 0, or 1 when the status was set (a relative heading outside the data)."""
     n = vm.shape[1]
@@ -633,6 +643,8 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
     r_ = np.zeros((3, n))
     dX = np.zeros((4, nx))
     delta = np.zeros((4, n))
+    dc = np.zeros(nx - 2 * n)
+    lo = np.zeros((loads_out.shape[1], n))
     last = k1 + 1 if final else k1
     nc = zk.size
     zh = np.empty(nc, np.complex128)
@@ -657,12 +669,14 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
                 accumulate(mus, Md[3], delta[0], 1.0)
                 accumulate(mus, Md[4], delta[2], 1.0)
             if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
-                          mean, held, spatial, base, wp, hook, wv, r_):
+                          mean, held, spatial, base, wp, cg, cf, cs, hook, wv, r_, dc, lo):
                 return 1
             copy_into(dX[s, :n], r_[0])
             copy_into(dX[s, n:2 * n], r_[1])
             copy_into(delta[s], r_[2])
-            if hook is not None and nx > 2 * n:
+            if cg.shape[0]:
+                copy_into(dX[s, 2 * n:], dc)
+            elif hook is not None and nx > 2 * n:
                 dX[s, 2 * n:] = hook.controller_rate()
             if s == 0:
                 if k % every_out == 0:
@@ -672,6 +686,7 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
                     if memory_states.shape[0]:
                         copy_into(memory_states[j], xr)
                     copy_into(waves_out[j], wv)
+                    copy_into(loads_out[j], lo)
                     if hook is not None:
                         hook.record(j, t, X)
                 if k == k1:
@@ -702,6 +717,7 @@ def kernels() -> dict:
     ``advance_hooked`` (plain loop and stages calling the compiled wave loads and rates) and the
     plain functions of :func:`plain_kernels`."""
     if not _KERNELS:
+        globals()["dp_law"] = stage_loads.kernels()["compiled"]["dp_law"]
         plain = _jit.compile_module(globals(), KERNELS)
         if _jit.available():  # the loop form of the wave loads where it is compiled
             globals()["wave_loads"] = globals()["wave_loads_compiled"]
@@ -721,6 +737,7 @@ def plain_kernels() -> dict:
     for name in KERNELS:
         namespace[name] = _jit.rebind(plain[name], namespace)
     namespace.update(PLAIN_HELPERS)
+    namespace["dp_law"] = stage_loads.plain_kernels()["dp_law"]
     return {name: namespace[name] for name in KERNELS}
 
 
@@ -816,14 +833,14 @@ class Hook:
     lines, nonlinear damping, NED forces, user callbacks), the controller, and in linear
     kinematics the exogenous wave loads sampled on the half-step grid."""
 
-    def __init__(self, setup, n_out):
+    def __init__(self, setup, n_out, controller):
         from .kinematics import current_body, measurement, pose_function
         from .runner import feedback_loads
 
         self.setup, self.n = setup, setup.n
         self.h = setup.h
         self.nonlinear = setup.kinematics == "nonlinear"
-        self.ctrl = setup.controller
+        self.ctrl = controller
         self.both = hasattr(self.ctrl, "output_and_derivative")
         self.feedback_loads, self.measurement, self.current_body = feedback_loads, measurement, current_body
         self.pose = None if self.nonlinear else pose_function(setup)
@@ -907,10 +924,11 @@ def check_status(waves: dict) -> None:
                                 "the headings (symmetric hull) or compute the full circle")
 
 
-def run(setup, bar=None, plain: bool = False) -> dict:
+def run(setup, bar=None, plain: bool = False, python_loads: bool = False) -> dict:
     """RK4 of a setup (nonlinear kinematics, or linear with integrator = 'rk4'): the recorded
     arrays of :class:`.runner.Record` by name. ``plain``: the plain numpy kernels even where numba
-    is installed (the reference of the compiled ones)."""
+    is installed (the reference of the compiled ones); ``python_loads``: the controller through
+    the Python :class:`Hook` even where it compiles (the reference of :mod:`.stage_loads`)."""
     model, n, h, N = setup.model, setup.n, setup.h, setup.n_steps
     ctrl = setup.controller
     nonlinear = setup.kinematics == "nonlinear"
@@ -926,6 +944,9 @@ def run(setup, bar=None, plain: bool = False) -> dict:
         xc0 = ctrl.initial_state(0.0, x0[:n] if nonlinear else linear_to_ned(setup, x0[:n], 0.0), x0[n:2 * n])
     else:
         xc0 = np.zeros(0)
+    compiled = nonlinear and not python_loads and ctrl is not None and stage_loads.compiles(ctrl)
+    cg, cf, cs = stage_loads.dp_arrays(ctrl if compiled else None, setup.waves.motion is not None)
+    python_ctrl = None if compiled else ctrl
     X = np.ascontiguousarray(np.concatenate([x0[:2 * n], xc0]), float)
     xr = np.array(x0[2 * n:], float)
     zk = np.zeros(waves["comp"].shape[1], complex)
@@ -934,18 +955,19 @@ def run(setup, bar=None, plain: bool = False) -> dict:
     keep_memory = setup.scenario["simulation"]["save_memory_states"]
     memory_states = np.zeros((n_out if keep_memory else 0, model.n_memory))
     waves_out = np.zeros((n_out, 4, n))
-    hooked = bool(setup.feedback) or ctrl is not None or not nonlinear
+    loads_out = np.zeros((n_out, 1 if compiled else 0, n))
+    hooked = bool(setup.feedback) or python_ctrl is not None or not nonlinear
     kernel = kernels()
     advance_ = plain_kernels()["advance"] if plain else kernel["advance_hooked"] if hooked else kernel["advance"]
-    hook = Hook(setup, n_out) if hooked else None
+    hook = Hook(setup, n_out, python_ctrl) if hooked else None
     w = waves
     chunk = max(1, int(setup.scenario["simulation"]["chunk"]))
     for k0 in range(0, N + 1, chunk):
         k1 = min(k0 + chunk, N)
         final = k1 == N
         status = advance_(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md,
-                          *(w[name] for name in WAVE_ARGUMENTS), w["rot"], every_heading, every_out, states,
-                          memory_force, memory_states, waves_out, hook)
+                          *(w[name] for name in WAVE_ARGUMENTS), w["rot"], cg, cf, cs, every_heading, every_out,
+                          states, memory_force, memory_states, waves_out, loads_out, hook)
         if status:
             check_status(w)
         if bar is not None:
@@ -957,6 +979,9 @@ def run(setup, bar=None, plain: bool = False) -> dict:
         exogenous.update(eta_wf=waves_out[:, 2], nu_wf=waves_out[:, 3])
     if hook is not None and hook.elevation is not None:
         exogenous["wave_elevation"] = hook.elevation
-    return {"motion": states[:, :2 * n], "memory_force": memory_force, "exogenous": exogenous,
-            "feedback": hook.fb_out if hook is not None else {}, "reference": hook.reference if hook else [],
-            "memory_states": memory_states if keep_memory else None}
+    feedback, reference = (hook.fb_out, hook.reference) if hook is not None else ({}, [])
+    if compiled:
+        feedback["tau_control"] = loads_out[:, 0]
+        reference = [{"reference": r} for r in states[:, 2 * n:2 * n + 9].reshape(-1, 3, 3)]  # DPController.record
+    return {"motion": states[:, :2 * n], "memory_force": memory_force, "exogenous": exogenous, "feedback": feedback,
+            "reference": reference, "memory_states": memory_states if keep_memory else None}
