@@ -190,6 +190,19 @@ def _string_encoding(ds: xr.Dataset) -> dict:
     return {name: {"dtype": str} for name, var in ds.variables.items() if var.dtype.kind in "OU"}
 
 
+def write_netcdf4(ds: xr.Dataset, path, encoding: dict | None = None) -> None:
+    """``ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)`` through
+    xarray's netCDF4 store with xarray's own netCDF-C/HDF5 locks given: ``to_netcdf`` asks dask for
+    its scheduler to choose a write lock, and with dask installed that imports dask.distributed
+    (about 0.5 s of a CLI process). The data are in memory (no chunks), so nothing is deferred."""
+    from xarray.backends import NetCDF4DataStore
+    from xarray.backends.locks import HDF5_LOCK, NETCDFC_LOCK, combine_locks
+
+    with NetCDF4DataStore.open(os.fspath(path), mode="w", format="NETCDF4",
+                               lock=combine_locks([NETCDFC_LOCK, HDF5_LOCK])) as store:
+        ds.dump_to_store(store, encoding=encoding or {})
+
+
 def save(ds: xr.Dataset, path) -> None:
     """Write a vessel dataset to netCDF-4 atomically (temporary file, then rename)."""
     _check_attrs("the dataset", ds.attrs)
@@ -197,7 +210,7 @@ def save(ds: xr.Dataset, path) -> None:
         _check_attrs(name, var.attrs)
     encoded = encode_complex(ds)
     with atomic_path(path, suffix=".nc.tmp") as tmp:
-        encoded.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=_string_encoding(encoded))
+        write_netcdf4(encoded, tmp, _string_encoding(encoded))
 
 
 def load(path) -> xr.Dataset:

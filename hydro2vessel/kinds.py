@@ -80,23 +80,58 @@ def kind_of_dataset(ds) -> str:
     return UNKNOWN_NETCDF
 
 
+@dataclass(frozen=True)
+class Header:
+    """What :func:`kind_of_dataset` reads of a netCDF file, without its data."""
+
+    attrs: dict
+    dims: frozenset
+    variables: frozenset
+
+
+def netcdf_header(path) -> Header | None:
+    """The global attributes, dimension and variable names of a netCDF file, read with netCDF4
+    alone (no data decoded, no xarray); None when it cannot be opened."""
+    if not is_netcdf(path):
+        return None
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(os.fspath(path), "r") as handle:
+            return Header({name: handle.getncattr(name) for name in handle.ncattrs()}, frozenset(handle.dimensions),
+                          frozenset(handle.variables))
+    except (OSError, RuntimeError, ValueError, KeyError):
+        return None
+
+
+def own_kind(path) -> str | None:
+    """The kind of one of hydro2vessel's own netCDF files (vessel, fitted, simulation, batch) from
+    its header alone, else None (not netCDF, unreadable, or another netCDF)."""
+    header = netcdf_header(path)
+    kind = kind_of_dataset(header) if header is not None else UNKNOWN_NETCDF
+    return None if kind == UNKNOWN_NETCDF else kind
+
+
 def kind_of_file(path) -> tuple[str, object]:
     """``(kind, dataset)`` of a file or folder; the dataset is the loaded hydro2vessel netCDF
-    (None for other kinds). For ``hydro`` the second item is the format name."""
+    (None for other kinds). For ``hydro`` the second item is the format name. A netCDF file is
+    recognised from its header (:func:`own_kind`); only hydro2vessel's own files are loaded, and
+    only other netCDF files are offered to the capytaine reader."""
     from .parsers import FORMATS, format_module
 
     path = os.fspath(path)
     if is_netcdf(path):
-        from .io import load
+        if own_kind(path) is not None:
+            from .io import load
 
-        try:
-            ds = load(path)
-        except Exception:  # noqa: BLE001 - unreadable netCDF: a reader may still claim it
-            ds = None
-        if ds is not None:
-            kind = kind_of_dataset(ds)
-            if kind != UNKNOWN_NETCDF:
-                return kind, ds
+            try:
+                ds = load(path)
+            except Exception:  # noqa: BLE001 - unreadable netCDF: a reader may still claim it
+                ds = None
+            if ds is not None:
+                kind = kind_of_dataset(ds)
+                if kind != UNKNOWN_NETCDF:
+                    return kind, ds
         if format_module("capytaine").can_read(Path(path)):
             return HYDRO, "capytaine"
         return UNKNOWN_NETCDF, None

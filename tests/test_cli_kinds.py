@@ -143,3 +143,17 @@ def test_command_on_every_kind(command, files, tmp_path, no_rasterising):
             if not ok:
                 problems.append(label + " (expected a refusal naming the kind and the command that makes one)")
     assert not problems, "\n".join(problems)
+
+
+def test_own_files_are_told_from_their_header_alone(files, monkeypatch):
+    """kinds.own_kind reads only the netCDF header (no xarray decoding, no capytaine parse): it
+    names each of hydro2vessel's own kinds as kind_of_file does from the loaded dataset, and
+    none for capytaine's results, another netCDF or a text file (negative controls)."""
+    from hydro2vessel import kinds
+
+    _, paths = files
+    expected = {VESSEL: VESSEL, FITTED: FITTED, SIMULATION: SIMULATION, BATCH: BATCH, HYDRO: None,
+                UNKNOWN_NETCDF: None, UNKNOWN: None}
+    assert {kind: kinds.kind_of_file(path)[0] for kind, path in paths.items()} == {k: k for k in paths}
+    monkeypatch.setattr(xr, "open_dataset", lambda *a, **k: pytest.fail("the header needs no xarray"))
+    assert {kind: kinds.own_kind(path) for kind, path in paths.items()} == expected

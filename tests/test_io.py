@@ -30,13 +30,28 @@ def test_complex_values_use_capytaines_layout(tanker, tmp_path):
         np.testing.assert_array_equal(var.sel(complex="im").values, tanker.excitation_force.imag.values)
 
 
+def test_save_writes_what_xarrays_to_netcdf_writes(tanker, tmp_path):
+    """save() writes through xarray's netCDF4 store (no dask scheduler lookup): the file reads back
+    identical, attributes, encodings of strings and complex layout included, to the file xarray's
+    own to_netcdf writes of the same encoded dataset."""
+    from hydro2vessel.io import _string_encoding, encode_complex
+
+    h2v.save(tanker, tmp_path / "ours.nc")
+    encoded = encode_complex(tanker)
+    encoded.to_netcdf(tmp_path / "xarray.nc", engine="netcdf4", format="NETCDF4", encoding=_string_encoding(encoded))
+    with xr.open_dataset(tmp_path / "ours.nc") as ours, xr.open_dataset(tmp_path / "xarray.nc") as theirs:
+        xr.testing.assert_identical(ours.load(), theirs.load())
+        assert {k: v.dtype for k, v in ours.variables.items()} == {k: v.dtype for k, v in theirs.variables.items()}
+    xr.testing.assert_identical(h2v.load(tmp_path / "ours.nc"), tanker)
+
+
 def test_failed_save_leaves_no_file(tanker, tmp_path, monkeypatch):
     path = tmp_path / "out.nc"
 
     def explode(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", explode)
+    monkeypatch.setattr(xr.Dataset, "dump_to_store", explode)  # the file is open, half written
     with pytest.raises(RuntimeError):
         h2v.save(tanker, path)
     assert not path.exists()
@@ -47,7 +62,7 @@ def test_failed_save_keeps_the_previous_file(tanker, tmp_path, monkeypatch):
     path = tmp_path / "out.nc"
     h2v.save(tanker, path)
     before = path.read_bytes()
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt()))
+    monkeypatch.setattr(xr.Dataset, "dump_to_store", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt()))
     with pytest.raises(KeyboardInterrupt):
         h2v.save(tanker, path)
     assert path.read_bytes() == before

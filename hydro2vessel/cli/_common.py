@@ -141,6 +141,7 @@ def _same_file(a: str, b: str) -> bool:
 def input_files(paths) -> list[str]:
     """Every file the inputs stand for: a hydrodynamic case's files (WAMIT's .1 .3 ... next to the
     .out; a VERES run; a Nemoh folder), plain files as they are."""
+    from ..kinds import own_kind
     from ..parsers import case_paths
 
     found = []
@@ -150,6 +151,8 @@ def input_files(paths) -> list[str]:
         path = os.fspath(path)
         if os.path.isfile(path):
             found.append(path)
+            if own_kind(path) is not None:
+                continue  # one of hydro2vessel's files, never part of a hydrodynamic case
         try:
             found += [os.fspath(p) for p in case_paths(path)]
         except Exception:  # noqa: BLE001 - not a case of a known format: the path alone

@@ -7,11 +7,19 @@ is the response metric of a fitted dataset; ``kramers_kronig(ds)`` measures the 
 of the data per coupling.
 """
 
-from .identification import fit
 from .kramers_kronig import kramers_kronig
 from .response import response_error
 from .statespace import (assemble_mimo, coupling_transfer_functions, frequency_response, radiation_state_space,
                          store_state_space)
+
+
+def __getattr__(name):
+    """``fit`` on first use (PEP 562): the identification (scipy.optimize) is not imported by the
+    simulator, which needs only the state-space helpers."""
+    if name == "fit":
+        from .identification import fit
+        return fit
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["fit", "kramers_kronig", "response_error", "assemble_mimo", "coupling_transfer_functions",
            "frequency_response", "radiation_state_space", "store_state_space"]
