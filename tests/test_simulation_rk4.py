@@ -6,6 +6,7 @@ model, direct interpolation of the force tables, the phi-function series)."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -104,7 +105,7 @@ def test_memory_step_is_exact_for_quadratic_inputs_and_fast_poles():
 def test_compiled_and_plain_kernels_agree(case):
     """The same run with the numba kernels (when installed) and the plain numpy ones: 9 wave
     directions with Newman drift, current, Coriolis and Munk terms; motion-RAO mode with mean
-    drift; a DP controller with wind (the Python-level hook)."""
+    drift; a DP controller with wind (both compiled in the stage)."""
     if case == "short-crested":
         setup = setup_of({"duration": 40.0, "coriolis": True, "added_mass_coriolis": True},
                          {"spreading": "cos2s", "n_directions": 9, "n_frequencies": 20},
@@ -309,13 +310,13 @@ def test_a_heading_outside_the_data_is_a_clear_error():
 # ---------------------------------------------------------------------------------------------
 # the compiled stage loads (issue 18: DP and manoeuvring runs)
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("case", ["setpoints-saturation-feedforward", "motion-rao-wind"])
+@pytest.mark.parametrize("case", ["setpoints-saturation-feedforward", "motion-rao-ned-force"])
 def test_compiled_dp_controller_equals_the_python_controller(case):
     """The DP controller inside the compiled stage (:mod:`.stage_loads`) against
     :class:`DPController` through the Python hook (the reference): motions, control load and
     reference at 1e-10 relative. First a setpoint step of heading across +-180 deg with saturation
     (which binds: anti-windup), feed-forward and the wave filter; then the motion-RAO measurement
-    with a Python-level load (wind) beside the compiled controller. Negative control: a gain
+    with a Python-level load (a force fixed in NED) beside the compiled controller. Negative control: a gain
     changed in the compiled arrays moves the motions by far more than the tolerance."""
     from hydro2vessel.simulation import stage_loads
 
@@ -327,7 +328,7 @@ def test_compiled_dp_controller_equals_the_python_controller(case):
     else:
         setup = setup_of({"duration": 40.0, "output_interval": 1.0, "load_mode": "motion-rao"},
                          {"n_frequencies": 20, "drift": "mean"}, controller={"type": "dp", "setpoint": [5.0, 0.0, 0.1]},
-                         wind={"speed": 15.0, "direction_deg": 30.0, "frontal_area": 1000.0, "lateral_area": 4000.0})
+                         external_force={"tau": [2e5, 1e5, 0, 0, 0, 0], "frame": "ned"})
     assert stage_loads.compiles(setup.controller)
     fast, reference = rk4.run(setup), rk4.run(setup, python_loads=True)
     assert np.abs(relative_difference(fast["motion"], reference["motion"])).max() <= 1e-10
@@ -340,6 +341,52 @@ def test_compiled_dp_controller_equals_the_python_controller(case):
         plain = rk4.run(setup, plain=True)  # the plain numpy kernels, the same law
         assert np.abs(relative_difference(plain["motion"], reference["motion"])).max() <= 1e-10
     else:
-        assert np.abs(fast["exogenous"]["eta_wf"]).max() > 0 and "tau_wind" in fast["feedback"]
+        assert np.abs(fast["exogenous"]["eta_wf"]).max() > 0 and np.abs(fast["feedback"]["tau_ext"]).max() > 0
     setup.controller.Kp = setup.controller.Kp * 1.01  # negative control
     assert np.abs(relative_difference(rk4.run(setup)["motion"], reference["motion"])).max() > 1e-6
+
+
+def _line(x, y, distances=(900.0, 1000.0, 1200.0)):
+    return {"fairlead": [x, y, -5.0], "anchor": [x + 900.0 * np.sign(x), y + 700.0 * np.sign(y)],
+            "distance": list(distances), "tension": [1e5, 4e5, 2e6]}
+
+
+@pytest.mark.parametrize("case", ["current-coefficients-gusts-lines-dp", "crossflow-current-wind-line"])
+def test_compiled_environmental_loads_equal_the_python_loads(case):
+    """Current and wind loads from coefficient tables (NPD gusts as the sampled series), two
+    quasi-static mooring lines and the DP controller; then the nonlinear damping (cross-flow
+    strips, surge resistance) with a current and wind on a moving, yawing vessel and a line whose
+    characteristic is left (extrapolated, warned once): compiled in the stage
+    (:mod:`.stage_loads`) against the objects of :mod:`.environment` through the Python hook —
+    motions and every recorded load at 1e-10 relative, and the same warning."""
+    wind = {"speed": 15.0, "direction_deg": 30.0, "frontal_area": 1000.0, "lateral_area": 4000.0}
+    if case.startswith("current"):
+        setup = setup_of({"duration": 60.0, "output_interval": 1.0}, {"n_frequencies": 20},
+                         controller={"type": "dp", "setpoint": [5.0, 2.0, 0.3]},
+                         wind={**wind, "gust": "npd", "gust_components": 50},
+                         current={"speed": 0.8, "direction_deg": 100.0, "coefficients": "default"},
+                         mooring={"line": [_line(120.0, 20.0), _line(-120.0, -20.0)]})
+    else:
+        setup = setup_of({"duration": 60.0, "output_interval": 1.0, "initial_velocity": [1.0, 0.5, 0, 0, 0, 0.01]},
+                         {"n_frequencies": 20}, wind={**wind, "direction_deg": 200.0},
+                         current={"speed": 0.5, "direction_deg": 60.0},
+                         nonlinear_damping={"enabled": True, "surge_area": 5000.0, "surge_coefficient": 0.01},
+                         mooring={"line": [_line(120.0, 20.0, (900.0, 1000.0, 1130.0))]})
+    runs = []
+    for python_loads in (False, True):
+        for _, f in setup.feedback:
+            if hasattr(getattr(f, "load", None), "warned"):
+                f.load.warned = False
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            runs.append((rk4.run(setup, python_loads=python_loads),
+                         [str(w.message) for w in caught if "mooring line" in str(w.message)]))
+    (fast, fast_warnings), (reference, reference_warnings) = runs
+    assert fast_warnings == reference_warnings
+    assert len(fast_warnings) == (0 if case.startswith("current") else 1)
+    assert relative_difference(fast["motion"], reference["motion"]).max() <= 1e-10
+    assert sorted(fast["feedback"]) == sorted(reference["feedback"]) == sorted(
+        [name for name, _ in setup.feedback] + (["tau_control"] if setup.controller else []))
+    for name, value in reference["feedback"].items():
+        assert np.abs(value).max() > 0, name
+        np.testing.assert_allclose(fast["feedback"][name], value, rtol=0, atol=1e-10 * np.abs(value).max(), err_msg=name)

@@ -37,9 +37,10 @@ One step from t_k to t_k + h:
 
 The kernels are written once, as loops in the numpy subset numba compiles (:mod:`._jit`): with
 numba installed the whole time loop of a run without Python-level loads runs compiled, the example
-DP controller included (:mod:`.stage_loads`, evaluated inside the compiled stage); a run with wind,
-mooring lines, current coefficients, nonlinear damping, user callbacks or a user controller (or
-linear kinematics with RK4) loops in Python and calls the compiled kernels per stage (:class:`Hook`).
+DP controller, current and wind coefficient loads, mooring lines and nonlinear damping included
+(:mod:`.stage_loads`, evaluated inside the compiled stage); a run with user callbacks, a user
+controller or a force fixed in NED (or linear kinematics with RK4) loops in Python and calls the
+compiled kernels per stage (:class:`Hook`).
 Without numba the same code runs as plain numpy (vectorised forms of the wave sums and of the
 small loop helpers, :data:`PLAIN_HELPERS`); tests hold both to round-off.
 
@@ -61,7 +62,8 @@ import numpy as np
 
 from . import _jit, stage_loads
 
-dp_law = stage_loads.dp_law  # the compiled DP controller of a stage (compiled with these kernels)
+dp_law = stage_loads.dp_law  # the compiled stage loads (compiled with these kernels)
+environment = stage_loads.environment
 
 TWO_PI = 2.0 * np.pi
 ANCHOR = 64  # steps between exact recomputations of the wave components' time factors
@@ -600,10 +602,11 @@ def rates(t, X, mu, tau, vm, vv, vp, out):
     accumulate(out[1], vm[MINV], loads, 1.0)
 
 
-def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion, mean, held,
-           spatial, base, wp, cg, cf, cs, hook, wv, r_, dc, lo):
+def _stage(k, s, ts, Xs, zs, mus, update, h, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion, mean, held,
+           spatial, base, wp, cg, cf, cs, tables, sizes, ep, gust, mg, mt, strips, dp, status, hook, wv, r_, dc, lo):
     """One RK4 stage: the loads at (ts, Xs) and the rates into r_ (vessel) and dc (the compiled
-    controller's state), the compiled controller's load into lo[0]; False when the status was set."""
+    controller's state), the compiled loads into the rows of lo (:data:`.stage_loads.LOAD_NAMES`);
+    False when the status was set."""
     n = wv.shape[1]
     if vp[NONLINEAR] != 0.0:
         wave_loads(zs, ramp_value(ts, wp[T_RAMP]), Xs, s, s == 0 and k % ANCHOR == 0, update, comp, groups, dirs, hd,
@@ -621,19 +624,29 @@ def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, fo
     if cg.shape[0]:
         dp_law(ts, Xs[2 * n:], Xs[:n], Xs[n:2 * n], wv, cg, cf, cs, lo[0], dc)
         add_scaled(tau, 1.0, lo[0])
+    if ep[0, 0] != 0.0 or ep[1, 0] != 0.0 or mg.shape[0] > 0 or dp.shape[0] > 0:
+        nu = Xs[n:2 * n]
+        nu_r = np.empty(n)
+        current_row(Xs[:n], vp[VN:VE + 1], True, vp[PSI0], int(vp[NB]), nu_r)
+        for i in range(n):
+            nu_r[i] = nu[i] - nu_r[i]
+        environment(int(round(ts / h)), Xs[:n], nu, nu_r, tables, sizes, ep, gust, mg, mt, strips, dp, status, lo)
+        for row in range(1, lo.shape[0]):
+            add_scaled(tau, 1.0, lo[row])
     rates(ts, Xs, mus, tau, vm, vv, vp, r_)
     return True
 
 
 def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, groups, dirs, hd, force, drift, motion,
-            mean, held, spatial, base, wp, rot, cg, cf, cs, every_heading, every_out, states, memory_force,
-            memory_states, waves_out, loads_out, hook):
+            mean, held, spatial, base, wp, rot, cg, cf, cs, tables, sizes, ep, gust, mg, mt, strips, dp, status,
+            every_heading, every_out, states, memory_force, memory_states, waves_out, loads_out, hook):
     """Steps k0 .. k1-1 of RK4 (vessel) + ETDRK4 (memory) from X = [eta, nu, x_c], x_r and the
     time factors zk = a e^{i(omega t_k0 + eps)} (all updated in place), recording every
     ``every_out`` steps (and step k1 itself when ``final``) into states, memory_force,
-    memory_states (when it has rows), waves_out and loads_out (the compiled controller's load).
+    memory_states (when it has rows), waves_out and loads_out (the compiled stage loads).
     ``cg``, ``cf``, ``cs``: the compiled DP controller (:mod:`.stage_loads`; ``cg`` without rows:
-    none), its states X[2 n:]. ``hook`` (None when compiled) supplies the
+    none), its states X[2 n:]; ``tables`` .. ``status``: the compiled environmental loads
+    (:func:`.stage_loads.environment_arrays`). ``hook`` (None when compiled) supplies the
     Python-level loads, the controller's rates and the linear kinematics' exogenous waves per
     stage. Returns 0, or 1 when the status was set (a relative heading outside the data)."""
     n = vm.shape[1]
@@ -668,8 +681,9 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
                 ts, Xs, zs, mus = t + h, axpy(X, h, dX[2]), zf, y[2 * n:].copy()
                 accumulate(mus, Md[3], delta[0], 1.0)
                 accumulate(mus, Md[4], delta[2], 1.0)
-            if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
-                          mean, held, spatial, base, wp, cg, cf, cs, hook, wv, r_, dc, lo):
+            if not _stage(k, s, ts, Xs, zs, mus, update, h, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
+                          mean, held, spatial, base, wp, cg, cf, cs, tables, sizes, ep, gust, mg, mt, strips, dp,
+                          status, hook, wv, r_, dc, lo):
                 return 1
             copy_into(dX[s, :n], r_[0])
             copy_into(dX[s, n:2 * n], r_[1])
@@ -717,7 +731,7 @@ def kernels() -> dict:
     ``advance_hooked`` (plain loop and stages calling the compiled wave loads and rates) and the
     plain functions of :func:`plain_kernels`."""
     if not _KERNELS:
-        globals()["dp_law"] = stage_loads.kernels()["compiled"]["dp_law"]
+        globals().update({name: stage_loads.kernels()["compiled"][name] for name in ("dp_law", "environment")})
         plain = _jit.compile_module(globals(), KERNELS)
         if _jit.available():  # the loop form of the wave loads where it is compiled
             globals()["wave_loads"] = globals()["wave_loads_compiled"]
@@ -737,7 +751,7 @@ def plain_kernels() -> dict:
     for name in KERNELS:
         namespace[name] = _jit.rebind(plain[name], namespace)
     namespace.update(PLAIN_HELPERS)
-    namespace["dp_law"] = stage_loads.plain_kernels()["dp_law"]
+    namespace.update({name: stage_loads.plain_kernels()[name] for name in ("dp_law", "environment")})
     return {name: namespace[name] for name in KERNELS}
 
 
@@ -833,11 +847,12 @@ class Hook:
     lines, nonlinear damping, NED forces, user callbacks), the controller, and in linear
     kinematics the exogenous wave loads sampled on the half-step grid."""
 
-    def __init__(self, setup, n_out, controller):
+    def __init__(self, setup, n_out, controller, feedback):
         from .kinematics import current_body, measurement, pose_function
         from .runner import feedback_loads
 
         self.setup, self.n = setup, setup.n
+        self.feedback = feedback  # the loads left to Python
         self.h = setup.h
         self.nonlinear = setup.kinematics == "nonlinear"
         self.ctrl = controller
@@ -847,7 +862,7 @@ class Hook:
         self.forward = np.zeros(self.n)
         self.forward[0::6] = setup.speed
         self.motion = setup.waves.motion is not None
-        self.fb_out = {name: np.zeros((n_out, self.n)) for name, _ in setup.feedback}
+        self.fb_out = {name: np.zeros((n_out, self.n)) for name, _ in feedback}
         if self.ctrl is not None:
             self.fb_out["tau_control"] = np.zeros((n_out, self.n))
         self.reference, self.elevation = [], None
@@ -885,8 +900,8 @@ class Hook:
             self.wave_elevation = block["wave_elevation"][m]
             eta_ned, nu_abs, nu_r = self.pose(eta, t), nu + self.forward, nu - self.nu_c
         self.names = {} if s == 0 else None
-        total = self.feedback_loads(setup, int(round(t / self.h)), eta_ned, nu_abs, nu_r, self.names) \
-            if setup.feedback else np.zeros(n)
+        total = self.feedback_loads(self, int(round(t / self.h)), eta_ned, nu_abs, nu_r, self.names) \
+            if self.feedback else np.zeros(n)  # (feedback_loads reads .n and .feedback)
         if self.ctrl is not None:
             meas = self.measurement(setup, eta_ned, nu_abs, wv[2] if self.motion else None,
                                     wv[3] if self.motion else None)
@@ -927,8 +942,9 @@ def check_status(waves: dict) -> None:
 def run(setup, bar=None, plain: bool = False, python_loads: bool = False) -> dict:
     """RK4 of a setup (nonlinear kinematics, or linear with integrator = 'rk4'): the recorded
     arrays of :class:`.runner.Record` by name. ``plain``: the plain numpy kernels even where numba
-    is installed (the reference of the compiled ones); ``python_loads``: the controller through
-    the Python :class:`Hook` even where it compiles (the reference of :mod:`.stage_loads`)."""
+    is installed (the reference of the compiled ones); ``python_loads``: the controller and the
+    environmental loads through the Python :class:`Hook` even where they compile (the reference of
+    :mod:`.stage_loads`)."""
     model, n, h, N = setup.model, setup.n, setup.h, setup.n_steps
     ctrl = setup.controller
     nonlinear = setup.kinematics == "nonlinear"
@@ -947,6 +963,8 @@ def run(setup, bar=None, plain: bool = False, python_loads: bool = False) -> dic
     compiled = nonlinear and not python_loads and ctrl is not None and stage_loads.compiles(ctrl)
     cg, cf, cs = stage_loads.dp_arrays(ctrl if compiled else None, setup.waves.motion is not None)
     python_ctrl = None if compiled else ctrl
+    env = stage_loads.environment_arrays(setup.feedback if nonlinear and not python_loads else [], N)
+    rest = env["rest"] if nonlinear and not python_loads else setup.feedback
     X = np.ascontiguousarray(np.concatenate([x0[:2 * n], xc0]), float)
     xr = np.array(x0[2 * n:], float)
     zk = np.zeros(waves["comp"].shape[1], complex)
@@ -955,18 +973,19 @@ def run(setup, bar=None, plain: bool = False, python_loads: bool = False) -> dic
     keep_memory = setup.scenario["simulation"]["save_memory_states"]
     memory_states = np.zeros((n_out if keep_memory else 0, model.n_memory))
     waves_out = np.zeros((n_out, 4, n))
-    loads_out = np.zeros((n_out, 1 if compiled else 0, n))
-    hooked = bool(setup.feedback) or python_ctrl is not None or not nonlinear
+    loads_out = np.zeros((n_out, len(stage_loads.LOAD_NAMES) if compiled or env["names"] else 0, n))
+    hooked = bool(rest) or python_ctrl is not None or not nonlinear
     kernel = kernels()
     advance_ = plain_kernels()["advance"] if plain else kernel["advance_hooked"] if hooked else kernel["advance"]
-    hook = Hook(setup, n_out, python_ctrl) if hooked else None
+    hook = Hook(setup, n_out, python_ctrl, rest) if hooked else None
     w = waves
     chunk = max(1, int(setup.scenario["simulation"]["chunk"]))
     for k0 in range(0, N + 1, chunk):
         k1 = min(k0 + chunk, N)
         final = k1 == N
         status = advance_(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md,
-                          *(w[name] for name in WAVE_ARGUMENTS), w["rot"], cg, cf, cs, every_heading, every_out,
+                          *(w[name] for name in WAVE_ARGUMENTS), w["rot"], cg, cf, cs,
+                          *(env[name] for name in stage_loads.ENVIRONMENT_ARGUMENTS), every_heading, every_out,
                           states, memory_force, memory_states, waves_out, loads_out, hook)
         if status:
             check_status(w)
@@ -980,8 +999,10 @@ def run(setup, bar=None, plain: bool = False, python_loads: bool = False) -> dic
     if hook is not None and hook.elevation is not None:
         exogenous["wave_elevation"] = hook.elevation
     feedback, reference = (hook.fb_out, hook.reference) if hook is not None else ({}, [])
+    stage_loads.report(env)
+    for name in env["names"] + (["tau_control"] if compiled else []):
+        feedback[name] = loads_out[:, stage_loads.LOAD_NAMES.index(name)]
     if compiled:
-        feedback["tau_control"] = loads_out[:, 0]
         reference = [{"reference": r} for r in states[:, 2 * n:2 * n + 9].reshape(-1, 3, 3)]  # DPController.record
     return {"motion": states[:, :2 * n], "memory_force": memory_force, "exogenous": exogenous, "feedback": feedback,
             "reference": reference, "memory_states": memory_states if keep_memory else None}

@@ -228,11 +228,13 @@ def _wind(sc, parts, ds, setup_notes, h, n_steps, chunk):
 
 
 def _first_body(load, n):
-    """Wrap a 6-DOF load f(k, eta6, nu6) as an n-vector on the first body."""
+    """Wrap a 6-DOF load f(k, eta6, nu6) as an n-vector on the first body (``f.load``: the load
+    object, which the RK4 stage evaluates compiled, :mod:`.stage_loads`)."""
     def f(k, eta, nu, nu_r):
         out = np.zeros(n)
         out[:6] = load(k, eta[:6], nu[:6])
         return out
+    f.load = load
     return f
 
 
@@ -316,6 +318,7 @@ def _state_loads(sc, parts, ds, model, h, n_steps, notes, external_load):
             out = np.zeros(n)
             out[:6] = d(nu_r[:6])
             return out
+        d_nl.load = d
         feedback.append(("tau_nonlinear_damping", d_nl))
         notes.append(f"nonlinear damping: cross-flow C_d,2D = {d.Cd:.3f}, {nl['strips']} strips")
     constant = np.zeros(n)
