@@ -12,13 +12,16 @@ tanker, 600 s, side by side with MCSimPython's own 6-DOF seakeeping loop (its CS
 loads with its full Newman QTF matrix, the same number of components and the same dt) and with the
 previous RK4 loop of hydro2vessel (``tests/reference_rk4.py``; it also checks that both give the
 same motions). Also the 9-direction short-crested sea (9 x 22 components for both tools, and
-hydro2vessel with 9 x 200). The peer and the previous loop are timed over ``--peer-seconds`` of
+hydro2vessel with 9 x 200), and the DP case: the demo scenario (its DP controller, 0.5 s
+output) with nonlinear kinematics and Newman drift, its controller inside the compiled stage
+against the previous path (the Python controller evaluated at every stage through the hook) —
+MCSimPython's peer loop has no DP controller, so this one is against real time. The peer and the previous loop are timed over ``--peer-seconds`` of
 simulated time (default 60) and compared per simulated second.
 
 ``steps``: the RK4 path's motion error against a converged run at its default step and beyond
 (the table of docs/simulation-rk4.md).
 
-    PYTHONPATH=. python benchmarks/simulate.py [--case linear|nonlinear|steps|all]
+    PYTHONPATH=. python benchmarks/simulate.py [--case linear|nonlinear|dp|steps|all]
         [--baseline-minutes 20] [--peer-seconds 60]
 
 MCSimPython is a peer, not a dependency (``pip install MCSimPython`` into the benchmark's venv).
@@ -223,6 +226,36 @@ def reference_loop(ds, seconds, time_step):
     return (time.perf_counter() - start) / seconds, ref
 
 
+def dp_case(ds):
+    """The demo scenario's DP run, 600 s: the library call (setup, run, output dataset) with the
+    controller compiled in the stage, and the previous path (DPController through the hook), the
+    same setup; the motions of both compared."""
+    from hydro2vessel.simulation import rk4
+
+    raw, _ = scn.load(os.path.join(ROOT, "sample_data", "mss-tanker-wamit", "demo_scenario.toml"))
+    sc = scn.validate(scn.apply_overrides(raw, [("simulation.duration", NONLINEAR_DURATION),
+                                                ("simulation.kinematics", "nonlinear"), ("waves.drift", "newman")]))
+    nonlinear_run(ds, scn.validate(scn.apply_overrides(raw, [("simulation.duration", 10.0),
+                                                             ("simulation.kinematics", "nonlinear")])), repeat=1)
+    ours, out, setup = nonlinear_run(ds, sc)
+    start = time.perf_counter()
+    previous = rk4.run(setup, python_loads=True)
+    previous_time = time.perf_counter() - start
+    start = time.perf_counter()
+    compiled = rk4.run(setup)
+    run_time = time.perf_counter() - start
+    scale = np.abs(previous["motion"][:, :6]).max(axis=0)
+    diff = np.abs(compiled["motion"][:, :6] - previous["motion"][:, :6]).max(axis=0) / scale
+    print(f"DP: demo scenario (DP controller, wave filter), nonlinear, Newman drift, {setup.components.size} components, "
+          f"dt = {setup.h:g} s, {NONLINEAR_DURATION:g} s")
+    print(f"hydro2vessel, controller compiled in the stage (setup, run, output dataset): {ours:7.3f} s "
+          f"({NONLINEAR_DURATION / ours:6.0f}x real time); the run alone {run_time:7.3f} s")
+    print(f"previous path, DPController through the Python hook (the run alone): {previous_time:7.3f} s "
+          f"({NONLINEAR_DURATION / previous_time:6.0f}x real time)   ratio {previous_time / run_time:6.1f}x")
+    print("  max |eta difference| / max |eta| (N, E, D, roll, pitch, yaw): " + ", ".join(f"{d:.1e}" for d in diff))
+    return out
+
+
 def nonlinear_case(ds, args):
     import tempfile
 
@@ -250,12 +283,13 @@ def nonlinear_case(ds, args):
           f"{per_second * 1e3:7.3f} ms/s  ({1 / per_second:6.0f}x real time)")
     print(f"hydro2vessel, default dt = {setup_auto.h:g} s ({setup_auto.guidance['binding']} rule): {auto:7.3f} s = "
           f"{auto / NONLINEAR_DURATION * 1e3:7.3f} ms/s  ({NONLINEAR_DURATION / auto:6.0f}x real time)")
-    print(f"hydro2vessel simulate CLI process, dt = {PEER_H} s (imports, read, run, netCDF written): {cli:7.3f} s "
-          f"({NONLINEAR_DURATION / cli:6.0f}x real time)")
+    print(f"hydro2vessel simulate CLI process, demo scenario with DP, dt = {PEER_H} s (imports, read, run, netCDF "
+          f"written): {cli:7.3f} s ({NONLINEAR_DURATION / cli:6.0f}x real time)")
     print(f"previous hydro2vessel RK4 loop, dt = {PEER_H} s, {seconds:g} s timed: {previous * 1e3:7.3f} ms/s  "
           f"({1 / previous:6.1f}x real time)   ratio {previous / per_second:6.1f}x")
     print("  max |eta difference| / max |eta| against it (N, E, D, roll, pitch, yaw): "
           + ", ".join(f"{d:.1e}" for d in diff))
+    dp_case(ds)
     try:
         import MCSimPython  # noqa: F401
     except ImportError:
@@ -305,7 +339,8 @@ def steps_case(ds, args):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--case", choices=("linear", "nonlinear", "steps", "all"), default="all")
+    parser.add_argument("--case", choices=("linear", "nonlinear", "dp", "steps", "all"), default="all",
+                        help="nonlinear includes dp")
     parser.add_argument("--baseline-minutes", type=float, default=20.0,
                         help="simulated minutes of the RK4 baseline (scaled to 3 hours)")
     parser.add_argument("--peer-seconds", type=float, default=60.0,
@@ -319,6 +354,8 @@ def main():
         linear_case(ds, args)
     if args.case in ("nonlinear", "all"):
         nonlinear_case(ds, args)
+    if args.case == "dp":
+        dp_case(ds)
     if args.case in ("steps", "all"):
         steps_case(ds, args)
 
