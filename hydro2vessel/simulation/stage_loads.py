@@ -28,6 +28,8 @@ import warnings
 import numpy as np
 
 from . import _jit
+from .controller import DPController
+from .environment import CurrentLoad, MooringLines, NonlinearDamping, WindLoad
 
 TWO_PI = 2.0 * math.pi
 DOFS, KP, KD, KI, OMEGA_REF, SATURATION, MASS, MISC = range(8)
@@ -233,8 +235,6 @@ def environment_arrays(feedback, n_steps: int):
     ``feedback`` (:attr:`.setup.Setup.feedback`, ``(name, f)`` with ``f.load`` the object of
     :mod:`.environment`) it evaluates, and ``"names"``, ``"rest"``: the compiled loads' names and
     the feedback left to Python (NED forces, user callbacks, other objects)."""
-    from .environment import CurrentLoad, MooringLines, NonlinearDamping, WindLoad
-
     kinds = {"tau_current": CurrentLoad, "tau_wind": WindLoad, "tau_moor": MooringLines,
              "tau_nonlinear_damping": NonlinearDamping}
     compiled = {name: f.load for name, f in feedback if type(getattr(f, "load", None)) is kinds.get(name)}
@@ -292,7 +292,6 @@ def report(arrays) -> None:
 def compiles(controller) -> bool:
     """Whether :func:`dp_law` evaluates ``controller``: the example DP controller itself (a
     subclass may change the law, so it keeps the Python path)."""
-    from .controller import DPController
     return type(controller) is DPController and len(controller.dofs) == 3
 
 
