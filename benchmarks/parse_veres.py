@@ -56,7 +56,7 @@ def hydro2vessel_import():
 
 
 def hydro2vessel_parse_only():
-    from hydro2vessel.parsers import veres
+    from hydro2vessel.formats.veres import reader as veres
 
     for path in FILES:
         veres.parse_file(path)

@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import hydro2vessel as h2v  # noqa: E402
-from hydro2vessel.exporters import wamit as wamit_export  # noqa: E402
+from hydro2vessel.formats.wamit import writer as wamit_export  # noqa: E402
 
 CASE = ROOT / "sample_data" / "mss-tanker-wamit"
 NUMERIC = (".1", ".3", ".4", ".9")

@@ -7,7 +7,7 @@
 
 from ._version import __version__
 from .io import load, save
-from .parsers import read
+from .formats import read
 from .validation import validate
 
 __all__ = ["__version__", "read", "save", "load", "validate"]

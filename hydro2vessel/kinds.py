@@ -83,7 +83,7 @@ def kind_of_dataset(ds) -> str:
 def kind_of_file(path) -> tuple[str, object]:
     """``(kind, dataset)`` of a file or folder; the dataset is the loaded hydro2vessel netCDF
     (None for other kinds). For ``hydro`` the second item is the format name."""
-    from .parsers import FORMATS, format_module
+    from .formats import FORMATS, format_module
 
     path = os.fspath(path)
     if is_netcdf(path):

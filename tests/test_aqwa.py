@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 import hydro2vessel as h2v
 from hydro2vessel import physics
 from hydro2vessel.errors import FormatError
-from hydro2vessel.parsers import aqwa
+from hydro2vessel.formats.aqwa import reader as aqwa
 
 from conftest import sample
 from fuzzing import check_outcome, mutants
@@ -146,7 +146,7 @@ def test_each_structures_phases_are_referred_to_the_origin(tmp_path):
 # ---------------------------------------------------------------------------------------------
 # fuzzing
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.filterwarnings("ignore::hydro2vessel.parsers.aqwa.AqwaWarning")
+@pytest.mark.filterwarnings("ignore::hydro2vessel.formats.aqwa.reader.AqwaWarning")
 @pytest.mark.parametrize("name, count", [("cylinder.AH1", 60), ("cylinder.LIS", 16)])
 def test_fuzzed_aqwa_files(tmp_path, name, count):
     for source in (AH1, LIS):

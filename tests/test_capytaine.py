@@ -13,7 +13,7 @@ import hydro2vessel as h2v
 from hydro2vessel import io as h2v_io
 from hydro2vessel import transforms
 from hydro2vessel.errors import Hydro2VesselError
-from hydro2vessel.parsers import capytaine
+from hydro2vessel.formats.capytaine import reader as capytaine
 
 from conftest import sample
 from fuzzing import check_outcome
@@ -112,7 +112,7 @@ def _variant(kind, tmp_path):
                                   "2.3 dimension order", "netCDF-3"])
 def test_layouts_give_the_same_dataset(v3, tmp_path, kind):
     path = _variant(kind, tmp_path)
-    assert h2v.parsers.detect_format(path) == "capytaine"
+    assert h2v.formats.detect_format(path) == "capytaine"
     ds = h2v.read(path)
     rtol = 1e-9 if kind == "wavenumber" else 1e-14   # omega = sqrt(g k) recomputed
     np.testing.assert_allclose(ds["omega"].values, v3["omega"].values, rtol=rtol)

@@ -312,7 +312,7 @@ def test_published_non_passive_kernel_fails_the_check(mss_models):
     """fluid-memory §9.2 test 5: the realisation-theory K33_TD = 1e7 (3.4522 s - 0.0524) /
     (s^2 + 0.7212 s + 0.2) has Re K(0) = -0.0524e7 / 0.2 < 0. Stored in place of the heave model
     of the fitted tanker, the check fails passivity in heave; it stays stable."""
-    from hydro2vessel.exporters.mss import tf2ss
+    from hydro2vessel.formats.mss.writer import tf2ss
     from hydro2vessel.fitting.statespace import radiation_state_space, split_mimo
 
     fitted = fixture_dataset("mss-tanker-wamit")

@@ -38,7 +38,7 @@ from hydro2vessel.cli import main
 from hydro2vessel.control import (SeaState, add_maneuvering_model, control_plant_model, equivalent_matrices,
                                   loading_conditions, natural_periods, read_control_model)
 from hydro2vessel.errors import Hydro2VesselError
-from hydro2vessel.exporters import mss
+from hydro2vessel.formats.mss import writer as mss
 from hydro2vessel.simulation import simulate
 from hydro2vessel.simulation.model import CumminsModel
 

@@ -18,7 +18,7 @@ import pytest
 import hydro2vessel as h2v
 from hydro2vessel import transforms
 from hydro2vessel.errors import FormatError
-from hydro2vessel.parsers import detect_format
+from hydro2vessel.formats import detect_format
 
 from conftest import sample
 

@@ -14,9 +14,9 @@ from click.testing import CliRunner
 import hydro2vessel as h2v
 from hydro2vessel.cli import main
 from hydro2vessel.errors import ParseError
-from hydro2vessel.parsers import hams
-from hydro2vessel.parsers._text import TextBuffer
-from hydro2vessel.parsers.wamit import WamitWarning
+from hydro2vessel.formats.wamit import hams
+from hydro2vessel.formats._text import TextBuffer
+from hydro2vessel.formats.wamit.reader import WamitWarning
 
 from conftest import sample
 from test_crosscode import make_hams_case
@@ -148,7 +148,7 @@ def test_mss_export_writes_k46_for_a_frc_alternative_1(tmp_path):
     """wamit2vessel writes vessel.main.k46 (the .frc's XPRDCT(1,3)) for alternative 1: the export
     gives the same radius, in MSS's axes (y, z flipped: M46 changes sign) about CO, and the
     WAMIT-axes number with --mss-compat; the tanker (alternative 2) has none, as MSS's tanker.mat."""
-    from hydro2vessel.exporters import mss
+    from hydro2vessel.formats.mss import writer as mss
 
     ds = _cylinder_with_product_of_inertia(tmp_path, 0.15)
     assert ds.attrs["wamit_frc_alternative"] == 1

@@ -26,7 +26,7 @@ import xarray as xr
 from conftest import fitted_dataset, fixture_dataset, sample
 from hydro2vessel import transforms
 from hydro2vessel.errors import ConventionError
-from hydro2vessel.exporters import mss
+from hydro2vessel.formats.mss import writer as mss
 from hydro2vessel.fitting.statespace import (assemble_mimo, coupling_transfer_functions, frequency_response,
                                              radiation_state_space, split_mimo,
                                              store_state_space)

@@ -15,10 +15,10 @@ from hydro2vessel import transforms
 from hydro2vessel.cli import main
 from hydro2vessel.completion import finish
 from hydro2vessel.errors import ExportError
-from hydro2vessel.exporters import ExportWarning
-from hydro2vessel.exporters import capytaine as capytaine_export
-from hydro2vessel.exporters import wamit as wamit_export
-from hydro2vessel.parsers import capytaine as capytaine_reader
+from hydro2vessel.formats.base import ExportWarning
+from hydro2vessel.formats.capytaine import writer as capytaine_export
+from hydro2vessel.formats.wamit import writer as wamit_export
+from hydro2vessel.formats.capytaine import reader as capytaine_reader
 
 from conftest import sample
 
@@ -219,7 +219,7 @@ def _lines(path):
     return rows
 
 
-@pytest.mark.filterwarnings("ignore::hydro2vessel.exporters.ExportWarning")
+@pytest.mark.filterwarnings("ignore::hydro2vessel.formats.base.ExportWarning")
 def test_wamit_exponents_follow_wamit_md_8(tmp_path, cyl, tanker, wamit_cases):
     """ULEN = 2.5: the written numbers against the non-dimensionalisation table of wamit.md §8,
     computed here from the canonical dataset (WAMIT axes: T X T, beta_W = -beta)."""

@@ -124,7 +124,7 @@ def test_exact_passivity_test_agrees_with_a_dense_grid_and_fails_a_non_passive_m
     assert not bad["passive"] and lam.min() < -passivity.HERMITIAN_TOLERANCE
     worst = w[np.argmin(lam)]
     assert any(lo <= worst <= hi for lo, hi, _ in bad["violations"])
-    from hydro2vessel.exporters.mss import tf2ss
+    from hydro2vessel.formats.mss.writer import tf2ss
 
     A1, B1, C1, _ = tf2ss(*K33_TD)
     assert not passivity.hermitian_test(A1, B1, C1)["passive"]

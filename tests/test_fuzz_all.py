@@ -29,8 +29,14 @@ import numpy as np
 
 import hydro2vessel as h2v
 from hydro2vessel.errors import Hydro2VesselError, ParseError
-from hydro2vessel.parsers import aqwa, capytaine, hams, nemoh, seaway, veres, wamit
-from hydro2vessel.parsers._text import TextBuffer
+from hydro2vessel.formats.aqwa import reader as aqwa
+from hydro2vessel.formats.capytaine import reader as capytaine
+from hydro2vessel.formats.nemoh import reader as nemoh
+from hydro2vessel.formats.veres import reader as veres
+from hydro2vessel.formats.veres import seaway
+from hydro2vessel.formats.wamit import hams
+from hydro2vessel.formats.wamit import reader as wamit
+from hydro2vessel.formats._text import TextBuffer
 
 from conftest import sample
 from fuzzing import check_outcome, mutants
@@ -162,7 +168,7 @@ def test_fuzz_every_reader_and_fixture(tmp_path, capsys):
         for description, mutated in mutants(text, seed=16_000 + n, count=count):
             _file_outcome(parser, label, mutated, description, counts, problems)
             counts["file mutants"] += 1
-            per_reader[parser.__module__.rsplit(".", 1)[-1]] += 1
+            per_reader[_format_of(parser)] += 1
     for n, path in enumerate((sample("capytaine-cylinder", "cylinder.nc"),
                               sample("wecsim-cylinder", "capytaine", "cylinder_hydrodynamics.nc"))):
         for description, data in _netcdf_mutants(path.read_bytes(), 16_500 + n, 20):
@@ -212,6 +218,12 @@ def test_fuzz_every_reader_and_fixture(tmp_path, capsys):
     assert not problems, "\n".join(problems[:30])
     assert total >= 1000 and counts["internal errors"] == 0
     assert set(per_reader) >= {"wamit", "veres", "seaway", "capytaine", "nemoh", "aqwa", "hams"}
+
+
+def _format_of(parser) -> str:
+    """The format a parse function belongs to: its module (hams, seaway) or its package (a reader)."""
+    parts = parser.__module__.split(".")
+    return parts[-2] if parts[-1] == "reader" else parts[-1]
 
 
 def _named_bytes(data: bytes, name: str):

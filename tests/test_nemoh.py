@@ -11,7 +11,7 @@ import pytest
 
 import hydro2vessel as h2v
 from hydro2vessel.errors import FormatError, ParseError
-from hydro2vessel.parsers import nemoh
+from hydro2vessel.formats.nemoh import reader as nemoh
 
 from conftest import sample
 from fuzzing import check_outcome, mutants

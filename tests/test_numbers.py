@@ -1,4 +1,4 @@
-"""The bulk decimal conversion (parsers._numbers) and the VERES readers' fast path built on it.
+"""The bulk decimal conversion (formats._numbers) and the VERES readers' fast path built on it.
 
 Reference: CPython's ``float`` (correctly rounded decimal -> double), token by token. The bulk
 conversion must give the same doubles bit for bit, and refuse what ``float`` refuses.
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from hydro2vessel.errors import ParseError
-from hydro2vessel.parsers import veres
-from hydro2vessel.parsers._numbers import decimal_values, token_bounds
-from hydro2vessel.parsers._text import TextBuffer, numeric_table
+from hydro2vessel.formats.veres import reader as veres
+from hydro2vessel.formats._numbers import decimal_values, token_bounds
+from hydro2vessel.formats._text import TextBuffer, numeric_table
 
 from conftest import sample
 from fuzzing import mutants

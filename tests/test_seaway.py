@@ -11,7 +11,8 @@ import pytest
 
 import hydro2vessel as h2v
 from hydro2vessel import physics
-from hydro2vessel.parsers import seaway, veres
+from hydro2vessel.formats.veres import reader as veres
+from hydro2vessel.formats.veres import seaway
 
 from conftest import sample
 from fuzzing import check_outcome, mutants
@@ -31,8 +32,8 @@ def ves():
 
 
 def test_detected_and_converted(swy):
-    assert h2v.parsers.detect_format(SUPPLY / "input.swy") == "seaway"
-    assert h2v.parsers.detect_format(SUPPLY) == "veres"             # the exact files win in a folder
+    assert h2v.formats.detect_format(SUPPLY / "input.swy") == "seaway"
+    assert h2v.formats.detect_format(SUPPLY) == "veres"             # the exact files win in a folder
     assert swy.attrs["source_code"].startswith("ShipX (SEAWAY")
     assert swy.motion_rao.shape == (1, 36, 19, 6)
     assert np.allclose(swy.reference_point.values, [-5.3859196, 0, 0])   # (LCG, waterline) assumed

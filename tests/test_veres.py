@@ -20,7 +20,7 @@ import scipy.io
 import hydro2vessel as h2v
 from hydro2vessel import physics, transforms
 from hydro2vessel.errors import FormatError, ParseError
-from hydro2vessel.parsers import veres
+from hydro2vessel.formats.veres import reader as veres
 
 from conftest import ROOT, sample
 from fuzzing import check_outcome, mutants

@@ -12,7 +12,7 @@ import xarray as xr
 
 import hydro2vessel as h2v
 from hydro2vessel.errors import ConventionError, FormatError, ParseError
-from hydro2vessel.parsers import wamit
+from hydro2vessel.formats.wamit import reader as wamit
 from hydro2vessel.transforms import move_reference_point
 
 from conftest import sample

@@ -41,7 +41,7 @@ class FileCase:
 
 
 def _recognised(path: Path) -> bool:
-    from ..parsers import detect_format
+    from ..formats import detect_format
 
     try:
         detect_format(path)
@@ -116,7 +116,7 @@ def output_names(paths) -> list:
 def convert_task(case: FileCase):
     """Read one case (worker side); returns (dataset, seconds)."""
     from ..kinds import refuse_own_files
-    from ..parsers import read
+    from ..formats import read
 
     start = time.monotonic()
     refuse_own_files(case.source, "batch convert")

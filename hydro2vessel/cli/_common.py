@@ -141,7 +141,7 @@ def _same_file(a: str, b: str) -> bool:
 def input_files(paths) -> list[str]:
     """Every file the inputs stand for: a hydrodynamic case's files (WAMIT's .1 .3 ... next to the
     .out; a VERES run; a Nemoh folder), plain files as they are."""
-    from ..parsers import case_paths
+    from ..formats import case_paths
 
     found = []
     for path in paths:

@@ -30,7 +30,7 @@ def _unfitted(ds, target: str):
     """The hydrodynamic data of a fitted dataset (its memory model is not part of ``target``)."""
     import warnings
 
-    from ..exporters.mss import without_memory_model
+    from ..formats.mss.writer import without_memory_model
 
     if "radiation_model_A" not in ds:
         return ds
@@ -66,7 +66,7 @@ def capytaine(input, output, mesh_axes, fmt, options):
     """A netCDF that capytaine's own functions read (capytaine.io.xarray.merge_complex_values):
     capytaine's frame and exp(-i omega t) convention, rotations about rotation_center (the
     dataset's reference point), omega = 0 and infinity as capytaine 3 stores them."""
-    from ..exporters import capytaine as exporter
+    from ..formats.capytaine import writer as exporter
 
     guard_outputs("export capytaine", [input], {"-o": output}, stdout={"-o": None})
     ds = _unfitted(load_input(input, fmt, options, "export capytaine"), "capytaine's format")
@@ -89,7 +89,7 @@ def capytaine(input, output, mesh_axes, fmt, options):
 def wamit(input, output, length_scale, header, fmt, options):
     """WAMIT-format numeric files (.1 with the omega = 0 and infinity lines, .3 .3fk .3sc, .4,
     .hst, .7 .8 .9, .mmx) in WAMIT's frame and non-dimensionalisation, about CO."""
-    from ..exporters import wamit as exporter
+    from ..formats.wamit import writer as exporter
 
     stem = output[: -len(os.path.splitext(output)[1])] if os.path.splitext(output)[1].lower() in exporter.EXTENSIONS \
         else output
@@ -129,7 +129,7 @@ def mss(input, output, abc_output, name, viscous, ainf_slot, a0_slot, speed_inde
     vessel2ss) had made it: data at CO, 36 headings 0:10:350 deg, 10 speed slots, A(inf) at the
     10 rad/s placeholder, KG as height above keel.
     """
-    from ..exporters.mss import export_mss
+    from ..formats.mss.writer import export_mss
 
     guard_outputs("export mss", [input], {"-o": output, "--abc": abc_output}, stdout={"-o": None, "--abc": None})
     ds = load_input(input, fmt, options, "export mss --abc" if abc_output else "export mss", fitted=bool(abc_output))

@@ -20,10 +20,10 @@ from typing import TextIO
 import numpy as np
 import xarray as xr
 
-from .. import dataset as dsm
-from ..errors import FormatError, ParseError
-from . import wamit
-from ._text import Lines, open_text, to_float
+from ... import dataset as dsm
+from ...errors import FormatError, ParseError
+from . import reader as wamit
+from .._text import Lines, open_text, to_float
 
 PERIOD_OUTPUT = 4   # HAMS output frequency types: 1, 2 wavenumbers, 3 frequency, 4 period, 5 wavelength
 _KEYS = {"water_depth": r"Waterdepth", "output_frequency_type": r"Output_frequency_type",
@@ -94,7 +94,7 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
 
     ``rho`` and ``g`` are needed (HAMS's numeric files do not give them); ``water_depth`` and
     ``length_scale`` default to ``Input/ControlFile.in`` when it exists, else deep water and 1.
-    Further options go to :func:`hydro2vessel.parsers.wamit.read`.
+    Further options go to :func:`hydro2vessel.formats.wamit.reader.read`.
     """
     control = {}
     control_path = control_file(path)

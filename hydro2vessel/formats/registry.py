@@ -21,13 +21,13 @@ from ..errors import FormatError
 # Detection tries them in this order: HAMS claims only its Output/Wamit_format folders, so it
 # comes before WAMIT, whose reader would accept those files too.
 FORMATS: dict[str, str] = {
-    "hams": "hydro2vessel.parsers.hams",
-    "wamit": "hydro2vessel.parsers.wamit",
-    "veres": "hydro2vessel.parsers.veres",
-    "seaway": "hydro2vessel.parsers.seaway",
-    "capytaine": "hydro2vessel.parsers.capytaine",
-    "nemoh": "hydro2vessel.parsers.nemoh",
-    "aqwa": "hydro2vessel.parsers.aqwa",
+    "hams": "hydro2vessel.formats.wamit.hams",
+    "wamit": "hydro2vessel.formats.wamit.reader",
+    "veres": "hydro2vessel.formats.veres.reader",
+    "seaway": "hydro2vessel.formats.veres.seaway",
+    "capytaine": "hydro2vessel.formats.capytaine.reader",
+    "nemoh": "hydro2vessel.formats.nemoh.reader",
+    "aqwa": "hydro2vessel.formats.aqwa.reader",
 }
 
 

@@ -26,10 +26,10 @@ from typing import TextIO
 import numpy as np
 import xarray as xr
 
-from .. import dataset as dsm
-from .. import transforms
-from ..errors import FormatError, Hydro2VesselError, ParseError
-from ._text import Lines, open_text, to_float
+from ... import dataset as dsm
+from ... import transforms
+from ...errors import FormatError, Hydro2VesselError, ParseError
+from .._text import Lines, open_text, to_float
 
 # keyword -> (number of leading index integers, number of values)
 KEYWORDS = {

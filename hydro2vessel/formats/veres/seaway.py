@@ -33,11 +33,11 @@ from typing import TextIO
 
 import numpy as np
 
-from .. import dataset as dsm
-from ..errors import FormatError, Hydro2VesselError
-from . import veres
-from ._text import open_text
-from .veres import TransferFile, parse_transfer
+from ... import dataset as dsm
+from ...errors import FormatError, Hydro2VesselError
+from . import reader as veres
+from .._text import open_text
+from .reader import TransferFile, parse_transfer
 
 KINDS = ("swy", "hyd")
 

@@ -23,13 +23,13 @@ from typing import BinaryIO
 import numpy as np
 import xarray as xr
 
-from .. import dataset as dsm
-from .. import io as h2v_io
-from .. import transforms
-from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM
-from ..errors import FormatError, Hydro2VesselError, ParseError
-from ..kinds import is_netcdf
-from ._text import stream_name
+from ... import dataset as dsm
+from ... import io as h2v_io
+from ... import transforms
+from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM
+from ...errors import FormatError, Hydro2VesselError, ParseError
+from ...kinds import is_netcdf
+from .._text import stream_name
 
 FREQUENCY_DIMS = ("omega", "freq", "period", "wavenumber", "wavelength")
 MATRICES = ("added_mass", "radiation_damping")

@@ -29,13 +29,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .. import dataset as dsm
-from .. import io as h2v_io
-from .. import transforms
-from .._version import __version__
-from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
-from ..errors import ExportError
-from . import ExportWarning, require_canonical
+from ... import dataset as dsm
+from ... import io as h2v_io
+from ... import transforms
+from ..._version import __version__
+from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
+from ...errors import ExportError
+from ..base import ExportWarning, require_canonical
 
 # every extension this writer may produce (a stale file of the same stem would mix two cases)
 EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")

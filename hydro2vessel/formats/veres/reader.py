@@ -36,11 +36,11 @@ from typing import TextIO
 
 import numpy as np
 
-from .. import dataset as dsm
-from .. import transforms
-from ..errors import FormatError, Hydro2VesselError, ParseError
-from ._numbers import tokenize
-from ._text import Lines, SourceFiles, stream_name, text_stream, to_float
+from ... import dataset as dsm
+from ... import transforms
+from ...errors import FormatError, Hydro2VesselError, ParseError
+from .._numbers import tokenize
+from .._text import Lines, SourceFiles, stream_name, text_stream, to_float
 
 # title (line 1, before " - VERES Version") -> file kind; longest first so that prefixes do not clash
 TITLES = (
@@ -135,7 +135,7 @@ class HydFile:               # .hyd
 # ---------------------------------------------------------------------------------------------
 # identification
 # ---------------------------------------------------------------------------------------------
-READS_FILE_LISTS = True  # read() takes an explicit list of files ("only these"), see parsers.read
+READS_FILE_LISTS = True  # read() takes an explicit list of files ("only these"), see formats.registry.read
 
 
 def _kind_of_title(line: str) -> str | None:

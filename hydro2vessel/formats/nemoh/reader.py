@@ -26,10 +26,10 @@ from typing import TextIO
 import numpy as np
 import xarray as xr
 
-from .. import dataset as dsm
-from .. import transforms
-from ..errors import FormatError, Hydro2VesselError, ParseError
-from ._text import Lines, first_token_is_number, numeric_table, open_text, stream_name, to_float
+from ... import dataset as dsm
+from ... import transforms
+from ...errors import FormatError, Hydro2VesselError, ParseError
+from .._text import Lines, first_token_is_number, numeric_table, open_text, stream_name, to_float
 
 RADIATION = "RadiationCoefficients.tec"
 FORCE_FILES = {"ExcitationForce.tec": "excitation_force", "FKForce.tec": "Froude_Krylov_force",

@@ -24,10 +24,10 @@ from typing import TextIO
 import numpy as np
 import xarray as xr
 
-from .. import dataset as dsm
-from .. import transforms
-from ..errors import FormatError, Hydro2VesselError, ParseError
-from ._text import (Lines, SourceFiles, first_token_is_number, integer_column, numeric_table, open_text,
+from ... import dataset as dsm
+from ... import transforms
+from ...errors import FormatError, Hydro2VesselError, ParseError
+from .._text import (Lines, SourceFiles, first_token_is_number, integer_column, numeric_table, open_text,
                     stream_name)
 
 NUMERIC_EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")

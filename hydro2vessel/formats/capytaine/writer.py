@@ -28,13 +28,13 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from .. import dataset as dsm
-from .. import io as h2v_io
-from .. import transforms
-from .._version import __version__
-from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM, SPEED
-from ..errors import ExportError
-from . import ExportWarning, require_canonical
+from ... import dataset as dsm
+from ... import io as h2v_io
+from ... import transforms
+from ..._version import __version__
+from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM, SPEED
+from ...errors import ExportError
+from ..base import ExportWarning, require_canonical
 
 MESH_AXES = {"x-forward": transforms.CAPYTAINE, "x-aft": transforms.CAPYTAINE_X_AFT}
 WRITTEN = {"added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",

@@ -1,7 +1,7 @@
-"""Exporters: canonical vessel datasets to the files other tools read.
+"""What the writers share: canonical vessel datasets to the files other tools read.
 
-:mod:`~hydro2vessel.exporters.capytaine` (capytaine netCDF), :mod:`~hydro2vessel.exporters.wamit`
-(WAMIT numeric files), :mod:`~hydro2vessel.exporters.mss` (MSS ``vessel``/``vesselABC`` MAT-files).
+:mod:`~hydro2vessel.formats.capytaine.writer` (capytaine netCDF), :mod:`~hydro2vessel.formats.wamit.writer`
+(WAMIT numeric files), :mod:`~hydro2vessel.formats.mss.writer` (MSS ``vessel``/``vesselABC`` MAT-files).
 One module per target format, each with ``write(ds, path, **options)`` (atomic: a failure
 leaves nothing behind) and a function that builds the content without writing it. The
 ``hydro2vessel export`` command group (``cli/export.py``) exposes them.

@@ -42,10 +42,10 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from .. import transforms
-from ..dataset import DIRECTION, INFLUENCED, OMEGA, PEAK, RADIATING, SPEED, dof_info
-from ..errors import ConventionError
-from ..io import atomic_path
+from ... import transforms
+from ...dataset import DIRECTION, INFLUENCED, OMEGA, PEAK, RADIATING, SPEED, dof_info
+from ...errors import ConventionError
+from ...io import atomic_path
 
 MSS_HEADINGS_DEG = np.arange(0, 360, 10)
 MSS_HEADINGS = np.deg2rad(MSS_HEADINGS_DEG)
@@ -586,7 +586,7 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
         if variable in waves:
             values = waves[variable].transpose(SPEED, OMEGA, DIRECTION, ...).values
         elif field == "motionRAO" and "excitation_force" in waves:
-            from ..physics import solve_motion_rao
+            from ...physics import solve_motion_rao
 
             values = solve_motion_rao(waves).transpose(SPEED, OMEGA, DIRECTION, RADIATING).values
             log.append("motionRAO solved from the coefficients (the source gave no motion RAOs)")
@@ -665,7 +665,7 @@ def transfer_function(A, B, C, *, zero_tol: float = 1e-9):
 def transfer_functions_from_dataset(ds: xr.Dataset, speed_index: int = 0) -> dict:
     """{(i, k): (num, den)} of every non-zero entry of the dataset's stored fluid-memory model (its
     per-coupling view, :func:`hydro2vessel.fitting.statespace.coupling_transfer_functions`)."""
-    from ..fitting.statespace import coupling_transfer_functions
+    from ...fitting.statespace import coupling_transfer_functions
 
     if "radiation_model_A" not in ds:
         raise ConventionError("vesselABC needs a fitted fluid-memory model: run 'hydro2vessel fit' first")

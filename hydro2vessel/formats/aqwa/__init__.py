@@ -1,0 +1,1 @@
+"""The aqwa format package."""

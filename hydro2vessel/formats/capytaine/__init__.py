@@ -1,0 +1,1 @@
+"""The capytaine format package."""

@@ -1,0 +1,1 @@
+"""The nemoh format package."""

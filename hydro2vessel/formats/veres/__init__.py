@@ -1,0 +1,1 @@
+"""The veres format package."""

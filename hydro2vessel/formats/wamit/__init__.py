@@ -1,0 +1,1 @@
+"""The wamit format package."""
