@@ -1,0 +1,7 @@
+"""Moved to :mod:`hydro2vessel.formats.veres.reader`; this old import path stays for a while (an alias of it)."""
+
+import sys
+
+from ..formats.veres import reader as _module
+
+sys.modules[__name__] = _module
