@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import warnings
 from pathlib import Path
 
 import pytest
@@ -57,6 +59,8 @@ FIXTURE_CASES = {
 DERIVED_CASES = {
     # the strip-theory surge terms estimated as MSS's veres2vessel does (Söding), as in supply.mat
     "mss-supply-veres-soding": (("mss-supply-shipx", "input.re7"), {"surge_estimate": "soding"}),
+    # the tanker without its particulars (the writer tests' source)
+    "mss-tanker-wamit-bare": (("mss-tanker-wamit", "tanker.out"), {}),
 }
 _FIXTURE_CACHE: dict = {}
 _FIT_CACHE: dict = {}
@@ -69,7 +73,6 @@ def fixture_dataset(name: str):
     left to the importer tests, which check them, so that tests turning warnings into errors see
     only their own code's."""
     if name not in _FIXTURE_CACHE:
-        import warnings
 
         import hydro2vessel as h2v
 
@@ -79,6 +82,22 @@ def fixture_dataset(name: str):
             warnings.simplefilter("ignore")
             _FIXTURE_CACHE[name] = h2v.read(sample(*parts), **options)
     return _FIXTURE_CACHE[name]
+
+
+@pytest.fixture(scope="session")
+def wamit_cases():
+    """The WAMIT fixtures the writer tests round-trip: cylinder, tanker (without particulars),
+    sphere (drift), RM3 (two bodies)."""
+    return {"cyl": fixture_dataset("wecsim-cylinder-wamit"), "tanker": fixture_dataset("mss-tanker-wamit-bare"),
+            "sphere": fixture_dataset("wecsim-sphere-drift-wamit"), "rm3": fixture_dataset("wecsim-rm3-wamit")}
+
+
+@contextlib.contextmanager
+def no_warning(category=Warning):
+    """Warnings of ``category`` become errors inside the block."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", category)
+        yield
 
 
 # fixtures whose default fit is too slow for the suite (RM3: 43 s, two bodies, 417 states) or that

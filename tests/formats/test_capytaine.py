@@ -1,4 +1,6 @@
-"""Capytaine netCDF import (formats/capytaine-nemoh-aqwa-hams.md §1, conventions §10.4)."""
+"""The capytaine format package: the reader on both layouts in use (capytaine 3.0 and 2.3, complex
+values split or native, every frequency-like dimension) and the writer (round trips through
+capytaine's own reader, capytaine's frame, mesh axes)."""
 
 from __future__ import annotations
 
@@ -12,12 +14,18 @@ import xarray as xr
 import hydro2vessel as h2v
 from hydro2vessel import io as h2v_io
 from hydro2vessel import transforms
-from hydro2vessel.errors import Hydro2VesselError
+from hydro2vessel.completion import finish
+from hydro2vessel.errors import ExportError, Hydro2VesselError
+from hydro2vessel.formats.base import ExportWarning
 from hydro2vessel.formats.capytaine import reader as capytaine
+from hydro2vessel.formats.capytaine import writer as capytaine_export
 
-from conftest import sample
+from conftest import fixture_dataset, no_warning, sample
 from fuzzing import check_outcome
 
+# ---------------------------------------------------------------------------------------------
+# reader
+# ---------------------------------------------------------------------------------------------
 V3 = sample("capytaine-cylinder", "cylinder.nc")
 V23 = sample("wecsim-cylinder", "capytaine", "cylinder_hydrodynamics.nc")
 T = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])   # mesh x forward, y port, z up -> canonical
@@ -277,3 +285,107 @@ def test_fuzzed_capytaine_files(tmp_path):
                                       need_line=False))
     assert len(outcomes) >= 55
     assert outcomes.count("error") > 10 and outcomes.count("dataset") > 5
+
+# ---------------------------------------------------------------------------------------------
+# writer: capytaine netCDF
+# ---------------------------------------------------------------------------------------------
+EXPORTED = ("added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",
+            "excitation_force", "Froude_Krylov_force", "diffraction_force", "hydrostatic_stiffness",
+            "inertia_matrix", "center_of_gravity", "center_of_buoyancy", "reference_point", "rho", "g")
+
+
+
+
+@pytest.fixture(scope="module")
+def capy():
+    return fixture_dataset("capytaine-cylinder")
+
+
+def capytaines_reader(path):
+    """What a capytaine user does: open the file and merge the complex values with capytaine."""
+    cpt_xarray = pytest.importorskip("capytaine.io.xarray")   # the test extra installs capytaine
+    with xr.open_dataset(path) as handle:
+        return cpt_xarray.merge_complex_values(handle.load())
+
+
+
+@pytest.mark.parametrize("source, reference", [("capytaine", "co"), ("capytaine", [1.0, 0.5, 2.0]),
+                                               ("tanker", "co"), ("tanker", "cg"), ("rm3", "source")])
+def test_capytaine_round_trip_through_capytaines_reader(tmp_path, capy, wamit_cases, source, reference):
+    original = {"capytaine": capy, "tanker": wamit_cases["tanker"], "rm3": wamit_cases["rm3"]}[source]
+    if reference != "source":
+        original = transforms.move_reference_point(original, reference)
+    path = tmp_path / "export.nc"
+    with pytest.warns(ExportWarning) if source == "tanker" else no_warning(ExportWarning):   # RAOs, drift
+        capytaine_export.write(original, path)
+    merged = capytaines_reader(path)
+    assert merged["excitation_force"].dtype.kind == "c"
+    if source == "rm3":   # two bodies: labels body__DOF, one rotation centre per body
+        assert merged["rotation_center"].dims == ("body", "space_coordinate")
+        assert list(merged["body"].values) == ["float", "spar"]
+    back = capytaine.parse_dataset(merged, "export.nc")
+    back = finish(back, reference=reference, mirror=False)
+    for name in EXPORTED:
+        if name in original:
+            np.testing.assert_allclose(back[name].values, original[name].values, rtol=1e-12, atol=1e-300,
+                                       err_msg=name)
+    np.testing.assert_allclose(back["wave_direction"].values, original["wave_direction"].values, atol=1e-12)
+    np.testing.assert_array_equal(back["omega"].values, original["omega"].values)
+
+
+def test_the_capytaine_export_is_in_capytaines_frame(tmp_path, capy):
+    """Exporting the import of a capytaine file gives back capytaine's own numbers."""
+    path = tmp_path / "export.nc"
+    capytaine_export.write(capy, path)
+    ours = capytaines_reader(path)
+    theirs = capytaines_reader(sample("capytaine-cylinder", "cylinder.nc"))
+    np.testing.assert_array_equal(ours["omega"].values, theirs["omega"].values)   # incl. 0 and inf
+    for coord in ("period", "wavenumber", "wavelength", "freq"):
+        np.testing.assert_allclose(ours[coord].values, theirs[coord].values, rtol=1e-12)
+    for name in ("added_mass", "radiation_damping", "hydrostatic_stiffness", "inertia_matrix"):
+        np.testing.assert_allclose(ours[name].transpose(*theirs[name].dims).values, theirs[name].values,
+                                   rtol=1e-14, atol=1e-300, err_msg=name)
+    for name in ("excitation_force", "Froude_Krylov_force", "diffraction_force"):
+        mine = ours[name].sel(wave_direction=theirs["wave_direction"].values, method="nearest")
+        np.testing.assert_allclose(mine.values, theirs[name].values, rtol=1e-13, atol=1e-300, err_msg=name)
+    np.testing.assert_array_equal(ours["rotation_center"].values, theirs["rotation_center"].values)
+    np.testing.assert_array_equal(ours["center_of_mass"].values, theirs["center_of_mass"].values)
+    for key in ("g", "rho", "water_depth", "forward_speed"):
+        assert float(ours[key]) == float(theirs[key])
+
+
+def test_capytaines_wamit_export_reads_our_file(tmp_path, capy):
+    """capytaine's own tools consume the file: its WAMIT writer, then our WAMIT reader."""
+    path = tmp_path / "export.nc"
+    capytaine_export.write(capy, path)
+    merged = capytaines_reader(path)
+    subset = merged.isel(omega=[0, 1, 2, 20, 41])            # 0, three frequencies, inf
+    stem = tmp_path / "capy"
+    cpt_wamit = pytest.importorskip("capytaine.io.wamit")
+    cpt_wamit.export_wamit_1(subset, f"{stem}.1")
+    cpt_wamit.export_wamit_3(subset, f"{stem}.3")
+    back = h2v.read(f"{stem}.1", source_code="capytaine", rho=1025.0, g=9.81, water_depth=np.inf, mirror=False)
+    expected = capy.sel(omega=back["omega"].values, method="nearest")
+    for name in ("added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",
+                 "excitation_force"):
+        a, b = expected[name].values, back[name].values
+        assert np.allclose(b, a, rtol=2e-6, atol=1e-9 * np.abs(a).max()), name
+
+
+def test_capytaine_export_refuses_forward_speed(capy):
+    moving = capy.assign_coords(forward_speed=[2.0])
+    with pytest.raises(ExportError, match="forward speed"):
+        capytaine_export.to_capytaine(moving)
+
+
+def test_capytaine_export_x_aft(tmp_path, capy):
+    path = tmp_path / "aft.nc"
+    capytaine_export.write(capy, path, mesh_axes="x-aft")
+    back = finish(capytaine.read(path, mesh_axes="x-aft"), mirror=False)
+    np.testing.assert_allclose(back["excitation_force"].values, capy["excitation_force"].values, rtol=1e-12)
+    merged = capytaines_reader(path)
+    # x aft: the canonical surge force is minus the mesh x force
+    w = float(capy["omega"][15])
+    got = merged["excitation_force"].sel(influenced_dof="Surge").sel(wave_direction=np.pi, omega=w)
+    want = capy["excitation_force"].isel(forward_speed=0).sel(influenced_dof="Surge").sel(wave_direction=0.0, omega=w)
+    assert complex(got) == pytest.approx(-np.conj(complex(want)), rel=1e-12)
