@@ -83,7 +83,7 @@ def kind_of_dataset(ds) -> str:
 def kind_of_file(path) -> tuple[str, object]:
     """``(kind, dataset)`` of a file or folder; the dataset is the loaded hydro2vessel netCDF
     (None for other kinds). For ``hydro`` the second item is the format name."""
-    from .formats import FORMATS, format_module
+    from .formats import get_format, readers
 
     path = os.fspath(path)
     if is_netcdf(path):
@@ -97,14 +97,14 @@ def kind_of_file(path) -> tuple[str, object]:
             kind = kind_of_dataset(ds)
             if kind != UNKNOWN_NETCDF:
                 return kind, ds
-        if format_module("capytaine").can_read(Path(path)):
+        if get_format("capytaine").guess_can_open(Path(path)):
             return HYDRO, "capytaine"
         return UNKNOWN_NETCDF, None
-    for name in FORMATS:
+    for name in readers():
         if name == "capytaine":
             continue
         try:
-            if format_module(name).can_read(Path(path)):
+            if get_format(name).guess_can_open(Path(path)):
                 return HYDRO, name
         except Exception:  # noqa: BLE001 - a reader that cannot tell does not claim the file
             continue

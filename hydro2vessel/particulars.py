@@ -11,6 +11,7 @@ import os
 import tomllib
 from typing import Mapping
 
+from .completion import SURGE_METHODS
 from .errors import Hydro2VesselError
 
 VESSEL_KEYS = {
@@ -107,8 +108,6 @@ def _check_viscous(section: dict, origin: str) -> None:
 
 
 def _check_surge_estimate(section: dict, origin: str) -> None:
-    from .completion import SURGE_METHODS
-
     for key, value in section.items():
         if key not in SURGE_ESTIMATE_KEYS:
             raise Hydro2VesselError(f"{origin}: [surge_estimate] has no key {key!r}; known: {sorted(SURGE_ESTIMATE_KEYS)}")

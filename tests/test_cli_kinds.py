@@ -84,7 +84,7 @@ INVOCATIONS = {
     "maneuvering": (lambda f, o, w: ["maneuvering", f, "-o", f"{o}/x.nc", "--peak-frequencies", "0.6"], (VESSEL, FITTED)),
     "controlmodel": (lambda f, o, w: ["controlmodel", f, "-o", f"{o}/x.json"], (VESSEL, FITTED)),
 }
-NO_INPUT_FILE = {"template"}
+NO_INPUT_FILE = {"template", "formats"}
 # how a refusal names each kind (a hydrodynamic code's output by its format)
 NAMED = {**{k: v.description for k, v in KINDS.items()}, HYDRO: "capytaine output (a hydrodynamic code's)"}
 

@@ -20,6 +20,7 @@ COMMANDS = {
     "convert": "hydro2vessel.cli.convert:convert",
     "export": "hydro2vessel.cli.export:export",
     "fit": "hydro2vessel.cli.fit:fit",
+    "formats": "hydro2vessel.cli.formats:formats",
     "info": "hydro2vessel.cli.info:info",
     "maneuvering": "hydro2vessel.cli.maneuvering:maneuvering",
     "periods": "hydro2vessel.cli.periods:periods",

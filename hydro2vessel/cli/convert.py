@@ -9,11 +9,18 @@ from __future__ import annotations
 import click
 
 from ..completion import SURGE_METHODS
+from ..formats import list_formats
 from ._common import guard_outputs, output_path, parse_options, parse_point, report_errors, say, shown
 
+def format_help() -> str:
+    """The --format help, from the format registry."""
+    names = [name for name, fmt in list_formats().items() if fmt.can_read]
+    return (f"Input format: {', '.join(names)}; detected when omitted ('hydro2vessel formats' describes each "
+            "format and its -O options).")
+
+
 _OPTIONS = [
-    click.option("--format", "fmt", default=None,
-                 help="Input format (wamit, veres, seaway, capytaine, nemoh, aqwa, hams); detected when omitted."),
+    click.option("--format", "fmt", default=None, help=format_help()),
     click.option("--lpp", type=float, default=None, help="Length between perpendiculars, m."),
     click.option("--beam", type=float, default=None, help="Beam, m."),
     click.option("--draft", "--draught", "draught", type=float, default=None, help="Draught at CO, m."),
@@ -28,7 +35,8 @@ _OPTIONS = [
     click.option("--g", "gravity", type=float, default=None, help="Gravity, m/s2 (when the files do not give it)."),
     click.option("-O", "--option", "options", multiple=True, metavar="KEY=VALUE",
                  help="Format-specific reader option, e.g. -O source_code=capytaine, "
-                      "-O motion_reference=5.386,6.0 (VERES/SEAWAY XMTN,ZMTN) (repeatable)."),
+                      "-O motion_reference=5.386,6.0 (VERES/SEAWAY XMTN,ZMTN) (repeatable; "
+                      "'hydro2vessel formats' lists them)."),
     click.option("--surge-estimate", type=click.Choice(SURGE_METHODS), default=None,
                  help="Fill the surge added mass/damping strip theory (VERES, SEAWAY) does not compute: "
                       "'soding' = A11 = alpha A22, B11 = alpha B22, alpha = A11(0)/A22(w1), "

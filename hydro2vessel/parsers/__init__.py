@@ -1,6 +1,7 @@
 """Moved to :mod:`hydro2vessel.formats` (one package per format); this old import path stays
 for a while. ``hydro2vessel.parsers.wamit`` and the other modules are aliases of the readers."""
 
-from ..formats.registry import FORMATS, case_paths, detect_format, format_module, read
+from ..formats.registry import ORDER as FORMATS
+from ..formats.registry import case_paths, detect_format, read
 
-__all__ = ["FORMATS", "case_paths", "detect_format", "format_module", "read"]
+__all__ = ["FORMATS", "case_paths", "detect_format", "read"]

@@ -14,7 +14,7 @@ import xarray as xr
 import hydro2vessel as h2v
 from hydro2vessel import io as h2v_io
 from hydro2vessel import transforms
-from hydro2vessel.completion import finish
+from hydro2vessel.formats.finish import finish
 from hydro2vessel.errors import ExportError, Hydro2VesselError
 from hydro2vessel.formats.base import ExportWarning
 from hydro2vessel.formats.capytaine import reader as capytaine

@@ -27,20 +27,11 @@ import numpy as np
 import xarray as xr
 
 from ... import dataset as dsm
-from ... import transforms
 from ...errors import FormatError, Hydro2VesselError, ParseError
 from .._text import Lines, open_text, to_float
-
-# keyword -> (number of leading index integers, number of values)
-KEYWORDS = {
-    "GENERAL": (1, 5), "COG": (1, 3), "DRAFT": (1, 1), "COB": (1, 3), "DISPLACEMENT": (1, 1),
-    "MASS": (1, 36), "HYDSTIFFNESS": (1, 36), "ADDEDMASS": (3, 36), "DAMPING": (3, 36),
-    "ADDEDMASS_LF": (2, 36), "DAMPING_LF": (2, 36), "ADDEDMASS_HF": (2, 36), "FIDD": (1, 6),
-    "FORCERAO": (3, 12), "FARFIELD": (3, 6),
-}
-LOW_FREQUENCY = 0.001   # rad/s, AQWA's ADDEDMASS_LF
-HIGH_FREQUENCY = 100.0  # rad/s, AQWA's ADDEDMASS_HF
-
+from ..assemble import assemble
+from ..case import NO_POINT, SourceBody, SourceCase
+from .conventions import FAR_FIELD_DOFS, FRAME, HIGH_FREQUENCY, KEYWORDS, LOW_FREQUENCY, structure_name
 
 class AqwaWarning(UserWarning):
     """Something in an AQWA case that the user should know about."""
@@ -412,10 +403,10 @@ def _lis_tables(lis: LisFile, ah1: Ah1File, omega: np.ndarray) -> dict[str, np.n
     return out
 
 
-def read(path, *, lis: bool | None = None, x_forward: bool = True, rho: float | None = None,
-         g: float | None = None, water_depth: float | None = None) -> xr.Dataset:
-    """Read an AQWA case into a canonical dataset (about each structure's CoG; phases referred
-    to the global origin).
+def open_case(path, *, lis: bool | None = None, x_forward: bool = True, rho: float | None = None,
+              g: float | None = None, water_depth: float | None = None) -> SourceCase:
+    """Read an AQWA case, in AQWA's frame (about each structure's CoG, phases relative to the wave
+    at that CoG).
 
     Parameters
     ----------
@@ -433,46 +424,87 @@ def read(path, *, lis: bool | None = None, x_forward: bool = True, rho: float | 
         raise FormatError(f"{files['.ah1']}: no .LIS file of the same name next to it")
     listing = _parse_file(files[".lis"], parse_lis) if ".lis" in files and lis is not False else None
     used = [files[".ah1"]] + ([files[".lis"]] if listing else [])
-    notes = []
-    nstruct, n = ah1.nstruct, 6 * ah1.nstruct
-    omega = ah1.omega
+    notes: list[str] = []
+    depth, rho, g = _environment(ah1, listing, files, rho, g, water_depth)
+    data, limit_sources = _radiation_data(ah1)
+    stiffness, mass, placeholder = _structure_matrices(ah1, data, notes)
+    force, drift = _wave_loads(ah1, data)
+    if listing:
+        data.update(_listing_data(listing, ah1, force, files, notes))
+    bodies = _structures(ah1, mass, rho)
+    draft = _per_structure(ah1, "DRAFT")
+    if ah1.nstruct == 1 and 0 in draft:
+        data["draught"] = float(draft[0].values[0])
+    data.update(rho=rho, g=g, water_depth=depth)
+    name = files[".ah1"].name
+    attrs = {
+        "restoring_source": f"{name} HYDSTIFFNESS" if stiffness else "none",
+        "inertia_matrix_source": (f"{name} MASS" + (" (rotational inertia is a placeholder)" if placeholder else ""))
+        if mass else "none",
+        "rho_source": f"{name} GENERAL",
+        "added_mass_zero_frequency_source": limit_sources["zero"],
+        "added_mass_infinite_frequency_source": limit_sources["infinite"],
+        "mean_drift_force_source": "AQWA FARFIELD (far field: surge, sway, yaw)" if drift is not None else "none",
+    }
+    history = [f"read AQWA {ah1.version or ''} {', '.join(p.name for p in used)}; coefficients and forces "
+               "about each structure's CoG, phases relative to the wave at the CoG"]
+    if ah1.ignored:
+        history.append(f"{name}: sections not read: {', '.join(ah1.ignored)}")
+    return SourceCase(
+        source_code="AQWA", source_version=ah1.version or "unknown", source_files=[dsm.file_record(p) for p in used],
+        frame=FRAME, omega=ah1.omega, wave_direction=np.radians(ah1.directions_deg),
+        dofs=dsm.dof_labels([b.name for b in bodies] if len(bodies) > 1 else None), bodies=bodies, data=data,
+        phase_reference_point=bodies[0].reference_point, phases_at_body_points=True,
+        restoring_includes_gravity="true" if stiffness else "unknown", attrs=attrs, notes=history + notes,
+        reference_point_name="CoG" if len(bodies) == 1 else "CoG of each structure")
 
-    rho_given, g_given = rho, g
+
+def read(path, **options) -> xr.Dataset:
+    """:func:`open_case`, assembled: canonical, about each structure's CoG, phases referred to the
+    global origin."""
+    return assemble(open_case(path, **options))
+
+
+def _environment(ah1: Ah1File, listing: LisFile | None, files: dict, rho, g, water_depth) -> tuple:
+    """Depth, rho, g of the GENERAL section; stated values and the listing's must agree."""
     general = _per_structure(ah1, "GENERAL", required=False)
     if not general:
         raise FormatError(f"{ah1.name}: no GENERAL section (water depth, density, gravity)")
-    depth, rho, g = general[min(general)].values[:3]
-    if not (depth > 0 and rho > 0 and g > 0):
-        raise ParseError(ah1.name, general[min(general)].line, "positive DEPTH RHO G", f"{depth:g} {rho:g} {g:g}")
-    for key, stated, value in (("water_depth", water_depth, depth), ("rho", rho_given, rho), ("g", g_given, g)):
+    depth, rho_file, g_file = general[min(general)].values[:3]
+    if not (depth > 0 and rho_file > 0 and g_file > 0):
+        raise ParseError(ah1.name, general[min(general)].line, "positive DEPTH RHO G",
+                         f"{depth:g} {rho_file:g} {g_file:g}")
+    for key, stated, value in (("water_depth", water_depth, depth), ("rho", rho, rho_file), ("g", g, g_file)):
         if stated is not None and not np.isclose(stated, value):
             raise FormatError(f"{ah1.name}: {key} = {value:g} in the GENERAL section contradicts the stated {stated:g}")
     if listing:
-        for key, value in (("depth", depth), ("rho", rho), ("g", g)):
+        for key, value in (("depth", depth), ("rho", rho_file), ("g", g_file)):
             if key in listing.environment and not np.isclose(listing.environment[key], value, rtol=1e-3):
                 raise FormatError(f"{listing.name}: {key} {listing.environment[key]:g} differs from "
                                   f"{value:g} of {files['.ah1'].name}: not the same run?")
+    return depth, rho_file, g_file
 
-    cog = _per_structure(ah1, "COG", required=True)
-    cob = _per_structure(ah1, "COB")
-    draft = _per_structure(ah1, "DRAFT")
-    volume = _per_structure(ah1, "DISPLACEMENT")
-    cogs = np.array([cog[s].values for s in range(nstruct)])
-    cobs = np.array([cob[s].values if s in cob else np.full(3, np.nan) for s in range(nstruct)])
-    volumes = np.array([volume[s].values[0] if s in volume else np.nan for s in range(nstruct)])
 
-    data: dict[str, object] = {}
-    A = _matrices(ah1, "ADDEDMASS", omega.size)
-    B = _matrices(ah1, "DAMPING", omega.size)
+def _radiation_data(ah1: Ah1File) -> tuple[dict, dict]:
+    """A, B per frequency; A(0), A(inf) from the 0.001 and 100 rad/s records where present."""
+    n = 6 * ah1.nstruct
+    A = _matrices(ah1, "ADDEDMASS", ah1.omega.size)
+    B = _matrices(ah1, "DAMPING", ah1.omega.size)
     if A is None or B is None:
         raise FormatError(f"{ah1.name}: ADDEDMASS or DAMPING missing")
-    data["added_mass"] = A[None]
-    data["radiation_damping"] = B[None]
-    limit_sources = {}
+    data: dict[str, object] = {"added_mass": A[None], "radiation_damping": B[None]}
+    sources = {}
     for which, keyword, w in (("zero", "ADDEDMASS_LF", LOW_FREQUENCY), ("infinite", "ADDEDMASS_HF", HIGH_FREQUENCY)):
         M = _matrices(ah1, keyword, None)
         data[f"added_mass_{which}_frequency"] = (M if M is not None else np.full((n, n), np.nan))[None]
-        limit_sources[which] = f"computed at {w:g} rad/s (AQWA {keyword})" if M is not None else "missing"
+        sources[which] = f"computed at {w:g} rad/s (AQWA {keyword})" if M is not None else "missing"
+    return data, sources
+
+
+def _structure_matrices(ah1: Ah1File, data: dict, notes: list):
+    """Restoring and mass, block-diagonal (separate rigid bodies); a placeholder inertia (the mass
+    on the rotational diagonal) is flagged."""
+    n, nstruct = 6 * ah1.nstruct, ah1.nstruct
     stiffness = _per_structure(ah1, "HYDSTIFFNESS")
     mass = _per_structure(ah1, "MASS")
     for key, records in (("hydrostatic_stiffness", stiffness), ("inertia_matrix", mass)):
@@ -482,93 +514,66 @@ def read(path, *, lis: bool | None = None, x_forward: bool = True, rho: float | 
             for s in range(nstruct):
                 M[6 * s:6 * s + 6, 6 * s:6 * s + 6] = records[s].values.reshape(6, 6) if s in records else np.nan
             data[key] = M
-    placeholder = []
-    for s, record in mass.items():
-        diag = np.diag(record.values.reshape(6, 6))
-        if np.allclose(diag[3:], diag[0], rtol=1e-6):
-            placeholder.append(s + 1)
+    placeholder = [s + 1 for s, record in mass.items()
+                   if np.allclose(np.diag(record.values.reshape(6, 6))[3:], record.values[0], rtol=1e-6)]
     if placeholder:
         message = (f"{ah1.name}: the MASS of structure(s) {placeholder} has the mass on the rotational diagonal "
                    "(I44 = I55 = I66 = m): a placeholder inertia, not the body's; state the inertia before "
                    "using motion RAOs or time-domain models")
-        warnings.warn(message, AqwaWarning, stacklevel=2)
+        warnings.warn(message, AqwaWarning, stacklevel=4)
         notes.append("warning: " + message)
+    return stiffness, mass, placeholder
+
+
+def _wave_loads(ah1: Ah1File, data: dict):
+    """FORCERAO (total excitation) and FARFIELD (far-field drift: surge, sway, yaw only)."""
+    n = 6 * ah1.nstruct
     force = _vectors(ah1, "FORCERAO", True)
     if force is not None:
         data["excitation_force"] = force[None]
     drift = _vectors(ah1, "FARFIELD", False)
     if drift is not None:
         # the far-field method gives surge, sway and yaw only: AQWA's zeros elsewhere are not results
-        drift[..., [k for k in range(n) if k % 6 in (2, 3, 4)]] = np.nan
+        drift[..., [k for k in range(n) if k % 6 not in FAR_FIELD_DOFS]] = np.nan
         data["mean_drift_force_momentum"] = drift[None]
         data["mean_drift_force"] = drift[None]
-    if listing:
-        tables = _lis_tables(listing, ah1, omega)
-        if "total" in tables and force is not None:
-            scale = np.maximum(np.abs(force).max(axis=(0, 1), keepdims=True), 1e-300)
-            worst = float(np.max(np.abs(tables["total"] - force) / scale))
-            if worst > 1e-2:
-                raise FormatError(f"{listing.name}: its FROUDE KRYLOV + DIFFRACTION table differs from FORCERAO of "
-                                  f"{files['.ah1'].name} by {worst:.1%} of the largest force: not the same run?")
-            notes.append(f".LIS total excitation equals FORCERAO to {worst:.1e} of each DOF's largest value")
-        for kind in ("Froude_Krylov_force", "diffraction_force"):
-            if kind in tables:
-                data[kind] = tables[kind][None]
-        if "motion_rao" in tables:
-            rao = tables["motion_rao"]
-            rotational = [k for k in range(n) if k % 6 >= 3]
-            rao[..., rotational] *= np.pi / 180.0   # the listing prints deg/m
-            data["motion_rao"] = rao[None]
-        notes.append(f"{listing.name}: " + ", ".join(k for k in tables if k != "total") + " (3-4 significant digits)")
+    return force, drift
 
-    names = [f"structure{s + 1}" for s in range(nstruct)]
-    multi = nstruct > 1
 
-    def per_body(values):
-        values = np.asarray(values, float)
-        return values if multi else values[0]
+def _listing_data(listing: LisFile, ah1: Ah1File, force, files: dict, notes: list) -> dict:
+    """The .LIS tables: the FK/diffraction split and the RAOs (deg/m -> rad/m); its total
+    excitation must equal FORCERAO."""
+    n = 6 * ah1.nstruct
+    tables = _lis_tables(listing, ah1, ah1.omega)
+    data = {}
+    if "total" in tables and force is not None:
+        scale = np.maximum(np.abs(force).max(axis=(0, 1), keepdims=True), 1e-300)
+        worst = float(np.max(np.abs(tables["total"] - force) / scale))
+        if worst > 1e-2:
+            raise FormatError(f"{listing.name}: its FROUDE KRYLOV + DIFFRACTION table differs from FORCERAO of "
+                              f"{files['.ah1'].name} by {worst:.1%} of the largest force: not the same run?")
+        notes.append(f".LIS total excitation equals FORCERAO to {worst:.1e} of each DOF's largest value")
+    for kind in ("Froude_Krylov_force", "diffraction_force"):
+        if kind in tables:
+            data[kind] = tables[kind][None]
+    if "motion_rao" in tables:
+        rao = tables["motion_rao"]
+        rotational = [k for k in range(n) if k % 6 >= 3]
+        rao[..., rotational] *= np.pi / 180.0   # the listing prints deg/m
+        data["motion_rao"] = rao[None]
+    notes.append(f"{listing.name}: " + ", ".join(k for k in tables if k != "total") + " (3-4 significant digits)")
+    return data
 
-    data["reference_point"] = per_body(cogs)
-    data["phase_reference_point"] = cogs[0].copy()
-    data["center_of_gravity"] = per_body(cogs)
-    data["center_of_buoyancy"] = per_body(cobs)
-    data["displacement_volume"] = per_body(volumes)
-    data["mass"] = per_body([mass[s].values[0] if s in mass else rho * volumes[s] for s in range(nstruct)])
-    if not multi and 0 in draft:
-        data["draught"] = float(draft[0].values[0])
-    data["rho"] = rho
-    data["g"] = g
-    data["water_depth"] = depth
-    attrs = {
-        "source_code": "AQWA",
-        "source_version": ah1.version or "unknown",
-        "source_files": [dsm.file_record(p) for p in used],
-        "hull_origin_definition": "source global origin (in the still waterline)",
-        "hull_symmetry": "none",
-        "mirrored_headings": "false",
-        "restoring_includes_gravity": "true" if stiffness else "unknown",
-        "restoring_source": f"{files['.ah1'].name} HYDSTIFFNESS" if stiffness else "none",
-        "inertia_matrix_source": (f"{files['.ah1'].name} MASS" + (" (rotational inertia is a placeholder)"
-                                                                    if placeholder else "")) if mass else "none",
-        "rho_source": f"{files['.ah1'].name} GENERAL",
-        "water_depth": depth,
-        "rho": rho,
-        "g": g,
-        "added_mass_zero_frequency_source": limit_sources["zero"],
-        "added_mass_infinite_frequency_source": limit_sources["infinite"],
-        "mean_drift_force_source": "AQWA FARFIELD (far field: surge, sway, yaw)" if drift is not None else "none",
-    }
-    ds = dsm.build_dataset(omega=omega, wave_direction=np.radians(ah1.directions_deg), forward_speed=[0.0],
-                           dofs=dsm.dof_labels(names if multi else None), data=data, attrs=attrs,
-                           bodies=names if multi else None)
-    dsm.add_history(ds, f"read AQWA {ah1.version or ''} {', '.join(p.name for p in used)}; coefficients and forces "
-                        "about each structure's CoG, phases relative to the wave at the CoG")
-    if ah1.ignored:
-        dsm.add_history(ds, f"{files['.ah1'].name}: sections not read: {', '.join(ah1.ignored)}")
-    for note in notes:
-        dsm.add_history(ds, note)
-    ds = transforms.to_canonical(ds, transforms.AQWA)
-    # one phase reference for all structures: the global origin (canonical coordinates)
-    ds = transforms.shift_phase_reference_per_body(ds, np.atleast_2d(ds["reference_point"].values), np.zeros(3))
-    dsm.set_position_attrs(ds, "CoG" if not multi else "CoG of each structure")
-    return ds
+
+def _structures(ah1: Ah1File, mass: dict, rho: float) -> list[SourceBody]:
+    """Each structure about its CoG, with its CoB, displaced volume and mass."""
+    cog = _per_structure(ah1, "COG", required=True)
+    cob = _per_structure(ah1, "COB")
+    volume = _per_structure(ah1, "DISPLACEMENT")
+    bodies = []
+    for s in range(ah1.nstruct):
+        v = volume[s].values[0] if s in volume else np.nan
+        bodies.append(SourceBody(name=structure_name(s), reference_point=cog[s].values, center_of_gravity=cog[s].values,
+                                 center_of_buoyancy=cob[s].values if s in cob else NO_POINT, displacement_volume=v,
+                                 mass=mass[s].values[0] if s in mass else rho * v))
+    return bodies

@@ -25,17 +25,14 @@ import xarray as xr
 
 from ... import dataset as dsm
 from ... import io as h2v_io
-from ... import transforms
 from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM
 from ...errors import FormatError, Hydro2VesselError, ParseError
 from ...kinds import is_netcdf
 from .._text import stream_name
+from ..assemble import assemble
+from ..case import SourceBody, SourceCase
+from .conventions import FORCES, FREQUENCY_DIMS, MATRICES, SCALARS, frame
 
-FREQUENCY_DIMS = ("omega", "freq", "period", "wavenumber", "wavelength")
-MATRICES = ("added_mass", "radiation_damping")
-FORCES = ("excitation_force", "Froude_Krylov_force", "diffraction_force")
-SCALARS = ("g", "rho", "water_depth", "forward_speed")
-MESH_AXES = {"x-forward": transforms.CAPYTAINE, "x-aft": transforms.CAPYTAINE_X_AFT}
 
 
 class CapytaineWarning(UserWarning):
@@ -252,19 +249,55 @@ def _decode_complex(raw: xr.Dataset, name: str) -> xr.Dataset:
     return h2v_io.decode_complex(raw)
 
 
-def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = "x-forward",
-                  rotation_center=None, rho: float | None = None, g: float | None = None,
-                  water_depth: float | None = None, co_in_source=(0.0, 0.0, 0.0),
-                  files: list | None = None) -> xr.Dataset:
-    """Convert a capytaine dataset (as ``xarray.open_dataset`` or capytaine's own
-    ``capytaine.io.xarray.merge_complex_values`` gives it) into a canonical dataset about the
-    rotation centre. ``name`` labels error messages (the file name)."""
-    if mesh_axes not in MESH_AXES:
-        raise FormatError(f"mesh_axes must be one of {', '.join(MESH_AXES)}, not {mesh_axes!r}")
-    convention = MESH_AXES[mesh_axes]
+def case_of_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = "x-forward",
+                    rotation_center=None, rho: float | None = None, g: float | None = None,
+                    water_depth: float | None = None, co_in_source=(0.0, 0.0, 0.0),
+                    files: list | None = None) -> SourceCase:
+    """The case a capytaine dataset holds (as ``xarray.open_dataset`` or capytaine's own
+    ``capytaine.io.xarray.merge_complex_values`` gives it), in capytaine's frame about the
+    rotation centres. ``name`` labels error messages (the file name)."""
+    convention = frame(mesh_axes, FormatError)
     notes: list[str] = []
-    raw = _decode_complex(raw, name)
-    raw = _squeeze_scalar_dims(raw, name)
+    raw = _squeeze_scalar_dims(_decode_complex(raw, name), name)
+    freq_dim = _frequency_dimension(raw, name)
+    g_value, depth, rho_value = _environment(raw, name, g, water_depth, rho)
+    omega_all = _omega_values(raw, freq_dim, g_value, depth, name)
+    raw = raw.assign_coords({freq_dim: omega_all}).sortby(freq_dim)
+    omega_all = raw[freq_dim].values
+    dofs = _ordered_dofs(_labels(raw, INFLUENCED, name), _labels(raw, RADIATING, name) if RADIATING in raw.coords else [])
+    data, limits = _radiation(raw, freq_dim, dofs, omega_all, name)
+    raw, beta = _headings(raw, name)
+    data.update(_forces(raw, freq_dim, dofs, omega_all, notes, name))
+    for key in ("hydrostatic_stiffness", "inertia_matrix"):
+        if key in raw.data_vars:
+            data[key] = _matrix(raw, key, None, dofs, name)
+    bodies = _bodies(raw, dofs, data.get("inertia_matrix"), rho_value, rotation_center, notes, name)
+    if "draught" in raw.variables and len(bodies) == 1:
+        data["draught"] = float(np.asarray(raw["draught"].values, float).ravel()[0])
+    data.update(rho=rho_value, g=g_value, water_depth=depth)
+    _refuse_infinities(data, bodies, name)
+    version = _text(raw.attrs.get("capytaine_version", "unknown"))
+    attrs = {"restoring_source": "hydrostatic_stiffness of the dataset" if "hydrostatic_stiffness" in data else "none",
+             "inertia_matrix_source": "inertia_matrix of the dataset" if "inertia_matrix" in data else "none",
+             "rho_source": "file" if "rho" in raw.variables else "user",
+             "capytaine_frequency_dimension": freq_dim, "capytaine_mesh_axes": mesh_axes}
+    for key in ("body", "body_name"):
+        if key in raw.variables and raw[key].ndim == 0:
+            attrs["capytaine_body_name"] = _text(raw[key].values)
+    cog = np.array([b.center_of_gravity for b in bodies], float)
+    read_line = (f"read capytaine {version} dataset {os.path.basename(name)} (frequency dimension {freq_dim!r}; "
+                 f"omega = 0: {'yes' if limits['zero'] else 'no'}, omega = inf: {'yes' if limits['infinite'] else 'no'})")
+    return SourceCase(
+        source_code="capytaine", source_version=version, source_files=files or [], frame=convention,
+        co_in_source=co_in_source, omega=omega_all[(omega_all > 0) & np.isfinite(omega_all)], wave_direction=beta,
+        dofs=dofs, bodies=bodies, data=data,
+        hull_origin_definition="source global origin (mesh origin, in the still waterline)",
+        restoring_includes_gravity="true" if "hydrostatic_stiffness" in data and np.isfinite(cog).all() else "unknown",
+        attrs=attrs, notes=[read_line] + notes,
+        reference_point_name="rotation_center" if len(bodies) == 1 else "rotation centres of the bodies")
+
+
+def _frequency_dimension(raw: xr.Dataset, name: str) -> str:
     present = [k for k in MATRICES + FORCES if k in raw.data_vars]
     if not present:
         raise ParseError(name, None, "capytaine results (added_mass, radiation_damping or excitation forces)",
@@ -273,7 +306,11 @@ def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = 
     if len(freq_dims) != 1:
         raise ParseError(name, None, f"one frequency dimension ({', '.join(FREQUENCY_DIMS)})",
                          f"{sorted(freq_dims) or 'none'}")
-    freq_dim = freq_dims.pop()
+    return freq_dims.pop()
+
+
+def _environment(raw: xr.Dataset, name: str, g, water_depth, rho) -> tuple[float, float, float]:
+    """g, depth (inf for deep water), rho; a forward speed other than 0 is refused."""
     g_value = _scalar(raw, "g", name, g, "m/s2")
     depth = _scalar(raw, "water_depth", name, water_depth, "m, inf for deep water")
     if depth <= 0:
@@ -283,21 +320,15 @@ def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = 
     if speed != 0.0:
         raise FormatError(f"{name}: forward speed {speed:g} m/s: capytaine forward-speed data are not supported "
                           "(their encounter-frequency conventions are unverified)")
-    omega_all = _omega_values(raw, freq_dim, g_value, depth, name)
-    raw = raw.assign_coords({freq_dim: omega_all}).sortby(freq_dim)
-    omega_all = raw[freq_dim].values
+    return g_value, depth, rho_value
+
+
+def _radiation(raw: xr.Dataset, freq_dim: str, dofs: list[str], omega_all: np.ndarray, name: str):
+    """A and B at the finite frequencies, A(0) and A(inf) from the omega = 0 and inf rows."""
     finite = (omega_all > 0) & np.isfinite(omega_all)
-
-    dofs = _ordered_dofs(_labels(raw, INFLUENCED, name),
-                         _labels(raw, RADIATING, name) if RADIATING in raw.coords else [])
-    info = dsm.dof_info(dofs)
-    bodies = list(dict.fromkeys(d.body for d in info))
-    names = [b if b is not None else "body" for b in bodies]
-    multi = len(bodies) > 1
     n = len(dofs)
-
     data: dict[str, object] = {}
-    limits = {}
+    limits: dict = {}
     for key in MATRICES:
         if key in raw.data_vars:
             values = _matrix(raw, key, freq_dim, dofs, name)
@@ -309,26 +340,57 @@ def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = 
         found = block is not None and block.shape[0] == 1
         data[f"added_mass_{which}_frequency"] = block if found else np.full((1, n, n), np.nan)
         limits[which] = found
+    return data, limits
+
+
+def _headings(raw: xr.Dataset, name: str) -> tuple[xr.Dataset, np.ndarray]:
     if "wave_direction" in raw.coords and raw["wave_direction"].ndim == 0 and DIRECTION not in raw.dims:
         raw = raw.expand_dims(DIRECTION)  # a single heading kept as a scalar coordinate
     beta = np.asarray(raw[DIRECTION].values, float) if DIRECTION in raw.coords else np.zeros(1)
     if np.any(~np.isfinite(beta)):
         raise ParseError(name, None, "finite wave directions (rad)", repr(beta))
+    return raw, beta
+
+
+def _forces(raw: xr.Dataset, freq_dim: str, dofs: list[str], omega_all: np.ndarray, notes: list, name: str) -> dict:
+    finite = (omega_all > 0) & np.isfinite(omega_all)
+    data = {}
     for key in FORCES:
         if key in raw.data_vars:
             values = _force(raw, key, freq_dim, dofs, name)
-            ignored = values[~finite]
-            if np.isfinite(ignored).any():
+            if np.isfinite(values[~finite]).any():
                 notes.append(f"{key}: values at omega = 0 / inf ignored (no such limit in the canonical dataset)")
             data[key] = values[finite][None]
     if "excitation_force" not in data and "Froude_Krylov_force" in data and "diffraction_force" in data:
         data["excitation_force"] = data["Froude_Krylov_force"] + data["diffraction_force"]
         notes.append("excitation_force = Froude_Krylov_force + diffraction_force")
-    for key in ("hydrostatic_stiffness", "inertia_matrix"):
-        if key in raw.data_vars:
-            data[key] = _matrix(raw, key, None, dofs, name)
+    return data
 
-    # points, in mesh coordinates
+
+def _bodies(raw: xr.Dataset, dofs: list[str], inertia, rho: float, rotation_center, notes: list,
+            name: str) -> list[SourceBody]:
+    """Each body's rotation centre (mesh coordinates), centre of mass and buoyancy, mass, volume."""
+    info = dsm.dof_info(dofs)
+    labels = list(dict.fromkeys(d.body for d in info))
+    names = [b if b is not None else "body" for b in labels]
+    centre = _rotation_centres(raw, names, info, rotation_center, notes, name)
+    nanpoint = np.full((len(names), 3), np.nan)
+    cog = _per_body(raw, "center_of_mass", names, name)
+    cob = _per_body(raw, "center_of_buoyancy", names, name)
+    cog, cob = (nanpoint if p is None else p for p in (cog, cob))
+    disp = np.asarray(raw["disp_mass"].values, float).ravel() if "disp_mass" in raw.variables else np.array([])
+    bodies = []
+    for b, label in enumerate(labels):
+        surge = next((k for k, d in enumerate(info) if d.body == label and d.rigid == 0), None)
+        mass = float(inertia[surge, surge]) if inertia is not None and surge is not None else np.nan
+        volume = float(disp[b]) / rho if disp.size == len(labels) else np.nan
+        bodies.append(SourceBody(name=names[b], reference_point=centre[b], center_of_gravity=cog[b],
+                                 center_of_buoyancy=cob[b], mass=mass if np.isfinite(mass) else volume * rho,
+                                 displacement_volume=volume))
+    return bodies
+
+
+def _rotation_centres(raw, names, info, rotation_center, notes, name) -> np.ndarray:
     centre = _per_body(raw, "rotation_center", names, name)
     rotating = {d.body_index for d in info if d.rigid is not None and d.rigid >= 3}
     if centre is None or any(np.isnan(centre[b]).any() for b in rotating):
@@ -336,92 +398,35 @@ def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", *, mesh_axes: str = 
             if rotating:
                 warnings.warn(f"{name}: no rotation_center in the dataset (capytaine < 3): rotations and moments "
                               "taken about the mesh origin; state rotation_center=x,y,z if they are not",
-                              CapytaineWarning, stacklevel=3)
+                              CapytaineWarning, stacklevel=5)
             rotation_center = (0.0, 0.0, 0.0)
             notes.append("rotation centre not in the file: assumed at the mesh origin")
         else:
             notes.append(f"rotation centre {tuple(rotation_center)} (mesh coordinates) stated by the user")
-        centre = np.tile(np.asarray(rotation_center, float), (len(bodies), 1))
+        centre = np.tile(np.asarray(rotation_center, float), (len(names), 1))
     elif rotation_center is not None and not np.allclose(centre, np.asarray(rotation_center, float)):
         raise FormatError(f"{name}: the stated rotation centre {tuple(rotation_center)} contradicts "
                           f"rotation_center {centre.tolist()} in the file")
-    centre = np.nan_to_num(centre)
-    cog = _per_body(raw, "center_of_mass", names, name)
-    cob = _per_body(raw, "center_of_buoyancy", names, name)
-    nanpoint = np.full((len(bodies), 3), np.nan)
-    cog = nanpoint if cog is None else cog
-    cob = nanpoint if cob is None else cob
+    return np.nan_to_num(centre)
 
-    inertia = data.get("inertia_matrix")
-    masses, volumes = [], []
-    disp = np.asarray(raw["disp_mass"].values, float).ravel() if "disp_mass" in raw.variables else np.array([])
-    for b, dof_body in enumerate(bodies):
-        surge = next((k for k, d in enumerate(info) if d.body == dof_body and d.rigid == 0), None)
-        mass = float(inertia[surge, surge]) if inertia is not None and surge is not None else np.nan
-        volume = float(disp[b]) / rho_value if disp.size == len(bodies) else np.nan
-        masses.append(mass if np.isfinite(mass) else volume * rho_value)
-        volumes.append(volume)
 
-    def per_body(values):
-        values = np.asarray(values, float)
-        return values if multi else values[0]
-
-    data["reference_point"] = per_body(centre)
-    data["center_of_gravity"] = per_body(cog)
-    data["center_of_buoyancy"] = per_body(cob)
-    data["phase_reference_point"] = np.zeros(3)
-    data["mass"] = per_body(masses)
-    data["displacement_volume"] = per_body(volumes)
-    if "draught" in raw.variables and not multi:
-        data["draught"] = float(np.asarray(raw["draught"].values, float).ravel()[0])
-    data["rho"] = rho_value
-    data["g"] = g_value
-    data["water_depth"] = depth
-
-    version = _text(raw.attrs.get("capytaine_version", "unknown"))
-    includes_gravity = "true" if "hydrostatic_stiffness" in data and np.isfinite(cog).all() else "unknown"
-    attrs = {
-        "source_code": "capytaine",
-        "source_version": version,
-        "source_files": files or [],
-        "hull_origin_definition": "source global origin (mesh origin, in the still waterline)",
-        "hull_symmetry": "none",
-        "mirrored_headings": "false",
-        "restoring_includes_gravity": includes_gravity,
-        "restoring_source": "hydrostatic_stiffness of the dataset" if "hydrostatic_stiffness" in data else "none",
-        "inertia_matrix_source": "inertia_matrix of the dataset" if inertia is not None else "none",
-        "rho_source": "file" if "rho" in raw.variables else "user",
-        "water_depth": "inf" if not np.isfinite(depth) else depth,
-        "rho": rho_value,
-        "g": g_value,
-        "capytaine_frequency_dimension": freq_dim,
-        "capytaine_mesh_axes": mesh_axes,
-        "added_mass_zero_frequency_source": "computed" if limits["zero"] else "missing",
-        "added_mass_infinite_frequency_source": "computed" if limits["infinite"] else "missing",
-    }
-    for key in ("body", "body_name"):
-        if key in raw.variables and raw[key].ndim == 0:
-            attrs["capytaine_body_name"] = _text(raw[key].values)
-    for key, value in data.items():
+def _refuse_infinities(data: dict, bodies: list[SourceBody], name: str) -> None:
+    points = {key: [getattr(b, key) for b in bodies] for key in ("reference_point", "center_of_gravity",
+                                                                  "center_of_buoyancy", "mass", "displacement_volume")}
+    for key, value in {**data, **points}.items():
         values = np.asarray(value)
         if key != "water_depth" and values.dtype.kind in "fc" and np.isinf(values).any():
             raise ParseError(name, None, f"finite values (or NaN for missing ones) in {key}", "inf")
-    omega = omega_all[finite]
-    ds = dsm.build_dataset(omega=omega, wave_direction=beta, forward_speed=[0.0], dofs=dofs, data=data,
-                           attrs=attrs, bodies=names if multi else None)
-    dsm.add_history(ds, f"read capytaine {version} dataset {os.path.basename(name)} "
-                        f"(frequency dimension {freq_dim!r}; omega = 0: {'yes' if limits['zero'] else 'no'}, "
-                        f"omega = inf: {'yes' if limits['infinite'] else 'no'})")
-    for note in notes:
-        dsm.add_history(ds, note)
-    ds = transforms.to_canonical(ds, convention, co_in_source=co_in_source)
-    dsm.set_position_attrs(ds, "rotation_center" if not multi else "rotation centres of the bodies")
-    return ds
 
 
-def read(path, *, mesh_axes: str = "x-forward", rotation_center=None, rho: float | None = None,
-         g: float | None = None, water_depth: float | None = None, co_in_source=(0.0, 0.0, 0.0)) -> xr.Dataset:
-    """Read a capytaine netCDF file into a canonical dataset (about the rotation centre).
+def parse_dataset(raw: xr.Dataset, name: str = "<dataset>", **options) -> xr.Dataset:
+    """:func:`case_of_dataset`, assembled: the canonical dataset about the rotation centre."""
+    return assemble(case_of_dataset(raw, name, **options))
+
+
+def open_case(path, *, mesh_axes: str = "x-forward", rotation_center=None, rho: float | None = None,
+              g: float | None = None, water_depth: float | None = None, co_in_source=(0.0, 0.0, 0.0)) -> SourceCase:
+    """Read a capytaine netCDF file (in capytaine's frame, about the rotation centre).
 
     Parameters
     ----------
@@ -436,11 +441,16 @@ def read(path, *, mesh_axes: str = "x-forward", rotation_center=None, rho: float
     path = Path(path)
     raw = open_netcdf(path)
     try:
-        return parse_dataset(raw, os.fspath(path), mesh_axes=mesh_axes, rotation_center=rotation_center,
-                             rho=rho, g=g, water_depth=water_depth, co_in_source=co_in_source,
-                             files=[dsm.file_record(path)])
+        return case_of_dataset(raw, os.fspath(path), mesh_axes=mesh_axes, rotation_center=rotation_center,
+                               rho=rho, g=g, water_depth=water_depth, co_in_source=co_in_source,
+                               files=[dsm.file_record(path)])
     except Hydro2VesselError:
         raise
     except (ValueError, TypeError, KeyError, IndexError) as exc:
         # a structure this reader does not expect: say where, not how it failed inside
         raise ParseError(os.fspath(path), None, "a capytaine dataset layout", f"{type(exc).__name__}: {exc}") from None
+
+
+def read(path, **options) -> xr.Dataset:
+    """:func:`open_case`, assembled: the canonical dataset about the rotation centre."""
+    return assemble(open_case(path, **options))

@@ -35,8 +35,8 @@ from ..._version import __version__
 from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM, SPEED
 from ...errors import ExportError
 from ..base import ExportWarning, require_canonical
+from .conventions import MESH_AXES, frame
 
-MESH_AXES = {"x-forward": transforms.CAPYTAINE, "x-aft": transforms.CAPYTAINE_X_AFT}
 WRITTEN = {"added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",
            "excitation_force", "Froude_Krylov_force", "diffraction_force", "hydrostatic_stiffness",
            "inertia_matrix", "center_of_gravity", "center_of_buoyancy", "reference_point",
@@ -61,8 +61,7 @@ ATTRS = {
 
 def _check(ds: xr.Dataset, mesh_axes: str) -> None:
     require_canonical(ds)
-    if mesh_axes not in MESH_AXES:
-        raise ExportError(f"mesh_axes must be one of {', '.join(MESH_AXES)}, not {mesh_axes!r}")
+    frame(mesh_axes, ExportError)
     speeds = ds[SPEED].values
     if speeds.size != 1 or speeds[0] != 0:
         raise ExportError(f"only zero-speed data are exported to capytaine (forward speed {speeds.tolist()} m/s: "

@@ -47,43 +47,24 @@ from ...dataset import DIRECTION, INFLUENCED, OMEGA, PEAK, RADIATING, SPEED, dof
 from ...errors import ConventionError
 from ...io import atomic_path
 
-MSS_HEADINGS_DEG = np.arange(0, 360, 10)
-MSS_HEADINGS = np.deg2rad(MSS_HEADINGS_DEG)
-INFINITY_PLACEHOLDER = 10.0  # rad/s: where WAMIT-style MSS files keep A(inf)
-SPEED_SLOTS = 10
-DRIFT_DOFS = (0, 1, 5)  # surge, sway, yaw
-# The MSS importers' viscous-damping defaults (viscous.m, as used for the reference files).
-MSS_VISCOUS_TIME_CONSTANTS = {0: 50.0, 1: 100.0, 5: 20.0}
-MSS_ROLL_DAMPING_RATIOS = (0.05, 0.10, 0.15, 0.20, 0.25)
-# Largest gap between data headings (deg) that periodic interpolation may bridge.
-MAX_HEADING_GAP_DEG = 90.0
-# main fields the source's own hydrostatics give, by the names its importer stores them under
-# (VERES .hyd: parsers/veres.py)
-SOURCE_HYDROSTATICS = {"GM_T": "hyd_GMt", "GM_L": "hyd_GMl", "C_B": "hyd_Cb"}
-# the VERES roll-damping line (.re7): VISCDL, VISCDN, VISCDNL, as vessel.roll.veres holds them
-ROLL_DAMPING = ("roll_damping_linear", "roll_damping_quadratic", "roll_damping_equivalent_linear")
-ROLL_HEADING = np.pi / 2           # default export: the beam-sea block (where roll damping matters)
-MSS_ROLL_HEADING = 0.0             # MSS: the last block it reads, VERES 180 deg = canonical 0 (D4)
-
-# The 18 SISO blocks MSS's Simulink DP model wires (0-based): the port/starboard-symmetric set.
-_SYMMETRIC_UPPER = ((0, 0), (0, 2), (0, 4), (1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (3, 3), (3, 5), (4, 4), (5, 5))
-SIMULINK_COUPLINGS = frozenset(_SYMMETRIC_UPPER + tuple((k, i) for i, k in _SYMMETRIC_UPPER if i != k))
-
-# Field order of MSS's own files (tanker.mat from wamit2vessel, supply.mat from veres2vessel).
-_ORDER = {
-    "wamit": ("main", "velocities", "headings", "MRB", "C", "freqs", "A", "B", "motionRAO", "forceRAO",
-              "driftfrc", "Bv"),
-    "veres": ("main", "MRB", "A", "B", "C", "roll", "freqs", "headings", "velocities", "Bv", "forceRAO",
-              "motionRAO", "driftfrc"),
-}
-_MAIN_ORDER = {
-    "wamit": ("name", "T", "B", "Lpp", "m", "rho", "k44", "k55", "k66", "k46", "g", "nabla", "CB", "GM_T",
-              "GM_L", "CG", "C_B", "Lwl", "S"),
-    "veres": ("g", "Lpp", "T", "B", "rho", "CG", "m", "k44", "k55", "k66", "k46", "nabla", "name", "GM_L",
-              "GM_T", "C_B", "CB", "Lwl", "S"),
-}
-_RAO_ORDER = {"wamit": ("w", "amp", "phase"), "veres": ("amp", "phase", "w")}
-_DRIFT_ORDER = {"wamit": ("w", "amp"), "veres": ("amp", "w")}
+from .conventions import (  # noqa: F401 - the tables of conventions.py, as the writer's names
+    MSS_HEADINGS_DEG,
+    MSS_HEADINGS,
+    INFINITY_PLACEHOLDER,
+    SPEED_SLOTS,
+    DRIFT_DOFS,
+    MSS_VISCOUS_TIME_CONSTANTS,
+    MSS_ROLL_DAMPING_RATIOS,
+    MAX_HEADING_GAP_DEG,
+    SOURCE_HYDROSTATICS,
+    ROLL_DAMPING,
+    ROLL_HEADING,
+    MSS_ROLL_HEADING,
+    SIMULINK_COUPLINGS,
+    _ORDER,
+    _MAIN_ORDER,
+    _RAO_ORDER,
+    _DRIFT_ORDER, height_above_keel)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -384,10 +365,10 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
         if mss_compat:
             main["k46"] = -main["k46"]
             log.append("k46 in WAMIT's axes, as wamit2vessel copies it from the .frc (mss_compat)")
-    main["CG"] = _row([cg[0], cg[1], T - cg[2]])
+    main["CG"] = _row([cg[0], cg[1], height_above_keel(T, cg[2])])
     if _finite(ds, "center_of_buoyancy"):
         cb = np.asarray(ds["center_of_buoyancy"].values, float)
-        main["CB"] = _row([cb[0], cb[1], T - cb[2]])
+        main["CB"] = _row([cb[0], cb[1], height_above_keel(T, cb[2])])
     C = np.nan_to_num(ds["hydrostatic_stiffness"].values)
     source = {key: ds.attrs.get(attr) for key, attr in SOURCE_HYDROSTATICS.items() if attr in ds.attrs}
     if ds.attrs.get("restoring_includes_gravity", "true") == "false" and not ("GM_T" in source and "GM_L" in source):
@@ -810,23 +791,30 @@ def write_mat(path, variable: str, structure: dict) -> None:
             savemat(handle, {variable: structure}, format="5", do_compression=True, oned_as="row")
 
 
-def export_mss(ds: xr.Dataset, path, abc_path=None, *, transfer_functions: dict | None = None,
-               speed_index: int = 0, **options) -> list[str]:
-    """Write ``vessel`` to ``path`` and, with ``abc_path``, ``vesselABC`` (options: see
-    :func:`vessel_struct`). Returns the export log."""
-    options.setdefault("name", os.path.splitext(os.path.basename(os.fspath(path)))[0])
+def write(ds: xr.Dataset, path, *, abc=None, transfer_functions: dict | None = None, speed_index: int = 0,
+          name: str | None = None, mss_compat: bool = False, viscous: str | None = None,
+          ainf_slot: str = "computed", a0_slot: str = "computed", veres_motion_reference_point=None) -> list[str]:
+    """Write ``vessel`` to ``path`` and, with ``abc``, ``vesselABC`` to that path (the options:
+    :func:`vessel_struct`, :func:`vessel_abc_struct`). Returns the export log."""
+    options = dict(mss_compat=mss_compat, viscous=viscous, ainf_slot=ainf_slot, a0_slot=a0_slot,
+                   veres_motion_reference_point=veres_motion_reference_point,
+                   name=name if name is not None else os.path.splitext(os.path.basename(os.fspath(path)))[0])
     vessel, log = vessel_struct(ds, **options)
-    abc = None
-    if abc_path is not None:
-        abc, abc_log = vessel_abc_struct(ds, transfer_functions, speed_index=speed_index,
-                                         mss_compat=options.get("mss_compat", False))
+    structure = None
+    if abc is not None:
+        structure, abc_log = vessel_abc_struct(ds, transfer_functions, speed_index=speed_index, mss_compat=mss_compat)
         log += abc_log
     write_mat(path, "vessel", vessel)
-    if abc is not None:
-        write_mat(abc_path, "vesselABC", abc)
+    if structure is not None:
+        write_mat(abc, "vesselABC", structure)
     return log
 
 
-__all__ = ["export_mss", "vessel_struct", "vessel_abc_struct", "abc_struct", "tf2ss", "transfer_function",
+def export_mss(ds: xr.Dataset, path, abc_path=None, **options) -> list[str]:
+    """The former name of :func:`write` (``abc_path`` is its ``abc``)."""
+    return write(ds, path, abc=abc_path, **options)
+
+
+__all__ = ["write", "export_mss", "vessel_struct", "vessel_abc_struct", "abc_struct", "tf2ss", "transfer_function",
            "transfer_functions_from_dataset", "transfer_functions_from_fit", "mss_default_viscous_damping",
            "write_mat", "MSS_HEADINGS", "SIMULINK_COUPLINGS"]

@@ -27,18 +27,12 @@ import numpy as np
 import xarray as xr
 
 from ... import dataset as dsm
-from ... import transforms
 from ...errors import FormatError, Hydro2VesselError, ParseError
+from ..assemble import assemble
+from ..case import NO_POINT, SourceBody, SourceCase
+from .conventions import FORCE_FILES, RADIATION, ROTATION, TRANSLATION, frame
 from .._text import Lines, first_token_is_number, numeric_table, open_text, stream_name, to_float
 
-RADIATION = "RadiationCoefficients.tec"
-FORCE_FILES = {"ExcitationForce.tec": "excitation_force", "FKForce.tec": "Froude_Krylov_force",
-               "DiffractionForce.tec": "diffraction_force"}
-MESH_AXES = {
-    "x-forward": transforms.NEMOH,
-    "x-aft": transforms.SourceConvention("Nemoh", "mesh axes: x aft, y starboard, z up",
-                                         transforms.X_AFT_Z_UP, True),
-}
 AXES = ("x", "y", "z")
 
 
@@ -84,12 +78,12 @@ def _mode(values: list[float], reader: Lines, what: str) -> Mode:
     direction = np.asarray(values[1:4], float)
     norm = np.linalg.norm(direction)
     axis = int(np.argmax(np.abs(direction))) if norm > 0 else -1
-    if kind not in (1, 2) or norm == 0 or not np.allclose(np.abs(direction) / norm, np.eye(3)[axis]) \
+    if kind not in (TRANSLATION, ROTATION) or norm == 0 or not np.allclose(np.abs(direction) / norm, np.eye(3)[axis]) \
             or direction[axis] < 0:
         raise reader.error(f"{what}: type 1 or 2 along +x, +y or +z", " ".join(f"{v:g}" for v in values[:4]),
                            line=reader.index)
-    label = dsm.RIGID_DOFS[axis + (3 if kind == 2 else 0)]
-    return Mode(label, tuple(values[4:7]) if kind == 2 else (np.nan,) * 3, reader.index)
+    label = dsm.RIGID_DOFS[axis + (3 if kind == ROTATION else 0)]
+    return Mode(label, tuple(values[4:7]) if kind == ROTATION else (np.nan,) * 3, reader.index)
 
 
 def _section(reader: Lines, title: str) -> None:
@@ -462,9 +456,30 @@ def _points(modes: list[Mode], cal_name: str) -> np.ndarray | None:
     return np.asarray(points.pop(), float) if points else None
 
 
-def read(path, *, rho: float | None = None, g: float | None = None, water_depth: float | None = None,
-         rotation_center=None, mesh_axes: str = "x-forward", co_in_source=(0.0, 0.0, 0.0)) -> xr.Dataset:
-    """Read a Nemoh case (or capytaine's Nemoh-format export) into a canonical dataset.
+@dataclass
+class _Layout:
+    """Bodies, DOFs and generalised forces of a case, and where each goes in the canonical order."""
+    names: list[str]
+    dofs: list[str]            # canonical order
+    dof_labels: list[str]      # radiating DOFs, in the files' order
+    force_labels: list[str]    # influenced DOFs (generalised forces), in the files' order
+    per_body: list[int]        # DOFs per body
+    points: list               # rotation point of each body (mesh coordinates)
+    source_code: str
+    version: str
+
+    @property
+    def dof_index(self) -> list[int]:
+        return [self.dofs.index(label) for label in self.dof_labels]
+
+    @property
+    def force_index(self) -> list[int]:
+        return [self.dofs.index(label) for label in self.force_labels]
+
+
+def open_case(path, *, rho: float | None = None, g: float | None = None, water_depth: float | None = None,
+              rotation_center=None, mesh_axes: str = "x-forward", co_in_source=(0.0, 0.0, 0.0)) -> SourceCase:
+    """Read a Nemoh case (or capytaine's Nemoh-format export), in Nemoh's frame.
 
     Parameters
     ----------
@@ -476,13 +491,51 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
     mesh_axes: ``"x-forward"`` (mesh x to the bow, y to port, z up; default) or ``"x-aft"``.
     co_in_source: position of CO in mesh coordinates (m).
     """
-    if mesh_axes not in MESH_AXES:
-        raise FormatError(f"mesh_axes must be one of {', '.join(MESH_AXES)}, not {mesh_axes!r}")
+    convention = frame(mesh_axes)
     files = case_files(path)
     notes: list[str] = []
     cal = _parse_file(files["cal"], parse_cal) if "cal" in files else None
+    rho_value, g_value, depth = _environment(path, files, cal, rho, g, water_depth)
+    tecs = {name: _parse_file(files[name], parse_tec) for name in (RADIATION, *FORCE_FILES) if name in files}
+    layout = _layout_of_cal(cal) if cal is not None else _layout_of_export(path, files, tecs, rotation_center, notes)
+    if cal is not None and rotation_center is not None and not np.allclose(layout.points,
+                                                                            np.asarray(rotation_center, float)):
+        raise FormatError(f"{files['cal']}: the rotation points {np.array(layout.points).tolist()} contradict the "
+                          f"stated rotation_center {tuple(rotation_center)}")
+    data, limits, grid = _radiation_data(tecs, layout)
+    forces, headings, grid = _force_data(tecs, layout, grid)
+    data.update(forces)
+    omega, headings = _case_grid(path, files, cal, grid, headings)
+    hydro, stiffness = _hydrostatics(files, layout, notes)
+    if stiffness is not None:
+        data["hydrostatic_stiffness"] = stiffness
+    data.update(rho=rho_value, g=g_value, water_depth=depth)
+    bodies = [SourceBody(name=name, reference_point=point,
+                         center_of_gravity=h.cg if h else NO_POINT, center_of_buoyancy=h.cb if h else NO_POINT,
+                         displacement_volume=h.volume if h else np.nan, mass=rho_value * (h.volume if h else np.nan))
+              for name, point, h in zip(layout.names, layout.points, hydro)]
+    attrs = {"restoring_source": files["KH.dat"].name if stiffness is not None else "none",
+             "inertia_matrix_source": "none (Nemoh gives no mass matrix; mass = rho * displacement)",
+             "rho_source": "Nemoh.cal" if cal else "user"}
+    return SourceCase(
+        source_code=layout.source_code, source_version=layout.version,
+        source_files=[dsm.file_record(p) for p in files.values()], frame=convention, co_in_source=co_in_source,
+        omega=omega, wave_direction=np.radians(headings), dofs=layout.dofs, bodies=bodies, data=data,
+        phase_reference_point=np.array([*cal.wave_point, 0.0]) if cal else np.zeros(3),
+        hull_origin_definition="source global origin (mesh origin, in the still waterline)",
+        restoring_includes_gravity="true" if stiffness is not None and all(h for h in hydro) else "unknown",
+        attrs=attrs, notes=[f"read {layout.source_code} {layout.version} case: "
+                            + ", ".join(p.name for p in files.values())] + notes,
+        reference_point_name="rotation point (Nemoh.cal)" if cal else "rotation_center")
 
-    # environment
+
+def read(path, **options) -> xr.Dataset:
+    """:func:`open_case`, assembled: the canonical dataset about the rotation points."""
+    return assemble(open_case(path, **options))
+
+
+def _environment(path, files: dict, cal: CalFile | None, rho, g, water_depth) -> tuple[float, float, float]:
+    """rho, g and the depth: Nemoh.cal's (stated values must agree), else the stated ones."""
     def constant(key, given, from_cal, what):
         if from_cal is None:
             if given is None:
@@ -498,75 +551,81 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
     depth = constant("water_depth", water_depth, cal.depth if cal else None, "m, inf for deep water")
     if depth <= 0 or rho_value <= 0 or g_value <= 0:
         raise FormatError(f"{path}: rho, g and water_depth must be positive (inf for deep water)")
+    return rho_value, g_value, depth
 
-    tecs = {name: _parse_file(files[name], parse_tec) for name in (RADIATION, *FORCE_FILES) if name in files}
 
-    # DOFs and generalised forces, body by body
-    if cal is not None:
-        names = [b.name for b in cal.bodies]
-        if len(set(names)) < len(names):
-            names = [f"{n}{k + 1}" for k, n in enumerate(names)]
-        multi = len(names) > 1
-        dof_labels, force_labels, per_body, points = [], [], [], []
-        for name, body in zip(names, cal.bodies):
-            prefix = f"{name}{dsm.BODY_SEPARATOR}" if multi else ""
-            for modes, out in ((body.dofs, dof_labels), (body.forces, force_labels)):
-                labels = [prefix + m.label for m in modes]
-                if len(set(labels)) < len(labels):
-                    raise ParseError(cal.name, body.line, "each rigid mode defined once per body", repr(labels))
-                out.extend(labels)
-            per_body.append(len(body.dofs))
-            point = _points(body.dofs + body.forces, cal.name)
-            points.append(point if point is not None else np.zeros(3))
-        source_code, version = "Nemoh", cal.version
-    else:
-        # capytaine's export: zone titles are the DOF names, one body, same DOFs and forces
-        zones = tecs[RADIATION].zones if RADIATION in tecs else []
-        dof_labels = [z.title for z in zones] or list(dsm.RIGID_DOFS)
-        if not all(label in dsm.RIGID_DOFS for label in dof_labels) or len(set(dof_labels)) < len(dof_labels):
-            raise ParseError(str(files.get(RADIATION, path)), zones[0].line if zones else None,
-                             "zone titles naming the DOFs (Surge ... Yaw)", repr(dof_labels))
-        force_labels, per_body, names, multi = list(dof_labels), [len(dof_labels)], ["body"], False
-        if rotation_center is None:
-            if any(label in dsm.RIGID_DOFS[3:] for label in dof_labels):
-                warnings.warn(f"{path}: no Nemoh.cal: rotations and moments taken about the mesh origin; state "
-                              "rotation_center=x,y,z if they are not", NemohWarning, stacklevel=2)
-            rotation_center = (0.0, 0.0, 0.0)
-            notes.append("no Nemoh.cal: rotation point assumed at the mesh origin")
-        points = [np.asarray(rotation_center, float)]
-        source_code, version = "capytaine (Nemoh format)", "unknown"
-    if cal is not None and rotation_center is not None and not np.allclose(points, np.asarray(rotation_center, float)):
-        raise FormatError(f"{files['cal']}: the rotation points {np.array(points).tolist()} contradict the stated "
-                          f"rotation_center {tuple(rotation_center)}")
-    canonical = [d.label for d in sorted(dsm.dof_info(dict.fromkeys(dof_labels + force_labels)),
-                                         key=lambda d: (d.body_index, d.rigid))]
-    n = len(canonical)
-    dof_index = [canonical.index(label) for label in dof_labels]
-    force_index = [canonical.index(label) for label in force_labels]
+def _layout_of_cal(cal: CalFile) -> _Layout:
+    """DOFs and generalised forces, body by body, from Nemoh.cal."""
+    names = [b.name for b in cal.bodies]
+    if len(set(names)) < len(names):
+        names = [f"{n}{k + 1}" for k, n in enumerate(names)]
+    multi = len(names) > 1
+    dof_labels, force_labels, per_body, points = [], [], [], []
+    for name, body in zip(names, cal.bodies):
+        prefix = f"{name}{dsm.BODY_SEPARATOR}" if multi else ""
+        for modes, out in ((body.dofs, dof_labels), (body.forces, force_labels)):
+            labels = [prefix + m.label for m in modes]
+            if len(set(labels)) < len(labels):
+                raise ParseError(cal.name, body.line, "each rigid mode defined once per body", repr(labels))
+            out.extend(labels)
+        per_body.append(len(body.dofs))
+        point = _points(body.dofs + body.forces, cal.name)
+        points.append(point if point is not None else np.zeros(3))
+    return _Layout(names, _canonical_order(dof_labels + force_labels), dof_labels, force_labels, per_body, points,
+                   "Nemoh", cal.version)
 
-    # tables
-    grid = None
+
+def _layout_of_export(path, files: dict, tecs: dict, rotation_center, notes: list) -> _Layout:
+    """capytaine's export: zone titles are the DOF names, one body, the same DOFs and forces."""
+    zones = tecs[RADIATION].zones if RADIATION in tecs else []
+    dof_labels = [z.title for z in zones] or list(dsm.RIGID_DOFS)
+    if not all(label in dsm.RIGID_DOFS for label in dof_labels) or len(set(dof_labels)) < len(dof_labels):
+        raise ParseError(str(files.get(RADIATION, path)), zones[0].line if zones else None,
+                         "zone titles naming the DOFs (Surge ... Yaw)", repr(dof_labels))
+    if rotation_center is None:
+        if any(label in dsm.RIGID_DOFS[3:] for label in dof_labels):
+            warnings.warn(f"{path}: no Nemoh.cal: rotations and moments taken about the mesh origin; state "
+                          "rotation_center=x,y,z if they are not", NemohWarning, stacklevel=4)
+        rotation_center = (0.0, 0.0, 0.0)
+        notes.append("no Nemoh.cal: rotation point assumed at the mesh origin")
+    return _Layout(["body"], _canonical_order(dof_labels), dof_labels, list(dof_labels), [len(dof_labels)],
+                   [np.asarray(rotation_center, float)], "capytaine (Nemoh format)", "unknown")
+
+
+def _canonical_order(labels: list[str]) -> list[str]:
+    return [d.label for d in sorted(dsm.dof_info(dict.fromkeys(labels)), key=lambda d: (d.body_index, d.rigid))]
+
+
+def _radiation_data(tecs: dict, layout: _Layout):
+    """A, B at the finite frequencies and the omega = 0 / inf rows, on the canonical DOFs."""
     data: dict[str, object] = {}
     limits = {"zero": False, "infinite": False}
-    if RADIATION in tecs:
-        tec = tecs[RADIATION]
-        w, A, B = _radiation(tec, force_labels, dof_labels, per_body)
-        grid, finite = w, (w > 0) & np.isfinite(w)
-        full_A = np.full((w.size, n, n), np.nan)
-        full_B = full_A.copy()
-        full_A[np.ix_(np.arange(w.size), force_index, dof_index)] = A
-        full_B[np.ix_(np.arange(w.size), force_index, dof_index)] = B
-        data["added_mass"] = full_A[finite][None]
-        data["radiation_damping"] = full_B[finite][None]
-        for which, mask in (("zero", w == 0), ("infinite", np.isinf(w))):
-            limits[which] = bool(mask.any())
-            data[f"added_mass_{which}_frequency"] = full_A[mask] if mask.any() else np.full((1, n, n), np.nan)
-    headings = None
+    if RADIATION not in tecs:
+        return data, limits, None
+    n = len(layout.dofs)
+    w, A, B = _radiation(tecs[RADIATION], layout.force_labels, layout.dof_labels, layout.per_body)
+    finite = (w > 0) & np.isfinite(w)
+    full_A = np.full((w.size, n, n), np.nan)
+    full_B = full_A.copy()
+    full_A[np.ix_(np.arange(w.size), layout.force_index, layout.dof_index)] = A
+    full_B[np.ix_(np.arange(w.size), layout.force_index, layout.dof_index)] = B
+    data["added_mass"] = full_A[finite][None]
+    data["radiation_damping"] = full_B[finite][None]
+    for which, mask in (("zero", w == 0), ("infinite", np.isinf(w))):
+        limits[which] = bool(mask.any())
+        data[f"added_mass_{which}_frequency"] = full_A[mask] if mask.any() else np.full((1, n, n), np.nan)
+    return data, limits, w
+
+
+def _force_data(tecs: dict, layout: _Layout, grid):
+    """The excitation tables on the canonical DOFs, checked against each other's grids."""
+    data, headings = {}, None
+    n = len(layout.dofs)
     for fname, var in FORCE_FILES.items():
         if fname not in tecs:
             continue
         tec = tecs[fname]
-        w, beta, X = _excitation(tec, force_labels)
+        w, beta, X = _excitation(tec, layout.force_labels)
         if grid is None:
             grid = w
         else:
@@ -578,9 +637,13 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
             raise ParseError(tec.name, tec.zones[0].line, f"the headings {headings.tolist()} deg of the other files",
                              f"{np.sort(beta).tolist()}")
         full = np.full((w.size, beta.size, n), np.nan, complex)
-        full[:, :, force_index] = X[:, order]
-        finite = (w > 0) & np.isfinite(w)
-        data[var] = full[finite][None]
+        full[:, :, layout.force_index] = X[:, order]
+        data[var] = full[(w > 0) & np.isfinite(w)][None]
+    return data, headings, grid
+
+
+def _case_grid(path, files: dict, cal: CalFile | None, grid, headings):
+    """The positive finite frequencies of the tables (checked against Nemoh.cal) and the headings."""
     if grid is None:
         raise FormatError(f"{path}: no Nemoh result tables")
     omega = grid[(grid > 0) & np.isfinite(grid)]
@@ -597,64 +660,24 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
                               f"Nemoh.cal ({cal.beta_deg.tolist()})")
     if headings is None:
         headings = np.sort(cal.beta_deg) if cal is not None else np.zeros(1)
+    return omega, headings
 
-    # hydrostatics
-    bodies = len(names)
+
+def _hydrostatics(files: dict, layout: _Layout, notes: list):
+    """Each body's Hydrostatics.dat (or None) and the restoring of KH.dat (one body) on the DOFs."""
+    bodies = len(layout.names)
     hydro = []
     for b in range(bodies):
         candidates = ["Hydrostatics.dat"] if bodies == 1 else [f"Hydrostatics_{b}.dat", f"Hydrostatics_{b + 1}.dat"]
         found = next((files[c] for c in files if c.lower() in [x.lower() for x in candidates]), None)
         hydro.append(_parse_file(found, parse_hydrostatics) if found else None)
     C = None
-    kh_names = ["KH.dat"] if bodies == 1 else None
-    if kh_names and "KH.dat" in files:
+    if bodies == 1 and "KH.dat" in files:
         block = _parse_file(files["KH.dat"], parse_kh)
+        n = len(layout.dofs)
         C = np.full((n, n), np.nan)
-        rigid = [dsm.dof_info([label])[0].rigid for label in canonical]
+        rigid = [dsm.dof_info([label])[0].rigid for label in layout.dofs]
         C[np.ix_(range(n), range(n))] = block[np.ix_(rigid, rigid)]
-        data["hydrostatic_stiffness"] = C
     elif bodies > 1 and any(k.lower().startswith("kh_") for k in files):
         notes.append("multi-body KH_k.dat files not read (their numbering is unverified)")
-
-    cgs = [np.asarray(h.cg, float) if h else np.full(3, np.nan) for h in hydro]
-    cbs = [np.asarray(h.cb, float) if h else np.full(3, np.nan) for h in hydro]
-    volumes = [h.volume if h else np.nan for h in hydro]
-
-    def per_body_value(values):
-        values = np.asarray(values, float)
-        return values if multi else values[0]
-
-    data["reference_point"] = per_body_value(points)
-    data["phase_reference_point"] = np.array([*cal.wave_point, 0.0]) if cal else np.zeros(3)
-    data["center_of_gravity"] = per_body_value(cgs)
-    data["center_of_buoyancy"] = per_body_value(cbs)
-    data["displacement_volume"] = per_body_value(volumes)
-    data["mass"] = per_body_value([rho_value * v for v in volumes])
-    data["rho"] = rho_value
-    data["g"] = g_value
-    data["water_depth"] = depth
-    attrs = {
-        "source_code": source_code,
-        "source_version": version,
-        "source_files": [dsm.file_record(p) for p in files.values()],
-        "hull_origin_definition": "source global origin (mesh origin, in the still waterline)",
-        "hull_symmetry": "none",
-        "mirrored_headings": "false",
-        "restoring_includes_gravity": "true" if C is not None and all(h for h in hydro) else "unknown",
-        "restoring_source": files["KH.dat"].name if C is not None else "none",
-        "inertia_matrix_source": "none (Nemoh gives no mass matrix; mass = rho * displacement)",
-        "rho_source": "Nemoh.cal" if cal else "user",
-        "water_depth": "inf" if not np.isfinite(depth) else depth,
-        "rho": rho_value,
-        "g": g_value,
-        "added_mass_zero_frequency_source": "computed" if limits["zero"] else "missing",
-        "added_mass_infinite_frequency_source": "computed" if limits["infinite"] else "missing",
-    }
-    ds = dsm.build_dataset(omega=omega, wave_direction=np.radians(headings), forward_speed=[0.0], dofs=canonical,
-                           data=data, attrs=attrs, bodies=names if multi else None)
-    dsm.add_history(ds, f"read {source_code} {version} case: " + ", ".join(p.name for p in files.values()))
-    for note in notes:
-        dsm.add_history(ds, note)
-    ds = transforms.to_canonical(ds, MESH_AXES[mesh_axes], co_in_source=co_in_source)
-    dsm.set_position_attrs(ds, "rotation point (Nemoh.cal)" if cal else "rotation_center")
-    return ds
+    return hydro, C

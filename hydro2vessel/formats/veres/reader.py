@@ -41,21 +41,13 @@ from ... import transforms
 from ...errors import FormatError, Hydro2VesselError, ParseError
 from .._numbers import tokenize
 from .._text import Lines, SourceFiles, stream_name, text_stream, to_float
+from ..assemble import assemble
+from ..case import SourceBody, SourceCase, SpeedBlock
+from .conventions import (DRIFT_DOFS, FRAME, HYD_MARK, ROLL, SURGE_PAIRS, TITLES, co_in_source, drift_scale,
+                          point)
 
-# title (line 1, before " - VERES Version") -> file kind; longest first so that prefixes do not clash
-TITLES = (
-    ("WAVE EXCITATION FORCE TRANSFER FUNCTIONS", "re8"),
-    ("MOTION IMPULSE RESPONSE FUNCTIONS", "re9"),
-    ("HYDRODYNAMIC COEFFICIENTS", "re7"),
-    ("MOTION TRANSFER FUNCTIONS", "re1"),
-    ("ADDED RESISTANCE", "re2"),
-    ("INPUT DATA FOR SEAWAY PROGRAM", "swy"),
-)
-HYD_MARK = "DATA-CHECK PROPERTIES"
 VERES_KINDS = ("re1", "re2", "re7", "re8", "re9", "hyd")
 MAX_DOF = 12                      # NDOF >= 6 (7 for surface-effect ships); more is a damaged header
-ROLL = 3                          # 0-based index of roll
-SURGE_PAIRS = ((0, 0), (0, 2), (2, 0), (0, 4), (4, 0))  # strip theory does not compute these
 TEN_PERCENT = 0.1
 
 
@@ -817,9 +809,7 @@ def sibling_swy(files: dict[str, Path]) -> Path | None:
 # ---------------------------------------------------------------------------------------------
 # assembling a run
 # ---------------------------------------------------------------------------------------------
-def veres_point(x_aft: float, z_above_base: float) -> np.ndarray:
-    """A VERES header point (x from Lpp/2 positive aft, z above the baseline) as VERES xyz."""
-    return np.array([x_aft, 0.0, z_above_base])
+veres_point = point   # the former name
 
 
 def _same(a, b, rtol=1e-6, atol=0.0) -> bool:
@@ -913,9 +903,10 @@ def _mass_point(M: np.ndarray, cg: np.ndarray) -> np.ndarray:
     return cg - r
 
 
-def read(path, *, motion_reference=None, water_depth: float = np.inf, clip_roll_damping: bool = False):
-    """Read a VERES run into a canonical vessel dataset at the first speed's motion reference
-    point (every other speed moved there).
+def open_case(path, *, motion_reference=None, water_depth: float = np.inf,
+              clip_roll_damping: bool = False) -> SourceCase:
+    """Read a VERES run (VERES's frame, every speed about its own motion reference point; the
+    assembler moves them to the first speed's).
 
     Parameters
     ----------
@@ -933,123 +924,28 @@ def read(path, *, motion_reference=None, water_depth: float = np.inf, clip_roll_
     sources = SourceFiles()      # each file read once: its text for the parser, its sha256 from the same bytes
     records = {kind: PARSERS[kind](sources.stream(p)) for kind, p in files.items()}
     notes: list[str] = []
-    hyd = records.pop("hyd", None)
-    impulse = records.pop("re9", None)
+    hyd, impulse = records.pop("hyd", None), records.pop("re9", None)
     header = _check_headers(records)
     if impulse is not None:
         _check_headers({**records, "re9": impulse})
     speed_lines, headings_deg, omega, _ = _check_grids({**records, **({"re9": impulse} if impulse else {})})
-    nv = speed_lines.shape[0]
-    n = next((records[k].header.ndof for k in ("re7", "re1", "re8") if k in records), 6)
-    rho, g, lpp, beam, T = header.rho, header.g, header.lpp, header.beam, header.draught
-
-    # CG: header LCG/VCG (more digits than the .hyd), else the .hyd
-    lcg, vcg = header.lcg, header.vcg
     hydv = hyd.values if hyd else {}
     if hyd:
         _check_hyd(hyd, header, [records[k].name for k in records][0])
-    if lcg is None and "LCG" in hydv:
-        lcg = lpp / 2.0 - hydv["LCG"]["used"]
-    if vcg is None and "VCG" in hydv:
-        vcg = hydv["VCG"]["used"]
-    cg_veres = veres_point(lcg, vcg) if lcg is not None and vcg is not None else np.full(3, np.nan)
-    cb_veres = np.full(3, np.nan)
-    if "LCB" in hydv and "KB" in hydv:
-        cb_veres = veres_point(lpp / 2.0 - hydv["LCB"]["used"], hydv["KB"]["used"])
-
-    # reference points per speed (VERES xyz)
-    if np.isnan(speed_lines[:, 3:5]).any():
-        if motion_reference is None:
-            if "LCG" in hydv or header.lcg is not None:
-                motion_reference = (lcg, T)
-                notes.append(f"the motion reference point is not in the files read: assumed (LCG, waterline) = "
-                             f"({lcg:.6g}, {T:.6g}) m in VERES coordinates, as in ShipX's default")
-            else:
-                raise FormatError(f"{path}: the VERES motion reference point (XMTN, ZMTN) is not in these files; "
-                                  "give motion_reference=XMTN,ZMTN (-O motion_reference=...) or add .re1/.re7/.re8")
-        xm, zm = (float(v) for v in motion_reference)
-        speed_lines = speed_lines.copy()
-        speed_lines[:, 3], speed_lines[:, 4] = xm, zm
-    elif motion_reference is not None:
-        raise FormatError("motion_reference is given, but the files state XMTN and ZMTN per speed")
-    points = np.column_stack([speed_lines[:, 3], np.zeros(nv), speed_lines[:, 4]])
-
+    cg, cb, lcg = _centres(header, hydv)
+    speed_lines = _motion_reference(path, speed_lines, motion_reference, header, hydv, lcg, notes)
+    points = np.column_stack([speed_lines[:, 3], np.zeros(speed_lines.shape[0]), speed_lines[:, 4]])
     order = np.argsort(omega)
-    omega_sorted = omega[order]
-    data_speed = [dict() for _ in range(nv)]
+    data_speed = [dict() for _ in points]
     attrs: dict = {}
-    labels = dsm.dof_labels(modes_per_body=[n])
-
     coef = records.get("re7")
     if coef is not None:
-        _coefficients(coef, data_speed, order, cg_veres, points, attrs, notes, clip_roll_damping)
-    for kind, var in (("re8", "excitation_force"), ("re1", "motion_rao")):
-        rec = records.get(kind)
-        if rec is None:
-            continue
-        for v in range(nv):
-            data_speed[v][var] = np.transpose(rec.values[v][:, order], (1, 0, 2))[None]
-            for part, values in rec.parts.items():
-                data_speed[v][part] = np.transpose(values[v][:, order], (1, 0, 2))[None]
-        if rec.parts:
-            notes.append(f"{os.path.basename(rec.name)}: total, Froude-Krylov, diffraction and "
-                         "diffraction-without-speed-terms parts")
-    if "re2" in records:
-        drift = records["re2"]
-        index = _drift_index(drift, omega_sorted) if ("re1" in records or "re7" in records or "re8" in records) \
-            else np.argsort(np.argsort(drift.omega))
-        scale = np.array([rho * g * beam**2 / lpp, rho * g * beam**2 / lpp, rho * g * beam**2])
-        dof_of = (0, 1, 5)
-        for v in range(nv):
-            D = np.full((omega.size, headings_deg.size, n), np.nan)
-            for c, dof in enumerate(dof_of):
-                D[index, :, dof] = drift.values[v, :, :, c].T * scale[c]
-            data_speed[v]["mean_drift_force"] = D[None]
-        attrs["mean_drift_force_source"] = (f"VERES {os.path.basename(drift.name)} (added resistance and mean drift; surge, sway "
-                                            "and yaw; F1, F2 x rho g B^2/Lpp, F6 x rho g B^2; yaw moment "
-                                            "assumed about the motion reference point)")
+        _coefficients(coef, data_speed, order, cg, points, attrs, notes, clip_roll_damping)
+    _wave_data(records, data_speed, order, omega[order], headings_deg.size, header, attrs, notes)
     if coef is not None and "re1" in records:
         _roll_wave_amplitude(coef, records["re1"], data_speed, order, attrs, notes)
-
-    mass = float(coef.mass[0, 0]) if coef is not None else (
-        hydv["displacement"]["used"] * 1000.0 if "displacement" in hydv else np.nan)
-    radii = np.full(3, np.nan)
-    if all(k in hydv for k in ("r44", "r55", "r66")):
-        radii = np.array([hydv[k]["used"] for k in ("r44", "r55", "r66")])
-    elif coef is not None and np.isfinite(cg_veres).all():
-        radii = _radii_from_mass(coef.mass, cg_veres - points[0])
-        notes.append("radii of gyration from the .re7 mass matrix (no .hyd)")
-    common = {
-        "center_of_gravity": cg_veres, "center_of_buoyancy": cb_veres, "radii_of_gyration": radii,
-        "mass": mass, "displacement_volume": mass / rho if np.isfinite(mass) else np.nan,
-        "Lpp": lpp, "beam": beam, "draught": T, "rho": rho, "g": g, "water_depth": water_depth,
-    }
-    titles = {k: records[k].header.title for k in records}
-    attrs.update({
-        "source_code": "ShipX VERES",
-        "source_version": header.version or "unknown",
-        "source_files": sources.records(),
-        "veres_titles": titles,
-        "veres_run": header.text,
-        "hull_origin_definition": dsm.HULL_ORIGIN_CO,
-        "hull_symmetry": "xz",
-        "hull_symmetry_basis": "strip theory (VERES) models port/starboard-symmetric hulls",
-        "mirrored_headings": "false",
-        "restoring_includes_gravity": "true" if coef is not None else "unknown",
-        "water_depth": "inf" if not np.isfinite(water_depth) else water_depth,
-        "rho": rho, "g": g, "Lpp": lpp, "beam": beam, "draught": T,
-        "added_mass_infinite_frequency_source": "missing",
-        "added_mass_zero_frequency_source": "missing",
-        "strip_theory": "true",
-    })
-    if coef is not None:
-        attrs["veres_re7_version"] = coef.header.re7_version
-    if hyd:
-        attrs["veres_hydrostatics"] = {k: {c: v[c] for c in ("specified", "calculated", "used")}
-                                       for k, v in hydv.items()}
-        for key in ("GMt", "GMl", "Cb", "Cw", "Cp", "Cm", "r46"):
-            if key in hydv:
-                attrs[f"hyd_{key}"] = hydv[key]["used"]
+    body = _body(coef, hydv, cg, cb, points, header.rho, notes)
+    attrs.update(_provenance(records, header, coef, hydv))
     if not np.isfinite(water_depth):
         notes.append("water depth: not in the VERES files; deep water assumed")
     if impulse is not None:
@@ -1058,24 +954,128 @@ def read(path, *, motion_reference=None, water_depth: float = np.inf, clip_roll_
     swy = sibling_swy(files) if not isinstance(path, (list, tuple)) else None
     if swy is not None:
         notes.append(f"{swy.name} (SEAWAY export) not read: the VERES files of the same run are exact")
+    n = next((records[k].header.ndof for k in ("re7", "re1", "re8") if k in records), 6)
+    return SourceCase(
+        source_code="ShipX VERES", source_version=header.version or "unknown", source_files=sources.records(),
+        frame=FRAME, co_in_source=co_in_source(header.draught), omega=omega[order],
+        wave_direction=np.radians(headings_deg), dofs=dsm.dof_labels(modes_per_body=[n]), bodies=[body],
+        data={"Lpp": header.lpp, "beam": header.beam, "draught": header.draught, "rho": header.rho, "g": header.g,
+              "water_depth": water_depth},
+        speeds=speed_blocks(speed_lines, points, data_speed), hull_origin_definition=dsm.HULL_ORIGIN_CO,
+        hull_symmetry="xz", restoring_includes_gravity="true" if coef is not None else "unknown", attrs=attrs,
+        notes=notes, reference_point_name="VERES motion reference point (XMTN, 0, ZMTN)")
 
-    datasets = []
-    for v in range(nv):
-        data = dict(common)
-        data.update(data_speed[v])
-        data["reference_point"] = points[v]
-        data["phase_reference_point"] = points[v]
-        data["source_reference_point"] = (("forward_speed", dsm.SPACE_DIM), points[v][None])
-        data["sinkage"] = np.array([speed_lines[v, 1]])
-        data["trim"] = np.radians([speed_lines[v, 2]])
-        datasets.append(dsm.build_dataset(omega=omega_sorted, wave_direction=np.radians(headings_deg),
-                                          forward_speed=[speed_lines[v, 0]], dofs=labels, data=data,
-                                          attrs=attrs))
-    ds = assemble_speeds(datasets, T, notes, "VERES motion reference point (XMTN, 0, ZMTN)")
+
+def read(path, **options):
+    """:func:`open_case`, assembled: canonical, at the first speed's motion reference point."""
+    return assemble(open_case(path, **options))
+
+
+def speed_blocks(speed_lines: np.ndarray, points: np.ndarray, data_speed: list[dict]) -> list[SpeedBlock]:
+    """One block per speed line (VEL SINK TRIM ...): its values about its own point, which is also
+    its phase reference."""
+    return [SpeedBlock(forward_speed=speed_lines[v, 0], reference_point=points[v],
+                       data={**data_speed[v], "phase_reference_point": points[v],
+                             "source_reference_point": ((dsm.SPEED, dsm.SPACE_DIM), points[v][None]),
+                             "sinkage": np.array([speed_lines[v, 1]]), "trim": np.radians([speed_lines[v, 2]])})
+            for v in range(len(points))]
+
+
+def _centres(header: Header, hydv: dict):
+    """CG (header LCG/VCG, more digits than the .hyd; else the .hyd) and CB (.hyd) in VERES xyz."""
+    lcg, vcg = header.lcg, header.vcg
+    if lcg is None and "LCG" in hydv:
+        lcg = header.lpp / 2.0 - hydv["LCG"]["used"]
+    if vcg is None and "VCG" in hydv:
+        vcg = hydv["VCG"]["used"]
+    cg = point(lcg, vcg) if lcg is not None and vcg is not None else np.full(3, np.nan)
+    cb = np.full(3, np.nan)
+    if "LCB" in hydv and "KB" in hydv:
+        cb = point(header.lpp / 2.0 - hydv["LCB"]["used"], hydv["KB"]["used"])
+    return cg, cb, lcg
+
+
+def _motion_reference(path, speed_lines, motion_reference, header: Header, hydv: dict, lcg, notes: list):
+    """The speed lines with XMTN, ZMTN: the files', else the stated point, else (LCG, waterline)."""
+    T = header.draught
+    if not np.isnan(speed_lines[:, 3:5]).any():
+        if motion_reference is not None:
+            raise FormatError("motion_reference is given, but the files state XMTN and ZMTN per speed")
+        return speed_lines
+    if motion_reference is None:
+        if "LCG" in hydv or header.lcg is not None:
+            motion_reference = (lcg, T)
+            notes.append(f"the motion reference point is not in the files read: assumed (LCG, waterline) = "
+                         f"({lcg:.6g}, {T:.6g}) m in VERES coordinates, as in ShipX's default")
+        else:
+            raise FormatError(f"{path}: the VERES motion reference point (XMTN, ZMTN) is not in these files; "
+                              "give motion_reference=XMTN,ZMTN (-O motion_reference=...) or add .re1/.re7/.re8")
+    xm, zm = (float(v) for v in motion_reference)
+    speed_lines = speed_lines.copy()
+    speed_lines[:, 3], speed_lines[:, 4] = xm, zm
+    return speed_lines
+
+
+def _wave_data(records: dict, data_speed: list, order, omega: np.ndarray, nhead: int, header: Header, attrs: dict,
+               notes: list) -> None:
+    """Excitation (.re8, with its parts), motion RAOs (.re1) and the .re2 drift, per speed."""
+    for kind, var in (("re8", "excitation_force"), ("re1", "motion_rao")):
+        rec = records.get(kind)
+        if rec is None:
+            continue
+        for v, data in enumerate(data_speed):
+            data[var] = np.transpose(rec.values[v][:, order], (1, 0, 2))[None]
+            for part, values in rec.parts.items():
+                data[part] = np.transpose(values[v][:, order], (1, 0, 2))[None]
+        if rec.parts:
+            notes.append(f"{os.path.basename(rec.name)}: total, Froude-Krylov, diffraction and "
+                         "diffraction-without-speed-terms parts")
+    if "re2" not in records:
+        return
+    drift = records["re2"]
+    n = next((records[k].header.ndof for k in ("re7", "re1", "re8") if k in records), 6)
+    index = _drift_index(drift, omega) if any(k in records for k in ("re1", "re7", "re8")) \
+        else np.argsort(np.argsort(drift.omega))
+    scale = drift_scale(header.rho, header.g, header.beam, header.lpp)
+    for v, data in enumerate(data_speed):
+        D = np.full((omega.size, nhead, n), np.nan)
+        for c, dof in enumerate(DRIFT_DOFS):
+            D[index, :, dof] = drift.values[v, :, :, c].T * scale[c]
+        data["mean_drift_force"] = D[None]
+    attrs["mean_drift_force_source"] = (f"VERES {os.path.basename(drift.name)} (added resistance and mean drift; surge, sway "
+                                        "and yaw; F1, F2 x rho g B^2/Lpp, F6 x rho g B^2; yaw moment "
+                                        "assumed about the motion reference point)")
+
+
+def _body(coef, hydv: dict, cg, cb, points, rho: float, notes: list) -> SourceBody:
+    """The ship's mass (.re7, else the .hyd displacement), volume, centres and radii of gyration
+    (.hyd, else from the .re7 mass matrix)."""
+    mass = float(coef.mass[0, 0]) if coef is not None else (
+        hydv["displacement"]["used"] * 1000.0 if "displacement" in hydv else np.nan)
+    radii = np.full(3, np.nan)
+    if all(k in hydv for k in ("r44", "r55", "r66")):
+        radii = np.array([hydv[k]["used"] for k in ("r44", "r55", "r66")])
+    elif coef is not None and np.isfinite(cg).all():
+        radii = _radii_from_mass(coef.mass, cg - points[0])
+        notes.append("radii of gyration from the .re7 mass matrix (no .hyd)")
+    return SourceBody(name="ship", reference_point=points[0], center_of_gravity=cg, center_of_buoyancy=cb,
+                      mass=mass, displacement_volume=mass / rho if np.isfinite(mass) else np.nan,
+                      radii_of_gyration=radii)
+
+
+def _provenance(records: dict, header: Header, coef, hydv: dict) -> dict:
+    attrs = {"veres_titles": {k: records[k].header.title for k in records}, "veres_run": header.text,
+             "hull_symmetry_basis": "strip theory (VERES) models port/starboard-symmetric hulls",
+             "strip_theory": "true"}
     if coef is not None:
-        ds = _split_restoring(ds)
-        ds = _collapse_headings(ds)
-    return ds
+        attrs["veres_re7_version"] = coef.header.re7_version
+    if hydv:
+        attrs["veres_hydrostatics"] = {k: {c: v[c] for c in ("specified", "calculated", "used")}
+                                       for k, v in hydv.items()}
+        for key in ("GMt", "GMl", "Cb", "Cw", "Cp", "Cm", "r46"):
+            if key in hydv:
+                attrs[f"hyd_{key}"] = hydv[key]["used"]
+    return attrs
 
 
 def _coefficients(coef: CoefficientFile, data_speed, order, cg_veres, points, attrs, notes, clip):
@@ -1098,7 +1098,7 @@ def _coefficients(coef: CoefficientFile, data_speed, order, cg_veres, points, at
     # M_RB: one matrix in the header; find the point it is about from its m x r terms
     M = coef.mass
     point_of_mass = _mass_point(M, cg_veres) if np.isfinite(cg_veres).all() else points[0]
-    names = {"A": "added_mass", "B": "radiation_damping", "C": "external_stiffness",
+    names = {"A": "added_mass", "B": "radiation_damping", "C": "hydrostatic_stiffness",
              "A_add": "added_mass_additional", "B_add": "radiation_damping_additional",
              "C_add": "hydrostatic_stiffness_additional"}
     for v, data in enumerate(data_speed):
@@ -1164,120 +1164,6 @@ def _roll_wave_amplitude(coef: CoefficientFile, motions: TransferFile, data_spee
                          for v, (lo, hi, k) in enumerate(spreads))
         notes.append("roll-damping linearisation wave amplitude recovered from VISCDNL, VISCDN and the .re1 roll RAO "
                      f"(where |roll| >= 10% of its peak): {text}")
-
-
-def assemble_speeds(datasets, draught: float, notes: list[str], point_name: str):
-    """Convert per-speed VERES-axes datasets to canonical, move each to the first speed's reference
-    point and stack them along forward_speed."""
-    import xarray as xr
-
-    converted = [transforms.to_canonical(ds, transforms.VERES, co_in_source=(0.0, 0.0, draught))
-                 for ds in datasets]
-    common = converted[0]["reference_point"].values.astype(float)
-    moved = []
-    for k, ds in enumerate(converted):
-        here = ds["reference_point"].values.astype(float)
-        if np.abs(here - common).max() > 1e-9:
-            ds = transforms.move_reference_point(ds, common)
-            # the phase reference followed horizontally; its height is immaterial: make it the common point's
-            ds["phase_reference_point"] = ds["phase_reference_point"].copy(data=common.copy())
-            notes.append(f"speed {float(ds[dsm.SPEED].values[0]):.6g} m/s: moved from its motion reference point "
-                         f"({here[0]:.6g}, {here[1]:.6g}, {here[2]:.6g}) m to the first speed's "
-                         f"({common[0]:.6g}, {common[1]:.6g}, {common[2]:.6g}) m (canonical, from CO)")
-        moved.append(ds)
-    if len(moved) == 1:
-        out = moved[0]
-    else:
-        per_speed = [n for n, v in moved[0].data_vars.items() if dsm.SPEED in v.dims]
-        for ds in moved[1:]:
-            for name, var in ds.data_vars.items():
-                if name not in per_speed and not _close(moved[0][name].values, var.values):
-                    raise FormatError(f"{name} differs between speeds after moving to one reference point")
-        stacked = xr.concat([ds[per_speed] for ds in moved], dim=dsm.SPEED, combine_attrs="override")
-        rest = moved[0].drop_vars(per_speed).drop_dims(dsm.SPEED)
-        out = xr.merge([rest, stacked], combine_attrs="override")
-        out.attrs = dict(moved[0].attrs)
-        for name in moved[0].data_vars:
-            out[name].attrs = moved[0][name].attrs
-        out = out.sortby(dsm.SPEED)
-    out = out.copy()
-    out.attrs["reference_point_name"] = point_name
-    out.attrs["reference_point"] = out["reference_point"].values.astype(float)
-    out.attrs["phase_reference_point"] = out["phase_reference_point"].values.astype(float)
-    for key in ("center_of_gravity", "center_of_buoyancy"):
-        out.attrs[key] = np.asarray(out[key].values, float).ravel()
-    out.attrs["radii_of_gyration"] = np.asarray(out["radii_of_gyration"].values, float).ravel()
-    for note in notes:
-        dsm.add_history(out, note)
-    return out
-
-
-def _close(a, b, rtol: float = 1e-6) -> bool:
-    """Equal up to rounding relative to the largest entry (NaN equal to NaN)."""
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype.kind not in "fc":
-        return bool(np.array_equal(a, b))
-    finite = np.isfinite(a)
-    scale = float(np.abs(a[finite]).max()) if finite.any() else 0.0
-    return bool(np.allclose(a, b, rtol=rtol, atol=rtol * scale, equal_nan=True))
-
-
-def _split_restoring(ds):
-    """VERES prints C per speed, frequency and heading: the first one becomes
-    ``hydrostatic_stiffness``; any variation is kept in ``external_stiffness`` so that the sum is
-    what VERES used."""
-    import xarray as xr
-
-    full = ds.variables["external_stiffness"]
-    base = full.isel({dsm.SPEED: 0, dsm.OMEGA: 0, dsm.DIRECTION: 0})
-    hydrostatic = xr.Variable(base.dims, base.values.copy(), dsm.variable_attrs("hydrostatic_stiffness"))
-    delta = full - base
-    scale = float(np.nanmax(np.abs(base.values))) if np.isfinite(base.values).any() else 0.0
-    if scale == 0 or np.nanmax(np.abs(delta.values)) <= 1e-12 * scale:
-        return ds.drop_vars("external_stiffness").assign(hydrostatic_stiffness=hydrostatic)
-    out = ds.assign(hydrostatic_stiffness=hydrostatic,
-                    external_stiffness=xr.Variable(delta.dims, delta.values, dsm.variable_attrs("external_stiffness")))
-    out.attrs["external_stiffness_source"] = ("VERES C(U, omega, beta) minus hydrostatic_stiffness (the first "
-                                              "speed, frequency and heading): the speed/frequency/heading "
-                                              "dependence of the .re7 restoring")
-    dsm.add_history(out, "the .re7 restoring varies with speed, frequency or heading: the variation is kept "
-                         "in external_stiffness")
-    return out
-
-
-HEADING_MATRICES = ("added_mass", "radiation_damping", "added_mass_additional", "radiation_damping_additional",
-                    "hydrostatic_stiffness_additional", "external_stiffness")
-
-
-def _identical_along(var, dim: str) -> bool:
-    values = var.transpose(dim, ...).values
-    return all(np.array_equal(values[0], values[k], equal_nan=True) for k in range(1, values.shape[0]))
-
-
-def _collapse_headings(ds):
-    """Drop the wave_direction dimension of the matrices that are identical at every heading
-    (always at U = 0); keep it where any speed's values differ per heading. (One assignment of
-    all changed variables: each ``ds[name] = ...`` would re-merge the whole dataset.)"""
-    changed, kept = {}, []
-    for name in HEADING_MATRICES:
-        if name not in ds or dsm.DIRECTION not in ds.variables[name].dims:
-            continue
-        var = ds.variables[name]
-        if _identical_along(var, dsm.DIRECTION):
-            changed[name] = var.isel({dsm.DIRECTION: 0})
-        else:
-            kept.append(name)
-            changed[name] = var.transpose(*[d for d in (dsm.SPEED, dsm.OMEGA, dsm.DIRECTION, dsm.INFLUENCED,
-                                                       dsm.RADIATING) if d in var.dims])
-    if "external_stiffness" in ds:
-        var = changed.get("external_stiffness", ds.variables["external_stiffness"])
-        if dsm.OMEGA in var.dims and _identical_along(var, dsm.OMEGA):
-            changed["external_stiffness"] = var.isel({dsm.OMEGA: 0})
-    out = ds.assign(changed) if changed else ds
-    if kept:
-        dsm.add_history(out, "matrices that differ per heading (forward speed, encounter frequency) keep their "
-                             "wave_direction dimension: " + ", ".join(kept))
-    return out
 
 
 def _check_hyd(hyd: HydFile, header: Header, other: str) -> None:

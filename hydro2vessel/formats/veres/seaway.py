@@ -37,6 +37,9 @@ from ... import dataset as dsm
 from ...errors import FormatError, Hydro2VesselError
 from . import reader as veres
 from .._text import open_text
+from ..assemble import assemble
+from ..case import NO_POINT, SourceBody, SourceCase
+from .conventions import FRAME, co_in_source, point
 from .reader import TransferFile, parse_transfer
 
 KINDS = ("swy", "hyd")
@@ -66,8 +69,8 @@ def case_paths(path) -> list[Path]:
     return list(veres.case_files(path, KINDS).values())
 
 
-def read(path, *, motion_reference=None, water_depth: float = np.inf):
-    """Read a ShipX ``.swy`` export into a canonical dataset at its motion reference point.
+def open_case(path, *, motion_reference=None, water_depth: float = np.inf) -> SourceCase:
+    """Read a ShipX ``.swy`` export (VERES's frame, about its motion reference point).
 
     ``motion_reference``: (XMTN, ZMTN) m in VERES coordinates; default (LCG, T) (see the module
     docstring). ``water_depth``: m, default deep water (the file does not say).
@@ -77,86 +80,88 @@ def read(path, *, motion_reference=None, water_depth: float = np.inf):
         raise FormatError(f"{path}: no .swy file (title 'INPUT DATA FOR SEAWAY PROGRAM')")
     with open_text(files["swy"]) as handle:
         motions = parse_swy(handle)
-    resistance = motions.resistance
     hyd = veres.parse_file(files["hyd"], "hyd") if "hyd" in files else None
     head = motions.header
-    notes: list[str] = []
-    siblings = _veres_siblings(files["swy"]) if not isinstance(path, (list, tuple)) else []
-    advice = (f"; the VERES files of the same run are next to it ({', '.join(p.name for p in siblings)}): "
-              "read those instead") if siblings else ""
-    warnings.warn(f"{files['swy']}: the SEAWAY export's pitch and roll deviate by a few per cent from VERES's own "
-                  f"RAOs (formats/seaway.md §2){advice}", SeawayWarning, stacklevel=2)
-    notes.append("motions from the ShipX SEAWAY export: pitch and roll deviate by a few per cent from VERES's .re1 "
-                 "(seaway.md §2)")
-    rho, g, lpp, beam, T = head.rho, head.g, head.lpp, head.beam, head.draught
+    notes = _warn_deviation(files, path)
     if hyd is not None:
         veres._check_hyd(hyd, head, files["swy"].name)
     hydv = hyd.values if hyd else {}
     if motion_reference is None:
-        xm, zm = head.lcg, T
+        xm, zm = head.lcg, head.draught
         notes.append(f"motion reference point not in the .swy: (LCG, waterline) = ({xm:.6g}, {zm:.6g}) m in VERES "
                      "coordinates assumed (ShipX's default; option motion_reference)")
     else:
         xm, zm = (float(v) for v in motion_reference)
         notes.append(f"motion reference point (XMTN, ZMTN) = ({xm:.6g}, {zm:.6g}) m (VERES coordinates) as given")
-    point = veres.veres_point(xm, zm)
-    cg = veres.veres_point(head.lcg, head.vcg)
-    cb = np.full(3, np.nan)
-    if "LCB" in hydv and "KB" in hydv:
-        cb = veres.veres_point(lpp / 2.0 - hydv["LCB"]["used"], hydv["KB"]["used"])
-    mass = hydv["displacement"]["used"] * 1000.0 if "displacement" in hydv else np.nan
-    radii = np.array([hydv[k]["used"] for k in ("r44", "r55", "r66")]) if all(
-        k in hydv for k in ("r44", "r55", "r66")) else np.full(3, np.nan)
+    if not np.isfinite(water_depth):
+        notes.append("water depth: not in the .swy; deep water assumed")
     order = np.argsort(motions.omega)
-    omega = motions.omega[order]
-    nv, n = motions.values.shape[0], head.ndof
-    labels = dsm.dof_labels(modes_per_body=[n])
-    scale = rho * g * beam**2 / lpp
-    attrs = {
-        "source_code": "ShipX (SEAWAY export)",
-        "source_version": "unknown (the .swy has no version string)",
-        "source_files": [dsm.file_record(p) for p in files.values()],
-        "swy_title": head.title,
-        "veres_run": head.text,
+    nv = motions.values.shape[0]
+    mass = hydv["displacement"]["used"] * 1000.0 if "displacement" in hydv else np.nan
+    body = SourceBody(
+        name="ship", reference_point=point(xm, zm), center_of_gravity=point(head.lcg, head.vcg),
+        center_of_buoyancy=point(head.lpp / 2.0 - hydv["LCB"]["used"], hydv["KB"]["used"])
+        if "LCB" in hydv and "KB" in hydv else NO_POINT, mass=mass,
+        displacement_volume=mass / head.rho if np.isfinite(mass) else np.nan,
+        radii_of_gyration=np.array([hydv[k]["used"] for k in ("r44", "r55", "r66")])
+        if all(k in hydv for k in ("r44", "r55", "r66")) else np.full(3, np.nan))
+    speed_lines = np.column_stack([motions.speed_lines[:, :3], np.full((nv, 2), [xm, zm])])
+    return SourceCase(
+        source_code="ShipX (SEAWAY export)", source_version="unknown (the .swy has no version string)",
+        source_files=[dsm.file_record(p) for p in files.values()], frame=FRAME,
+        co_in_source=co_in_source(head.draught), omega=motions.omega[order],
+        wave_direction=np.radians(motions.headings_deg), dofs=dsm.dof_labels(modes_per_body=[head.ndof]),
+        bodies=[body], data={"Lpp": head.lpp, "beam": head.beam, "draught": head.draught, "rho": head.rho,
+                             "g": head.g, "water_depth": water_depth},
+        speeds=veres.speed_blocks(speed_lines, np.tile(body.reference_point, (nv, 1)), _speed_data(motions, order)),
+        hull_origin_definition=dsm.HULL_ORIGIN_CO, hull_symmetry="xz", attrs=_attrs(head), notes=notes,
+        reference_point_name="VERES motion reference point (assumed, see history)")
+
+
+def read(path, **options):
+    """:func:`open_case`, assembled: canonical, at the motion reference point."""
+    return assemble(open_case(path, **options))
+
+
+def _warn_deviation(files: dict, path) -> list[str]:
+    siblings = _veres_siblings(files["swy"]) if not isinstance(path, (list, tuple)) else []
+    advice = (f"; the VERES files of the same run are next to it ({', '.join(p.name for p in siblings)}): "
+              "read those instead") if siblings else ""
+    warnings.warn(f"{files['swy']}: the SEAWAY export's pitch and roll deviate by a few per cent from VERES's own "
+                  f"RAOs (formats/seaway.md §2){advice}", SeawayWarning, stacklevel=4)
+    return ["motions from the ShipX SEAWAY export: pitch and roll deviate by a few per cent from VERES's .re1 "
+            "(seaway.md §2)"]
+
+
+def _speed_data(motions: TransferFile, order) -> list[dict]:
+    """Per speed: the motion RAOs and the drift R1 + R2 (surge; R1, R2 kept apart), dimensional."""
+    head = motions.header
+    scale = head.rho * head.g * head.beam**2 / head.lpp
+    out = []
+    for v in range(motions.values.shape[0]):
+        R = motions.resistance[v][:, order]                               # (NH, NF, 2)
+        parts = []
+        for values in (R[..., 0], R[..., 1], R[..., 0] + R[..., 1]):
+            D = np.full((order.size, motions.headings_deg.size, head.ndof), np.nan)
+            D[..., 0] = values.T * scale
+            parts.append(D[None])
+        out.append({"motion_rao": np.transpose(motions.values[v][:, order], (1, 0, 2))[None],
+                    "mean_drift_force": parts[2], "mean_drift_force_seaway_r1": parts[0],
+                    "mean_drift_force_seaway_r2": parts[1]})
+    return out
+
+
+def _attrs(head) -> dict:
+    return {
+        "swy_title": head.title, "veres_run": head.text,
         "swy_block_coefficient": head.extra["CB"], "swy_waterplane_coefficient": head.extra["CW"],
         "swy_midship_coefficient": head.extra["CM"], "swy_ZG": head.extra["ZG"],
         "swy_line11": np.asarray(head.extra["line11"], float),
-        "hull_origin_definition": dsm.HULL_ORIGIN_CO,
-        "hull_symmetry": "xz",
         "hull_symmetry_basis": "strip theory (ShipX) models port/starboard-symmetric hulls",
-        "mirrored_headings": "false",
-        "restoring_includes_gravity": "unknown",
-        "water_depth": "inf" if not np.isfinite(water_depth) else water_depth,
-        "rho": rho, "g": g, "Lpp": lpp, "beam": beam, "draught": T,
         "mean_drift_force_source": "ShipX SEAWAY export: surge added resistance R1 + R2 x rho g B^2/Lpp "
                                    "(surge only; matches the .re2 F1 to about 1.6 %)",
         "strip_theory": "true",
     }
-    if not np.isfinite(water_depth):
-        notes.append("water depth: not in the .swy; deep water assumed")
-    datasets = []
-    for v in range(nv):
-        R = resistance[v][:, order]                               # (NH, NF, 2)
-        parts = []
-        for values in (R[..., 0], R[..., 1], R[..., 0] + R[..., 1]):
-            D = np.full((omega.size, motions.headings_deg.size, n), np.nan)
-            D[..., 0] = values.T * scale
-            parts.append(D[None])
-        data = {
-            "motion_rao": np.transpose(motions.values[v][:, order], (1, 0, 2))[None],
-            "mean_drift_force": parts[2], "mean_drift_force_seaway_r1": parts[0],
-            "mean_drift_force_seaway_r2": parts[1],
-            "center_of_gravity": cg, "center_of_buoyancy": cb, "radii_of_gyration": radii, "mass": mass,
-            "displacement_volume": mass / rho if np.isfinite(mass) else np.nan,
-            "Lpp": lpp, "beam": beam, "draught": T, "rho": rho, "g": g, "water_depth": water_depth,
-            "reference_point": point, "phase_reference_point": point,
-            "source_reference_point": ((dsm.SPEED, dsm.SPACE_DIM), point[None]),
-            "sinkage": np.array([motions.speed_lines[v, 1]]), "trim": np.radians([motions.speed_lines[v, 2]]),
-        }
-        datasets.append(dsm.build_dataset(omega=omega, wave_direction=np.radians(motions.headings_deg),
-                                          forward_speed=[motions.speed_lines[v, 0]], dofs=labels, data=data,
-                                          attrs=attrs))
-    return veres.assemble_speeds(datasets, T, notes, "VERES motion reference point (assumed, see history)")
 
 
 def _veres_siblings(swy: Path) -> list[Path]:

@@ -24,6 +24,8 @@ from ... import dataset as dsm
 from ...errors import FormatError, ParseError
 from . import reader as wamit
 from .._text import Lines, open_text, to_float
+from ..assemble import assemble
+from ..case import SourceCase
 
 PERIOD_OUTPUT = 4   # HAMS output frequency types: 1, 2 wavenumbers, 3 frequency, 4 period, 5 wavelength
 _KEYS = {"water_depth": r"Waterdepth", "output_frequency_type": r"Output_frequency_type",
@@ -88,13 +90,13 @@ def parse_control(stream: TextIO) -> dict:
     return out
 
 
-def read(path, *, rho: float | None = None, g: float | None = None, water_depth: float | None = None,
-         length_scale: float | None = None, **options) -> xr.Dataset:
+def open_case(path, *, rho: float | None = None, g: float | None = None, water_depth: float | None = None,
+              length_scale: float | None = None, **options) -> SourceCase:
     """Read HAMS's WAMIT-format output (any of its files, or the ``Wamit_format`` folder).
 
     ``rho`` and ``g`` are needed (HAMS's numeric files do not give them); ``water_depth`` and
     ``length_scale`` default to ``Input/ControlFile.in`` when it exists, else deep water and 1.
-    Further options go to :func:`hydro2vessel.formats.wamit.reader.read`.
+    Further options go to :func:`hydro2vessel.formats.wamit.reader.open_case`.
     """
     control = {}
     control_path = control_file(path)
@@ -107,11 +109,15 @@ def read(path, *, rho: float | None = None, g: float | None = None, water_depth:
                               "an unambiguous meaning of the limit lines: rerun HAMS with period output")
     depth = water_depth if water_depth is not None else control.get("water_depth")
     scale = length_scale if length_scale is not None else control.get("length_scale")
-    ds = wamit.read(path, rho=rho, g=g, length_scale=scale, water_depth=depth, source_code="hams", **options)
+    case = wamit.open_case(path, rho=rho, g=g, length_scale=scale, water_depth=depth, source_code="hams", **options)
     if control_path is not None:
-        records = dsm.get_json_attr(ds, "source_files", [])
-        dsm.set_attrs(ds, source_files=records + [dsm.file_record(control_path)])
-        dsm.add_history(ds, f"HAMS {control_path.name}: " + ", ".join(f"{k} = {v:g}" for k, v in control.items()))
+        case.source_files.append(dsm.file_record(control_path))
+        case.notes.append(f"HAMS {control_path.name}: " + ", ".join(f"{k} = {v:g}" for k, v in control.items()))
     else:
-        dsm.add_history(ds, "HAMS: no Input/ControlFile.in; output taken as periods (the only accepted type)")
-    return ds
+        case.notes.append("HAMS: no Input/ControlFile.in; output taken as periods (the only accepted type)")
+    return case
+
+
+def read(path, **options) -> xr.Dataset:
+    """:func:`open_case`, assembled: the canonical dataset about the source's origin."""
+    return assemble(open_case(path, **options))

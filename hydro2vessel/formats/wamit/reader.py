@@ -24,24 +24,15 @@ from typing import TextIO
 import numpy as np
 import xarray as xr
 
-from ... import dataset as dsm
 from ... import transforms
 from ...errors import FormatError, Hydro2VesselError, ParseError
+from ..assemble import assemble
+from ..case import SourceBody, SourceCase
+from .conventions import (CONJUGATED_EXCITATION, CONTROL_EXTENSIONS, DRIFT_FILES, DRIFT_METHOD, DRIFT_PREFERENCE,
+                          EXCITATION_FILES, EXTENSIONS, FRAME, HAMS_FRAME, HST_EXPONENT_OFFSET, NUMERIC_EXTENSIONS,
+                          SOURCE_CODES, SOURCE_NAMES, TRANSPOSED_RADIATION, Modes, omega_from_per)
 from .._text import (Lines, SourceFiles, first_token_is_number, integer_column, numeric_table, open_text,
                     stream_name)
-
-NUMERIC_EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")
-CONTROL_EXTENSIONS = (".cfg", ".pot", ".frc")
-EXTENSIONS = (".out",) + NUMERIC_EXTENSIONS + CONTROL_EXTENSIONS
-SOURCE_CODES = ("wamit", "capytaine", "hams")
-
-EXCITATION_FILES = {".2": "excitation_force_haskind", ".3": "excitation_force",
-                    ".3fk": "Froude_Krylov_force", ".3sc": "diffraction_force"}
-DRIFT_FILES = {".7": "mean_drift_force_control_surface", ".8": "mean_drift_force_momentum",
-               ".9": "mean_drift_force_pressure"}
-DRIFT_PREFERENCE = (".7", ".9", ".8")  # all six modes and robust first; momentum gives 1, 2, 6 only
-DRIFT_METHOD = {".7": "control surface", ".8": "momentum conservation", ".9": "pressure integration"}
-
 
 class WamitWarning(UserWarning):
     """Something in a WAMIT case that the user should know about."""
@@ -633,40 +624,7 @@ def _parse_file(sources: SourceFiles, path: Path, parser, *args):
     return parser(sources.stream(path), *args)
 
 
-def _omega_from_per(per: np.ndarray, iperout: int, g: float, length: float, depth: float) -> np.ndarray:
-    if iperout == 1:
-        return 2.0 * np.pi / per
-    if iperout == 2:
-        return per.astype(float)
-    if iperout == 3:
-        return np.sqrt(g * per / length)
-    if iperout == 4:
-        nu = per / length
-        return np.sqrt(g * nu * (np.tanh(nu * depth) if np.isfinite(depth) else 1.0))
-    raise FormatError(f"IPEROUT={iperout} is not one of 1 (period), 2 (frequency), 3, 4 (wavenumber)")
-
-
-@dataclass
-class _Modes:
-    labels: list[str]
-    length_power: np.ndarray   # 0 translations (and generalised modes), 1 rotations
-    solved: np.ndarray         # IMODE per global mode (bool)
-    body_of_mode: np.ndarray
-    bodies: list[str]
-
-
-def _modes(nbody: int, names: list[str], newmds: list[int], imodes: list[tuple]) -> _Modes:
-    labels = dsm.dof_labels(names if nbody > 1 else None, [6 + n for n in newmds])
-    power, solved, body_of = [], [], []
-    for b in range(nbody):
-        for k in range(6 + newmds[b]):
-            power.append(1 if 3 <= k <= 5 else 0)
-            solved.append(bool(imodes[b][k]) if k < 6 else True)
-            body_of.append(b)
-    return _Modes(labels, np.array(power), np.array(solved), np.array(body_of), names)
-
-
-def _pair_rule(present: np.ndarray, modes: _Modes, name: str) -> np.ndarray:
+def _pair_rule(present: np.ndarray, modes: Modes, name: str) -> np.ndarray:
     """Value for pairs never written: 0 where both modes were solved (zero by symmetry), NaN
     where either was not computed (wamit.md §7)."""
     solved = modes.solved & present
@@ -702,7 +660,7 @@ def _heading_index(beta_file: np.ndarray, beta_grid: np.ndarray) -> np.ndarray:
     return idx
 
 
-def _radiation(rad: RadiationFile, modes: _Modes, omega: np.ndarray, iperout, g, L, depth, transpose: bool):
+def _radiation(rad: RadiationFile, modes: Modes, omega: np.ndarray, iperout, g, L, depth, transpose: bool):
     n = len(modes.labels)
     name = rad.name
     for arr, what in ((rad.i, "I"), (rad.j, "J")):
@@ -711,7 +669,7 @@ def _radiation(rad: RadiationFile, modes: _Modes, omega: np.ndarray, iperout, g,
             raise ParseError(name, int(rad.lines[row]), f"mode index {what} <= {n}", str(int(arr[row])))
     A = B = None
     if rad.per.size:
-        w = _omega_from_per(rad.per, iperout, g, L, depth)
+        w = omega_from_per(rad.per, iperout, g, L, depth)
         f = _frequency_index(w, omega, name, rad.lines)
         keys = np.stack([f, rad.i - 1, rad.j - 1], axis=1)
         count = _count_keys(keys, (omega.size, n, n))
@@ -761,13 +719,13 @@ def _limit_kind(per: float, iperout: int, name: str, line: int) -> str:
                      f"PER = {per}")
 
 
-def _responses(resp: ResponseFile, modes: _Modes, omega, beta_deg, iperout, g, L, depth):
+def _responses(resp: ResponseFile, modes: Modes, omega, beta_deg, iperout, g, L, depth):
     n = len(modes.labels)
     name = resp.name
     if resp.i.max() > n:
         row = int(np.argmax(resp.i))
         raise ParseError(name, int(resp.lines[row]), f"mode index <= {n}", str(int(resp.i[row])))
-    w = _omega_from_per(resp.per, iperout, g, L, depth)
+    w = omega_from_per(resp.per, iperout, g, L, depth)
     f = _frequency_index(w, omega, name, resp.lines)
     b = _heading_index(resp.beta, beta_deg)
     keys = np.stack([f, b, resp.i - 1], axis=1)
@@ -813,7 +771,7 @@ def _check_blocks(count: np.ndarray, keys: np.ndarray, lines: np.ndarray, name: 
                      "none in the block ending here" if rows.size else "a block with no rows")
 
 
-def _drift(drift: DriftFile, modes: _Modes, omega, beta_deg, iperout, g, L, depth):
+def _drift(drift: DriftFile, modes: Modes, omega, beta_deg, iperout, g, L, depth):
     n = len(modes.labels)
     name = drift.name
     if np.any(np.abs(drift.beta1 - drift.beta2) > 1e-6):
@@ -823,7 +781,7 @@ def _drift(drift: DriftFile, modes: _Modes, omega, beta_deg, iperout, g, L, dept
     if np.abs(drift.i).max() > n:
         row = int(np.argmax(np.abs(drift.i)))
         raise ParseError(name, int(drift.lines[row]), f"mode index within +-{n}", str(int(drift.i[row])))
-    w = _omega_from_per(drift.per, iperout, g, L, depth)
+    w = omega_from_per(drift.per, iperout, g, L, depth)
     f = _frequency_index(w, omega, name, drift.lines)
     b = _heading_index(drift.beta1, beta_deg)
     # modes 1..n, then -4..-6 (rotational modes of each body) as extra columns
@@ -853,11 +811,41 @@ def _check_periods(omega_case: np.ndarray, omega_file: np.ndarray, name: str, re
         raise ParseError(name, None, f"the frequencies of {reference}", "; ".join(found))
 
 
-def read(path, *, rho: float | None = None, g: float | None = None, length_scale: float | None = None,
-         source_code: str = "wamit", iperout: int | None = None, co_in_source=(0.0, 0.0, 0.0),
-         drift_method: str = "auto", x_forward: bool = True,
-         water_depth: float | None = None) -> xr.Dataset:
-    """Read a WAMIT case into a canonical vessel dataset.
+@dataclass
+class _Case:
+    """What the control and metadata files of a case say, as the numeric files are read."""
+    files: dict
+    sources: SourceFiles
+    source_code: str
+    notes: list
+    cfg: dict
+    pot: PotFile | None
+    out: OutFile | None
+    mmx: MmxFile | None
+    frc: FrcFile | None = None
+    names: list = field(default_factory=list)
+    xbody: list = field(default_factory=list)
+    newmds: list = field(default_factory=list)
+    modes: Modes | None = None
+    g: float = np.nan
+    rho: float = np.nan
+    rho_source: str = "user"
+    length: float = 1.0
+    depth: float = np.inf
+    iperout: int = 1
+
+    @property
+    def nbody(self) -> int:
+        return len(self.names)
+
+    def omega(self, per: np.ndarray, iperout: int | None = None) -> np.ndarray:
+        return omega_from_per(per, self.iperout if iperout is None else iperout, self.g, self.length, self.depth)
+
+
+def open_case(path, *, rho: float | None = None, g: float | None = None, length_scale: float | None = None,
+              source_code: str = "wamit", iperout: int | None = None, co_in_source=(0.0, 0.0, 0.0),
+              drift_method: str = "auto", x_forward: bool = True, water_depth: float | None = None) -> SourceCase:
+    """Read a WAMIT case (WAMIT's frame, every body about its XBODY origin).
 
     Parameters
     ----------
@@ -884,19 +872,61 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
     if not x_forward:
         raise FormatError("only WAMIT models with x towards the bow are supported: rotate the model "
                           "(or give co_in_source) so that x points forward")
+    case = _control(path, source_code)
+    _constants(case, path, rho, g, length_scale, water_depth, iperout)
+    parsed = {ext: _parse_file(case.sources, case.files[ext], parse_radiation if ext == ".1" else
+                               (parse_drift if ext in DRIFT_FILES else parse_response))
+              for ext in NUMERIC_EXTENSIONS if ext in case.files and ext not in (".hst", ".mmx")}
+    omega = _frequencies(case, parsed)
+    beta_deg = _headings(case, parsed)
+    data: dict[str, object] = {}
+    _radiation_data(case, parsed, omega, data)
+    _wave_data(case, parsed, omega, beta_deg, data)
+    chosen = _chosen_drift(drift_method, parsed, data)
+    restoring_source = _restoring(case, data)
+    volumes, cbs, cgs = _mass_properties(case)
+    mass_matrix, mass_source = _mass_matrix(case, volumes, cgs, data)
+    bodies = [SourceBody(name=case.names[b], reference_point=case.xbody[b], center_of_gravity=cgs[b],
+                         center_of_buoyancy=cbs[b], displacement_volume=volumes[b],
+                         mass=float(mass_matrix[6 * b, 6 * b]) if mass_matrix is not None else
+                         (case.rho * volumes[b] if np.isfinite(volumes[b]) else np.nan)) for b in range(case.nbody)]
+    data.update(rho=case.rho, g=case.g, water_depth=case.depth)
+    if mass_matrix is not None and case.nbody == 1 and len(case.modes.labels) == 6:
+        case.notes += _mass_consistency(mass_matrix, cgs[0] - case.xbody[0])
+    out, frc = case.out, case.frc
+    symmetric = bool(out and out.symmetry and re.search(r"Y\s*=\s*0", out.symmetry, re.IGNORECASE))
+    attrs = {"restoring_source": restoring_source or "none", "inertia_matrix_source": mass_source or "none",
+             "wamit_frc_alternative": frc.alternative if frc is not None else "none", "rho_source": case.rho_source,
+             "length_scale": case.length, "wamit_iperout": case.iperout,
+             "wamit_symmetry": (out.symmetry if out and out.symmetry else "unknown"),
+             "mean_drift_force_source": f"WAMIT {chosen} ({DRIFT_METHOD[chosen]})" if chosen else "none"}
+    return SourceCase(
+        source_code=SOURCE_NAMES[source_code], source_version=(out.version if out and out.version else "unknown"),
+        source_files=case.sources.records(), frame=HAMS_FRAME if source_code == "hams" else FRAME,
+        co_in_source=co_in_source, omega=omega, wave_direction=np.radians(beta_deg), dofs=case.modes.labels,
+        bodies=bodies, data=data, hull_symmetry="xz" if symmetric else "none",
+        restoring_includes_gravity="true" if "hydrostatic_stiffness" in data else "unknown", attrs=attrs,
+        notes=case.notes, reference_point_name="source_origin" if case.nbody == 1 else "body origins (XBODY)")
+
+
+def read(path, **options) -> xr.Dataset:
+    """:func:`open_case`, assembled: the canonical dataset about the source's origin."""
+    return assemble(open_case(path, **options))
+
+
+def _control(path, source_code: str) -> _Case:
+    """The control and metadata files (.cfg .pot .out .mmx .frc) and the bodies and modes they give."""
     files = case_files(path)
     sources = SourceFiles()
-    notes: list[str] = []
     cfg = _parse_file(sources, files[".cfg"], parse_cfg) if ".cfg" in files else {}
     pot = _parse_file(sources, files[".pot"], parse_pot, _cfg_int(cfg, "IALTPOT")) if ".pot" in files else None
     out = _parse_file(sources, files[".out"], parse_out) if ".out" in files else None
     mmx = _parse_file(sources, files[".mmx"], parse_mmx) if ".mmx" in files else None
-
+    case = _Case(files, sources, source_code, [], cfg, pot, out, mmx)
     nbody = len(pot.bodies) if pot else (len(out.bodies) if out and out.bodies else
                                          (len(mmx.bodies) if mmx and mmx.bodies else 1))
-    frc = _parse_file(sources, files[".frc"], parse_frc, _cfg_int(cfg, "IALTFRC"), nbody) if ".frc" in files else None
-
-    # body names, origins, IMODE, generalised modes
+    if ".frc" in files:
+        case.frc = _parse_file(sources, files[".frc"], parse_frc, _cfg_int(cfg, "IALTFRC"), nbody)
     names = []
     for b in range(nbody):
         name = None
@@ -905,49 +935,45 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         elif pot and pot.bodies[b].gdf:
             name = os.path.splitext(os.path.basename(pot.bodies[b].gdf))[0]
         names.append(name or f"body{b + 1}")
-    if len(set(names)) < len(names):
-        names = [f"{n}{b + 1}" for b, n in enumerate(names)]
-    xbody = []
+    case.names = [f"{n}{b + 1}" for b, n in enumerate(names)] if len(set(names)) < len(names) else names
     for b in range(nbody):
-        xb = None
-        if out and b < len(out.bodies) and out.bodies[b].xbody:
-            xb = out.bodies[b].xbody
-        elif pot:
-            xb = pot.bodies[b].xbody
+        xb = out.bodies[b].xbody if out and b < len(out.bodies) and out.bodies[b].xbody else (
+            pot.bodies[b].xbody if pot else None)
         xb = tuple(xb) if xb is not None else (0.0, 0.0, 0.0, 0.0)
         if abs(xb[3]) > 1e-9:
-            raise FormatError(f"body {names[b]}: PHIBODY = {xb[3]} deg; rotated bodies are not supported")
-        xbody.append(np.array(xb[:3], float))
+            raise FormatError(f"body {case.names[b]}: PHIBODY = {xb[3]} deg; rotated bodies are not supported")
+        case.xbody.append(np.array(xb[:3], float))
     imodes = [pot.bodies[b].imode if pot else (1,) * 6 for b in range(nbody)]
-    newmds = []
-    for b in range(nbody):
-        key = f"NEWMDS({b + 1})"
-        newmds.append(_cfg_int(cfg, key, _cfg_int(cfg, "NEWMDS", 0) if nbody == 1 else 0) or 0)
-    modes = _modes(nbody, names, newmds, imodes)
+    case.newmds = [_cfg_int(cfg, f"NEWMDS({b + 1})", _cfg_int(cfg, "NEWMDS", 0) if nbody == 1 else 0) or 0
+                   for b in range(nbody)]
+    case.modes = Modes.of_case(case.names, case.newmds, imodes)
+    return case
 
-    # physical constants
-    g_value = g if g is not None else (out.g if out and out.g else (mmx.g if mmx and mmx.g else None))
-    if g_value is None:
+
+def _constants(case: _Case, path, rho, g, length_scale, water_depth, iperout) -> None:
+    """g, rho, ULEN, depth and IPEROUT: stated, else from the case files (each source recorded)."""
+    out, mmx, frc, pot = case.out, case.mmx, case.frc, case.pot
+    case.g = g if g is not None else (out.g if out and out.g else (mmx.g if mmx and mmx.g else None))
+    if case.g is None:
         raise FormatError(f"{path}: the acceleration of gravity is not in the case files (no .out or .mmx): "
                           "give g (CLI --g)")
-    rho_value = rho
-    rho_source = "user"
-    if rho_value is None:
-        if out and out.rho:
-            rho_value, rho_source = out.rho, ".out"
-        elif frc and frc.rho:
-            rho_value, rho_source = frc.rho, ".frc"
-    if rho_value is None:
+    if rho is None and out and out.rho:
+        rho, case.rho_source = out.rho, ".out"
+    elif rho is None and frc and frc.rho:
+        rho, case.rho_source = frc.rho, ".frc"
+    if rho is None:
         raise FormatError(f"{path}: the water density is not in the case files (WAMIT 7 .out files and "
                           ".frc alternative 1 do not give it): give rho (CLI --rho)")
+    case.rho = rho
     L = length_scale or (out.length_scale if out and out.length_scale else
                          (mmx.length_scale if mmx and mmx.length_scale else None))
     if L is None:
         L = 1.0
-        notes.append("length scale ULEN not in the case files: assumed 1")
-    if any(newmds) and L != 1.0:
+        case.notes.append("length scale ULEN not in the case files: assumed 1")
+    if any(case.newmds) and L != 1.0:
         raise FormatError("generalised modes with ULEN != 1 need the user's non-dimensionalisation exponents; "
                           "rescale the case to ULEN = 1")
+    case.length = L
     depth = out.depth if out and out.depth is not None else (pot.depth if pot else None)
     if water_depth is not None:
         if depth is not None and not np.isclose(depth, water_depth):
@@ -955,45 +981,45 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         depth = float(water_depth)
     elif depth is None:
         depth = np.inf
-        notes.append("water depth not in the case files (no .out or .pot): assumed infinite")
-    if iperout is None:
-        iperout = _cfg_int(cfg, "IPEROUT", _cfg_int(cfg, "IPERIO", 1))
-    if source_code == "hams" and iperout != 1:
+        case.notes.append("water depth not in the case files (no .out or .pot): assumed infinite")
+    case.depth = depth
+    case.iperout = iperout if iperout is not None else _cfg_int(case.cfg, "IPEROUT", _cfg_int(case.cfg, "IPERIO", 1))
+    if case.source_code == "hams" and case.iperout != 1:
         raise FormatError("HAMS WAMIT-format files with non-period output: the meaning of their limit lines "
                           "is ambiguous; export periods (or state iperout=1 if they are periods)")
 
-    # numeric files
-    parsed = {}
-    for ext in NUMERIC_EXTENSIONS:
-        if ext in files and ext not in (".hst", ".mmx"):
-            parser = parse_radiation if ext == ".1" else (parse_drift if ext in DRIFT_FILES else parse_response)
-            parsed[ext] = _parse_file(sources, files[ext], parser)
-    # the case's frequency list: from the first numeric file, checked against all others
-    omegas = {ext: _unique_sorted(_omega_from_per(rec.per, iperout, g_value, L, depth))
-              for ext, rec in parsed.items() if rec.per.size}
+
+def _frequencies(case: _Case, parsed: dict) -> np.ndarray:
+    """The case's frequency list: from the first numeric file, checked against all others and
+    against the .out's period table (or the .pot's periods) to their printed precision."""
+    files = case.files
+    omegas = {ext: _unique_sorted(case.omega(rec.per)) for ext, rec in parsed.items() if rec.per.size}
     if not omegas:
-        omega = np.zeros(0)
-    else:
-        first = next(iter(omegas))
-        omega = omegas[first]
-        for ext, w in omegas.items():
-            _check_periods(omega, w, str(files[ext]), files[first].name)
+        return np.zeros(0)
+    first = next(iter(omegas))
+    omega = omegas[first]
+    for ext, w in omegas.items():
+        _check_periods(omega, w, str(files[ext]), files[first].name)
     expected = None
-    if out is not None and out.periods is not None:
-        expected, reference = out.periods[out.periods > 0], files[".out"].name
-        expected = 2 * np.pi / expected if iperout == 1 else _omega_from_per(expected, iperout, g_value, L, depth)
-    elif pot is not None and pot.periods is not None:
-        iperin = _cfg_int(cfg, "IPERIN", _cfg_int(cfg, "IPERIO", 1))
-        values = pot.periods[pot.periods > 0]
-        expected, reference = _omega_from_per(values, iperin, g_value, L, depth), files[".pot"].name
-    if expected is not None and omega.size:
+    if case.out is not None and case.out.periods is not None:
+        expected, reference = case.out.periods[case.out.periods > 0], files[".out"].name
+        expected = 2 * np.pi / expected if case.iperout == 1 else case.omega(expected)
+    elif case.pot is not None and case.pot.periods is not None:
+        iperin = _cfg_int(case.cfg, "IPERIN", _cfg_int(case.cfg, "IPERIO", 1))
+        expected, reference = case.omega(case.pot.periods[case.pot.periods > 0], iperin), files[".pot"].name
+    if expected is not None:
         # .out and .pot print fewer digits: tolerate that, but stay well below the grid spacing
         expected = _unique_sorted(expected)
         spacing = np.min(np.diff(expected) / expected[1:]) if expected.size > 1 else 1.0
         rtol = min(1e-3, 0.25 * spacing)
         for ext in omegas:
             _check_periods(expected, omegas[ext], str(files[ext]), reference, rtol)
+    return omega
 
+
+def _headings(case: _Case, parsed: dict) -> np.ndarray:
+    """The headings (deg) of the wave files, the same in each; else the .pot's; else 0."""
+    pot = case.pot
     beta_sets = [np.unique(np.round(rec.beta, 6)) for ext, rec in parsed.items() if ext != ".1" and hasattr(rec, "beta")]
     beta_sets += [np.unique(np.round(rec.beta1, 6)) for ext, rec in parsed.items() if ext in DRIFT_FILES]
     beta_deg = np.unique(np.concatenate(beta_sets)) if beta_sets else (
@@ -1003,57 +1029,66 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
             continue
         file_beta = np.unique(np.round(rec.beta if hasattr(rec, "beta") else rec.beta1, 6))
         if file_beta.size != beta_deg.size or np.any(np.abs(file_beta - beta_deg) > 1e-6):
-            raise ParseError(str(files[ext]), None, f"the headings {beta_deg.tolist()} deg of the other files",
+            raise ParseError(str(case.files[ext]), None, f"the headings {beta_deg.tolist()} deg of the other files",
                              f"{file_beta.tolist()}")
+    return beta_deg
 
-    n = len(modes.labels)
-    data: dict[str, object] = {}
+
+def _radiation_data(case: _Case, parsed: dict, omega: np.ndarray, data: dict) -> None:
+    """A, B and the omega = 0 / inf lines of the .1, dimensional (rho L^k, times omega for B)."""
+    if ".1" not in parsed:
+        return
+    n = len(case.modes.labels)
+    transposed = case.source_code in TRANSPOSED_RADIATION
+    A, B, limits = _radiation(parsed[".1"], case.modes, omega, case.iperout, case.g, case.length, case.depth,
+                              transposed)
+    scale = case.rho * case.length ** case.modes.pair_exponent()
+    if A is not None:
+        data["added_mass"] = (A * scale)[None]
+        data["radiation_damping"] = (B * scale * omega[:, None, None])[None]
+    for which in ("zero", "infinite"):
+        data[f"added_mass_{which}_frequency"] = (limits[which] * scale)[None] if which in limits else \
+            np.full((1, n, n), np.nan)
+    if transposed:
+        case.notes.append("capytaine-written .1: I and J swapped back (capytaine writes the transpose)")
+    elif _looks_like_capytaine(case.files[".1"]):
+        warnings.warn(f"{case.files['.1']}: no header, tabs and I varying fastest look like a capytaine export, "
+                      "whose .1 holds the transpose; read with source_code='capytaine' if so",
+                      WamitWarning, stacklevel=4)
+        case.notes.append("warning: the .1 file looks capytaine-written but was read as WAMIT's (I, J)")
+
+
+def _wave_data(case: _Case, parsed: dict, omega: np.ndarray, beta_deg: np.ndarray, data: dict) -> None:
+    """Excitation (rho g L^m), motion RAOs (1/L^n) and mean drift (rho g L^(m-1)), every drift file
+    as its own variable and WAMIT's second set of moments (modes -4..-6) apart."""
+    modes, L, g = case.modes, case.length, case.g
     power = modes.length_power
-    kA = 3 + power[:, None] + power[None, :]
-
-    transposed = source_code == "capytaine"
-    if ".1" in parsed:
-        A, B, limits = _radiation(parsed[".1"], modes, omega, iperout, g_value, L, depth, transposed)
-        scale = rho_value * L ** kA
-        if A is not None:
-            data["added_mass"] = (A * scale)[None]
-            data["radiation_damping"] = (B * scale * omega[:, None, None])[None]
-        for which in ("zero", "infinite"):
-            if which in limits:
-                data[f"added_mass_{which}_frequency"] = (limits[which] * scale)[None]
-            else:
-                data[f"added_mass_{which}_frequency"] = np.full((1, n, n), np.nan)
-        if transposed:
-            notes.append("capytaine-written .1: I and J swapped back (capytaine writes the transpose)")
-        elif _looks_like_capytaine(files[".1"]):
-            warnings.warn(f"{files['.1']}: no header, tabs and I varying fastest look like a capytaine export, "
-                          "whose .1 holds the transpose; read with source_code='capytaine' if so",
-                          WamitWarning, stacklevel=2)
-            notes.append("warning: the .1 file looks capytaine-written but was read as WAMIT's (I, J)")
-    force_scale = rho_value * g_value * L ** (2 + power)
+    grid = (omega, beta_deg, case.iperout, g, L, case.depth)
+    force_scale = case.rho * g * L ** (2 + power)
     for ext, var in EXCITATION_FILES.items():
         if ext in parsed:
-            X = _responses(parsed[ext], modes, omega, beta_deg, iperout, g_value, L, depth) * force_scale
-            if source_code == "hams":
-                X = np.conj(X)
-            data[var] = X[None]
-    if source_code == "hams" and any(ext in parsed for ext in EXCITATION_FILES):
-        notes.append("HAMS: excitation conjugated (HAMS writes the opposite sign of Im)")
+            X = _responses(parsed[ext], modes, *grid) * force_scale
+            data[var] = (np.conj(X) if case.source_code in CONJUGATED_EXCITATION else X)[None]
+    if case.source_code in CONJUGATED_EXCITATION and any(ext in parsed for ext in EXCITATION_FILES):
+        case.notes.append("HAMS: excitation conjugated (HAMS writes the opposite sign of Im)")
     if ".4" in parsed:
-        data["motion_rao"] = (_responses(parsed[".4"], modes, omega, beta_deg, iperout, g_value, L, depth)
-                              / L ** power)[None]
-    drift_scale = rho_value * g_value * L ** (1 + power)
+        data["motion_rao"] = (_responses(parsed[".4"], modes, *grid) / L ** power)[None]
+    drift_scale = case.rho * g * L ** (1 + power)
     for ext, var in DRIFT_FILES.items():
         if ext in parsed:
-            D, negative, negative_present = _drift(parsed[ext], modes, omega, beta_deg, iperout, g_value, L, depth)
+            D, negative, negative_present = _drift(parsed[ext], modes, *grid)
             data[var] = (D * drift_scale)[None]
             if negative_present.any():
                 # the second set of moments with the forces of the same method, so that it moves
                 # between reference points like any force vector
                 alternative = np.where(np.isnan(negative), D, negative) * drift_scale
-                rotational = np.isin(np.arange(n), np.nonzero(power == 1)[0])
+                rotational = np.isin(np.arange(len(modes.labels)), np.nonzero(power == 1)[0])
                 alternative[..., rotational & ~negative_present] = np.nan
                 data[f"{var}_alternative_moments"] = alternative[None]
+
+
+def _chosen_drift(drift_method: str, parsed: dict, data: dict) -> str | None:
+    """The drift file that becomes ``mean_drift_force``."""
     if drift_method == "auto":
         chosen = next((e for e in DRIFT_PREFERENCE if e in parsed), None)
     else:
@@ -1067,47 +1102,53 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
             raise FormatError(f"drift_method {chosen}: no {chosen} file in this case")
     if chosen:
         data["mean_drift_force"] = data[DRIFT_FILES[chosen]]
+    return chosen
 
-    # restoring
-    restoring_source = None
+
+def _restoring(case: _Case, data: dict) -> str | None:
+    """C from the .hst (rho g L^(k-1); capytaine's with L^k), else the .out's 5 digits."""
+    files, modes, L = case.files, case.modes, case.length
+    n = len(modes.labels)
+    kA = modes.pair_exponent()
     if ".hst" in files:
-        i, j, c = _parse_file(sources, files[".hst"], parse_hst)
+        i, j, c = _parse_file(case.sources, files[".hst"], parse_hst)
         if max(i.max(), j.max()) > n:
             raise FormatError(f"{files['.hst']}: mode index {max(i.max(), j.max())} > {n} modes of the case")
         C = np.full((n, n), np.nan)
         C[i - 1, j - 1] = c
         C = np.where(np.isnan(C), np.where(np.outer(modes.solved, modes.solved), 0.0, np.nan), C)
-        kC = kA - 1 if source_code != "capytaine" else kA  # capytaine's .hst uses 3/4/5 (wamit.md P3)
-        data["hydrostatic_stiffness"] = C * rho_value * g_value * L ** kC
-        restoring_source = files[".hst"].name
-    elif out is not None and any(b.restoring for b in out.bodies):
-        C = np.zeros((n, n))
-        offsets = np.cumsum([0] + [6 + k for k in newmds])
-        for b, body in enumerate(out.bodies[:nbody]):
-            for (i, j), v in body.restoring.items():
-                C[offsets[b] + i - 1, offsets[b] + j - 1] = v
-                if (i, j) in ((3, 4), (3, 5), (4, 5)):
-                    C[offsets[b] + j - 1, offsets[b] + i - 1] = v
-        data["hydrostatic_stiffness"] = C * rho_value * g_value * L ** (kA - 1)
-        restoring_source = f"{files['.out'].name} (5 significant digits; no .hst)"
+        data["hydrostatic_stiffness"] = C * case.rho * case.g * L ** (kA + HST_EXPONENT_OFFSET[case.source_code])
+        return files[".hst"].name
+    out = case.out
+    if out is None or not any(b.restoring for b in out.bodies):
+        return None
+    C = np.zeros((n, n))
+    offsets = np.cumsum([0] + [6 + k for k in case.newmds])
+    for b, body in enumerate(out.bodies[:case.nbody]):
+        for (i, j), v in body.restoring.items():
+            C[offsets[b] + i - 1, offsets[b] + j - 1] = v
+            if (i, j) in ((3, 4), (3, 5), (4, 5)):
+                C[offsets[b] + j - 1, offsets[b] + i - 1] = v
+    data["hydrostatic_stiffness"] = C * case.rho * case.g * L ** (kA - 1)
+    return f"{files['.out'].name} (5 significant digits; no .hst)"
 
-    # mass properties (WAMIT coordinates, about each body origin)
+
+def _mass_properties(case: _Case) -> tuple[list, list, list]:
+    """Volume, CB and CG of each body (WAMIT coordinates, m): the .out's, else the .mmx's; the CG
+    also from the .frc."""
+    out, mmx, frc, L = case.out, case.mmx, case.frc, case.length
     volumes, cbs, cgs = [], [], []
-    for b in range(nbody):
+    for b in range(case.nbody):
         vol = cb = cg = None
-        ob = out.bodies[b] if out and b < len(out.bodies) else None
-        mb = mmx.bodies[b] if mmx and b < len(mmx.bodies) else None
-        for src in (ob, mb):
+        for src in (out.bodies[b] if out and b < len(out.bodies) else None,
+                    mmx.bodies[b] if mmx and b < len(mmx.bodies) else None):
             if src is None:
                 continue
-            src_vol = src.volumes if isinstance(src, OutBody) else src["volumes"]
-            src_cb = src.cb if isinstance(src, OutBody) else src["cb"]
-            src_cg = src.cg if isinstance(src, OutBody) else src["cg"]
-            vol = vol or src_vol
-            cb = cb or src_cb
-            cg = cg or src_cg
+            vol = vol or (src.volumes if isinstance(src, OutBody) else src["volumes"])
+            cb = cb or (src.cb if isinstance(src, OutBody) else src["cb"])
+            cg = cg or (src.cg if isinstance(src, OutBody) else src["cg"])
         if cg is None and frc is not None:
-            if frc.alternative == 2 and frc.cg is not None and nbody == 1:
+            if frc.alternative == 2 and frc.cg is not None and case.nbody == 1:
                 cg = frc.cg
             elif frc.alternative == 1 and b < len(frc.vcg) and cb is not None:
                 cg = (cb[0], cb[1], frc.vcg[b])
@@ -1115,11 +1156,19 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         if vol:
             spread = (max(vol) - min(vol)) / max(np.mean(vol), 1e-300)
             if spread > 1e-3:
-                notes.append(f"body {names[b]}: VOLX/VOLY/VOLZ spread {spread:.1e}")
-        cbs.append(np.asarray(cb, float) * L + xbody[b] if cb else np.full(3, np.nan))
-        cgs.append(np.asarray(cg, float) * L + xbody[b] if cg else np.full(3, np.nan))
-    mass_matrix = None
-    mass_source = None
+                case.notes.append(f"body {case.names[b]}: VOLX/VOLY/VOLZ spread {spread:.1e}")
+        cbs.append(np.asarray(cb, float) * L + case.xbody[b] if cb else np.full(3, np.nan))
+        cgs.append(np.asarray(cg, float) * L + case.xbody[b] if cg else np.full(3, np.nan))
+    return volumes, cbs, cgs
+
+
+def _mass_matrix(case: _Case, volumes: list, cgs: list, data: dict):
+    """M_RB from the .frc (alternative 2), the .mmx, or the .frc's alternative 1 radii; and the
+    .frc's external damping and stiffness."""
+    files, frc, mmx, L = case.files, case.frc, case.mmx, case.length
+    n, nbody = len(case.modes.labels), case.nbody
+    kA = case.modes.pair_exponent()
+    mass_matrix = mass_source = None
     if frc is not None and frc.alternative == 2 and frc.mass is not None:
         if frc.mass.shape[0] != n:
             raise FormatError(f"{files['.frc']}: a {frc.mass.shape[0]}x{frc.mass.shape[0]} mass matrix for {n} modes")
@@ -1128,20 +1177,13 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
         mass_matrix = np.zeros((n, n))
         for b, body in enumerate(mmx.bodies[:nbody]):
             kB = kA[6 * b:6 * b + 6, 6 * b:6 * b + 6]
-            mass_matrix[6 * b:6 * b + 6, 6 * b:6 * b + 6] = body["mass"] * rho_value * L ** kB
+            mass_matrix[6 * b:6 * b + 6, 6 * b:6 * b + 6] = body["mass"] * case.rho * L ** kB
         mass_source = f"{files['.mmx'].name}"
     elif frc is not None and frc.alternative == 1 and nbody * 6 == n and all(np.isfinite(v) for v in volumes):
         mass_matrix = np.zeros((n, n))
         for b in range(nbody):
-            m = rho_value * volumes[b]
-            r = cgs[b] - xbody[b]
-            Rg = frc.xprdct[b] * L
-            block = np.zeros((6, 6))
-            block[:3, :3] = m * np.eye(3)
-            block[:3, 3:] = -m * transforms.skew(r)
-            block[3:, :3] = m * transforms.skew(r)
-            block[3:, 3:] = m * Rg * np.abs(Rg)
-            mass_matrix[6 * b:6 * b + 6, 6 * b:6 * b + 6] = block
+            mass_matrix[6 * b:6 * b + 6, 6 * b:6 * b + 6] = _radii_mass(case.rho * volumes[b], cgs[b] - case.xbody[b],
+                                                                        frc.xprdct[b] * L)
         mass_source = f"{files['.frc'].name} (alternative 1: rho*volume, CG, XPRDCT radii about the body axes)"
     if mass_matrix is not None:
         data["inertia_matrix"] = mass_matrix
@@ -1150,59 +1192,17 @@ def read(path, *, rho: float | None = None, g: float | None = None, length_scale
             matrix = getattr(frc, attr)
             if matrix is not None and np.any(matrix != 0):
                 data[var] = matrix
+    return mass_matrix, mass_source
 
-    per_body = nbody > 1
-    masses = []
-    for b in range(nbody):
-        if mass_matrix is not None:
-            masses.append(float(mass_matrix[6 * b, 6 * b]))
-        else:
-            masses.append(rho_value * volumes[b] if np.isfinite(volumes[b]) else np.nan)
-    data["center_of_gravity"] = np.array(cgs) if per_body else cgs[0]
-    data["center_of_buoyancy"] = np.array(cbs) if per_body else cbs[0]
-    data["reference_point"] = np.array(xbody) if per_body else xbody[0]
-    data["phase_reference_point"] = np.zeros(3)
-    data["mass"] = np.array(masses) if per_body else masses[0]
-    data["displacement_volume"] = np.array(volumes) if per_body else volumes[0]
-    data["rho"] = rho_value
-    data["g"] = g_value
-    data["water_depth"] = depth
 
-    symmetric = bool(out and out.symmetry and re.search(r"Y\s*=\s*0", out.symmetry, re.IGNORECASE))
-    attrs = {
-        "source_code": {"wamit": "WAMIT", "capytaine": "capytaine (WAMIT format)", "hams": "HAMS (WAMIT format)"}[source_code],
-        "source_version": (out.version if out and out.version else "unknown"),
-        "source_files": sources.records(),
-        "hull_origin_definition": "source global origin (in the still waterline)",
-        "hull_symmetry": "xz" if symmetric else "none",
-        "mirrored_headings": "false",
-        "restoring_includes_gravity": "true" if "hydrostatic_stiffness" in data else "unknown",
-        "restoring_source": restoring_source or "none",
-        "inertia_matrix_source": mass_source or "none",
-        "wamit_frc_alternative": frc.alternative if frc is not None else "none",
-        "rho_source": rho_source,
-        "length_scale": L,
-        "water_depth": "inf" if not np.isfinite(depth) else depth,
-        "rho": rho_value,
-        "g": g_value,
-        "wamit_iperout": iperout,
-        "wamit_symmetry": (out.symmetry if out and out.symmetry else "unknown"),
-        "added_mass_zero_frequency_source": "computed" if ".1" in parsed and "zero" in limits else "missing",
-        "added_mass_infinite_frequency_source": "computed" if ".1" in parsed and "infinite" in limits else "missing",
-        "mean_drift_force_source": f"WAMIT {chosen} ({DRIFT_METHOD[chosen]})" if chosen else "none",
-    }
-    if "hydrostatic_stiffness" in data and np.all(np.isfinite(cgs)):
-        attrs["restoring_includes_gravity"] = "true"
-    ds = dsm.build_dataset(omega=omega, wave_direction=np.radians(beta_deg), forward_speed=[0.0],
-                           dofs=modes.labels, data=data, attrs=attrs, bodies=names if per_body else None)
-    for note in notes:
-        dsm.add_history(ds, note)
-    if mass_matrix is not None and nbody == 1 and n == 6:
-        _note_mass_consistency(ds, mass_matrix, cgs[0] - xbody[0])
-    ds = transforms.to_canonical(ds, transforms.HAMS if source_code == "hams" else transforms.WAMIT,
-                                 co_in_source=co_in_source)
-    dsm.set_position_attrs(ds, "source_origin" if not per_body else "body origins (XBODY)")
-    return ds
+def _radii_mass(m: float, r: np.ndarray, Rg: np.ndarray) -> np.ndarray:
+    """A body's 6x6 M_RB about its origin from its mass, CG offset r and signed radii Rg (XPRDCT)."""
+    block = np.zeros((6, 6))
+    block[:3, :3] = m * np.eye(3)
+    block[:3, 3:] = -m * transforms.skew(r)
+    block[3:, :3] = m * transforms.skew(r)
+    block[3:, 3:] = m * Rg * np.abs(Rg)
+    return block
 
 
 def _looks_like_capytaine(path: Path) -> bool:
@@ -1217,8 +1217,8 @@ def _looks_like_capytaine(path: Path) -> bool:
         return False
 
 
-def _note_mass_consistency(ds, M: np.ndarray, r: np.ndarray) -> None:
-    """Report (not correct) inconsistencies of M_RB with its mass and CG (conventions §7)."""
+def _mass_consistency(M: np.ndarray, r: np.ndarray) -> list[str]:
+    """A note on (not a correction of) inconsistencies of M_RB with its mass and CG (conventions §7)."""
     m = M[0, 0]
     expected = {(0, 4): m * r[2], (1, 3): -m * r[2], (1, 5): m * r[0], (2, 4): -m * r[0],
                 (0, 5): -m * r[1], (2, 3): m * r[1]}
@@ -1227,6 +1227,4 @@ def _note_mass_consistency(ds, M: np.ndarray, r: np.ndarray) -> None:
         tol = 1e-4 * max(abs(value), m * 1e-3)
         if abs(M[i, j] - value) > tol or abs(M[j, i] - value) > tol:
             bad.append(f"M({i + 1},{j + 1}) = {M[i, j]:.6g}, m*r gives {value:.6g}")
-    if bad:
-        dsm.add_history(ds, "note: inertia matrix inconsistent with its mass and CG (kept as given): "
-                            + "; ".join(bad))
+    return ["note: inertia matrix inconsistent with its mass and CG (kept as given): " + "; ".join(bad)] if bad else []

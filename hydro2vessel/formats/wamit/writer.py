@@ -36,45 +36,21 @@ from ..._version import __version__
 from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
 from ...errors import ExportError
 from ..base import ExportWarning, require_canonical
+from .conventions import (DRIFT_FILES, EXCITATION_FILES, FRAME, MOMENTUM_MODES, NUMERIC_EXTENSIONS, Modes,
+                          period)
 
 # every extension this writer may produce (a stale file of the same stem would mix two cases)
-EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")
-EXCITATION = {".2": "excitation_force_haskind", ".3": "excitation_force", ".3fk": "Froude_Krylov_force",
-              ".3sc": "diffraction_force"}
+EXTENSIONS = NUMERIC_EXTENSIONS
 WRITTEN = {"added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",
            "motion_rao", "hydrostatic_stiffness", "inertia_matrix", "mean_drift_force", "mean_drift_force_momentum",
            "center_of_gravity", "center_of_buoyancy", "reference_point", "phase_reference_point", "rho", "g",
            "water_depth", "mass", "displacement_volume", "draught", "Lpp", "beam",
-           *EXCITATION.values()}
-DRIFT = {".7": "mean_drift_force_control_surface", ".9": "mean_drift_force_pressure"}
-MOMENTUM_MODES = (0, 1, 5)   # surge, sway, yaw: what WAMIT's .8 lists
+           *EXCITATION_FILES.values()}
+DRIFT = {ext: DRIFT_FILES[ext] for ext in (".7", ".9")}   # .8 written from the momentum drift, below
 
 
 def _number(x: float) -> str:
     return f"{x:14.6E}"
-
-
-def _per(omega: float) -> float:
-    return 2.0 * np.pi / omega
-
-
-class _Modes:
-    """WAMIT mode numbers (6(b-1) + k) and length exponents of the dataset's DOFs."""
-
-    def __init__(self, ds: xr.Dataset):
-        info = dsm.dof_info(ds[INFLUENCED].values)
-        if any(d.rigid is None for d in info):
-            raise ExportError("generalised modes cannot be written: WAMIT's numeric files do not say which modes "
-                              "they are (that needs the .cfg NEWMDS) nor how they scale")
-        self.number = np.array([6 * d.body_index + d.rigid + 1 for d in info])
-        self.rotation = np.array([d.rigid >= 3 for d in info], int)
-        self.rigid = np.array([d.rigid for d in info])
-        self.body = np.array([d.body_index for d in info])
-        self.labels = [d.label for d in info]
-        self.nbody = max(self.body) + 1
-
-    def pair_exponent(self) -> np.ndarray:
-        return 3 + self.rotation[:, None] + self.rotation[None, :]
 
 
 def _present(values: np.ndarray, axes: tuple, name: str, labels: list[str], coords: list) -> np.ndarray:
@@ -128,14 +104,14 @@ def wamit_frame(ds: xr.Dataset) -> xr.Dataset:
     nbody = ds.sizes.get(dsm.BODY, 1)
     origin = np.zeros((nbody, 3)) if nbody > 1 else np.zeros(3)
     moved = transforms.move_reference_point(ds, origin)
-    return transforms.from_canonical(moved, transforms.WAMIT).isel({SPEED: 0})
+    return transforms.from_canonical(moved, FRAME).isel({SPEED: 0})
 
 
 def _header(stem: str, ext: str) -> str:
     return f" WAMIT-format numeric output -- {Path(stem).name}{ext} -- written by hydro2vessel {__version__}\n"
 
 
-def _radiation_lines(ds: xr.Dataset, modes: _Modes, rho: float, L: float) -> list[str]:
+def _radiation_lines(ds: xr.Dataset, modes: Modes, rho: float, L: float) -> list[str]:
     k = modes.pair_exponent()
     lines = []
     for per, var in ((-1.0, "added_mass_zero_frequency"), (0.0, "added_mass_infinite_frequency")):
@@ -162,7 +138,7 @@ def _radiation_lines(ds: xr.Dataset, modes: _Modes, rho: float, L: float) -> lis
     Bbar = B / (rho * omega[:, None, None] * L ** k)
     index = np.nonzero(present)[0]
     for f, w in enumerate(omega):
-        per = _number(_per(w))
+        per = _number(period(w))
         for i in index:
             for j in index:
                 lines.append(f"{per}{modes.number[i]:6d}{modes.number[j]:6d}{_number(Abar[f, i, j])}"
@@ -170,7 +146,7 @@ def _radiation_lines(ds: xr.Dataset, modes: _Modes, rho: float, L: float) -> lis
     return lines
 
 
-def _complex_lines(values: np.ndarray, omega, beta_deg, modes: _Modes, name: str, drift: bool = False,
+def _complex_lines(values: np.ndarray, omega, beta_deg, modes: Modes, name: str, drift: bool = False,
                    only=None) -> list[str]:
     """``PER BETA I Mod Pha Re Im`` (or ``PER BETA BETA I ...`` for drift) rows of non-dimensional values
     over (omega, beta, dof)."""
@@ -181,7 +157,7 @@ def _complex_lines(values: np.ndarray, omega, beta_deg, modes: _Modes, name: str
     index = np.nonzero(present)[0]
     lines = []
     for f, w in enumerate(omega):
-        per = _number(_per(w))
+        per = _number(period(w))
         for b, beta in enumerate(beta_deg):
             head = per + _number(beta) + (_number(beta) if drift else "")
             for i in index:
@@ -192,7 +168,7 @@ def _complex_lines(values: np.ndarray, omega, beta_deg, modes: _Modes, name: str
     return lines
 
 
-def _mmx_text(ds: xr.Dataset, modes: _Modes, rho: float, g: float, L: float, stem: str) -> str:
+def _mmx_text(ds: xr.Dataset, modes: Modes, rho: float, g: float, L: float, stem: str) -> str:
     out = [f" WAMIT-format mass output -- {Path(stem).name}.mmx -- written by hydro2vessel {__version__}\n\n",
            f" Gravity:     {g:.6f}                Length scale:        {L:.6f}\n\n",
            f" NBODY = {modes.nbody:5d}       IALTFRC = 1\n"]
@@ -225,24 +201,24 @@ def _mmx_text(ds: xr.Dataset, modes: _Modes, rho: float, g: float, L: float, ste
 def file_texts(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool = False) -> dict[str, str]:
     """The contents of every file of the export, by extension (nothing is written)."""
     ds = _check(ds, float(length_scale))
-    modes = _Modes(ds)
+    modes = Modes.of_dataset(ds)
     w = wamit_frame(ds)
     L = float(length_scale)
     rho, g = float(w["rho"].values), float(w["g"].values)
     omega = w[OMEGA].values
     beta_deg = np.degrees(w[DIRECTION].values)
-    scale_force = rho * g * L ** (2 + modes.rotation)
-    scale_drift = rho * g * L ** (1 + modes.rotation)
+    scale_force = rho * g * L ** (2 + modes.length_power)
+    scale_drift = rho * g * L ** (1 + modes.length_power)
     texts: dict[str, list[str]] = {}
     radiation = _radiation_lines(w, modes, rho, L)
     if radiation:
         texts[".1"] = radiation
-    for ext, name in EXCITATION.items():
+    for ext, name in EXCITATION_FILES.items():
         if name in w:
             X = w[name].transpose(OMEGA, DIRECTION, INFLUENCED).values / scale_force
             texts[ext] = _complex_lines(X, omega, beta_deg, modes, name)
     if "motion_rao" in w:
-        xi = w["motion_rao"].transpose(OMEGA, DIRECTION, RADIATING).values * L ** modes.rotation
+        xi = w["motion_rao"].transpose(OMEGA, DIRECTION, RADIATING).values * L ** modes.length_power
         texts[".4"] = _complex_lines(xi, omega, beta_deg, modes, "motion_rao")
     drift = dict(DRIFT, **{".8": "mean_drift_force_momentum"})
     if not any(name in w for name in drift.values()) and "mean_drift_force" in w:
