@@ -164,8 +164,15 @@ def test_forward_speed_interface_on_the_stf_supply(stf_fit):
     assert np.all(out.radiation_restoring.values[0] == 0)
     ainf, binf, E, model = response.fitted_terms(out, 1)
     assert np.all(np.linalg.eigvals(model[0]).real < 0)
-    assert E[4, 4] != 0 and binf[2, 4] != 0
+    assert E[4, 4] != 0                       # the U^2/w^2 terms of 55 (E55 = -U^2 A33(0) in STF)
+    assert E[0, 0] == E[1, 1] == E[5, 5] == 0  # no spring the data do not show (surge, sway, yaw)
     assert load_report(out)["speeds"][1]["passivity"]["stable"]
+    # the assembled vessel (M + A_inf, B_inf + B_x, C + E, memory) is stable, computed here
+    from hydro2vessel.simulation.model import CumminsModel
+
+    lam = CumminsModel.from_dataset(out, 1).eigenvalues()
+    assert lam.real.max() <= 1e-8 * np.abs(lam).max()
+    assert np.all(np.linalg.eigvalsh(ds.inertia_matrix.values + ainf) > 0)
 
 
 @pytest.mark.xfail(strict=True, reason="measured: the 55 entry is reproduced to 10 % of its peak, 35 to 5 %")
@@ -178,8 +185,27 @@ def test_forward_speed_impedance_reproduces_the_stf_data(stf_fit):
         assert np.abs(H[:, i, k] - data[:, i, k]).max() <= 0.02 * np.abs(data[:, i, k]).max(), (i, k)
 
 
-@pytest.mark.xfail(strict=True, reason="at speed the response error reaches 4-5 % in surge, pitch and yaw "
-                                       "(low encounter frequencies); not met yet")
+def test_the_fit_s_vessel_stability_check_agrees_with_the_simulator_and_catches_a_negative_spring(stf_fit):
+    """engine.vessel_stability (the fit's check of the assembled model at speed) against the
+    simulator's own state matrix; a negative sway spring (E22 < 0, no restoring) makes it unstable,
+    and both see it."""
+    from hydro2vessel.fitting.engine import vessel_stability
+    from hydro2vessel.simulation.model import CumminsModel
+
+    _, out = stf_fit
+    prob, _ = response.comparison(out, 1)
+    ainf, binf, E, model = response.fitted_terms(out, 1)
+    assert vessel_stability(prob, ainf, binf, E, model)["stable"]
+    bad = out.copy()
+    E_bad = E.copy()
+    E_bad[1, 1] = -1e5
+    bad["radiation_restoring"] = bad.radiation_restoring.copy(data=np.stack([out.radiation_restoring.values[0], E_bad]))
+    check = vessel_stability(prob, ainf, binf, E_bad, model)
+    assert not check["stable"] and 1 in check["dofs"]
+    lam = CumminsModel.from_dataset(bad, 1).eigenvalues()
+    assert lam.real.max() > 1e-8 * np.abs(lam).max()
+
+
 def test_forward_speed_response_within_two_percent(stf_fit, capsys):
     _, out = stf_fit
     with capsys.disabled():
@@ -239,3 +265,23 @@ def test_regular_waves_at_the_supply_resonances_follow_the_data_rao():
         if amp > 0.02:
             failures.append(f"{name} at {omega:.4f} rad/s: {100 * amp:.2f} %")
     assert not failures, "; ".join(failures)
+
+
+def test_fdi_only_options_are_refused_by_the_vf_route_not_ignored(tmp_path):
+    """r2, max_order, couplings steer the FDI route; the default route chooses orders and couplings by
+    the response, and says so instead of ignoring them (library and CLI); an unknown -O name is a
+    clear error (exit 2), not a traceback."""
+    from hydro2vessel.cli import main
+    from hydro2vessel.errors import Hydro2VesselError
+
+    ds = fixture_dataset("capytaine-cylinder")
+    for option in ({"r2": 0.9}, {"max_order": 6}, {"couplings": ["Heave-Heave"]}):
+        with pytest.raises(Hydro2VesselError, match="belong to methods fdi and hankel"):
+            fit(ds, **option)
+    with pytest.raises(Hydro2VesselError, match="unknown fit option"):
+        fit(ds, "fdi", bogus=1)
+    src = tmp_path / "cyl.nc"
+    h2v.save(ds, src)
+    for argv in (["--r2", "0.9"], ["--max-order", "6"], ["--couplings", "3-3"], ["-O", "bogus=1"]):
+        result = CliRunner().invoke(main, ["fit", str(src), "-o", str(tmp_path / "x.nc"), *argv])
+        assert result.exit_code == 2 and "Traceback" not in result.output, (argv, result.output)

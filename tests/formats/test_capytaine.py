@@ -1,6 +1,6 @@
 """The capytaine format package: the reader on both layouts in use (capytaine 3.0 and 2.3, complex
 values split or native, every frequency-like dimension) and the writer (round trips through
-capytaine's own reader, capytaine's frame, mesh axes)."""
+capytaine's own reader, capytaine's frame, mesh axes); formats/capytaine.md, conventions §10.4."""
 
 from __future__ import annotations
 

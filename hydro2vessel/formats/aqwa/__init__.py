@@ -1,4 +1,4 @@
-"""ANSYS AQWA's results (``formats/capytaine-nemoh-aqwa-hams.md`` §3): the reader of the ``.AH1``
+"""ANSYS AQWA's results (``formats/aqwa.md``): the reader of the ``.AH1``
 hydrodynamic database and the ``.LIS`` listing next to it, and its conventions table."""
 
 from __future__ import annotations

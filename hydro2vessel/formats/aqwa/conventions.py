@@ -1,4 +1,4 @@
-"""ANSYS AQWA's conventions (``formats/capytaine-nemoh-aqwa-hams.md`` §3):
+"""ANSYS AQWA's conventions (``formats/aqwa.md``):
 
 * global axes X forward, Y to port, Z up (the supported ``x_forward`` case);
   x(t) = Re{X exp(-i omega t)} (conjugated on conversion);

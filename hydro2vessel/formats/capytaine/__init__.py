@@ -1,4 +1,4 @@
-"""capytaine's netCDF datasets (``formats/capytaine-nemoh-aqwa-hams.md`` §1): the reader (capytaine
+"""capytaine's netCDF datasets (``formats/capytaine.md``): the reader (capytaine
 3.0 and 2.3 layouts), the writer (what capytaine's own functions read) and their shared
 conventions table."""
 

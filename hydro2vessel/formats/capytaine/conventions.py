@@ -1,4 +1,4 @@
-"""capytaine's conventions (``formats/capytaine-nemoh-aqwa-hams.md`` §1), used by the reader and
+"""capytaine's conventions (``formats/capytaine.md``), used by the reader and
 the writer alike.
 
 * mesh axes, z up: x forward and y to port (``mesh_axes="x-forward"``, capytaine's default and the

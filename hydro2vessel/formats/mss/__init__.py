@@ -1,4 +1,4 @@
-"""The Marine Systems Simulator's MAT-files (``mss-export.md``): ``vessel`` (``<name>.mat``) and
+"""The Marine Systems Simulator's MAT-files (``formats/mss.md``): ``vessel`` (``<name>.mat``) and
 ``vesselABC`` (``<name>ABC.mat``), written as MSS's own importers write them, and their shared
 conventions table."""
 

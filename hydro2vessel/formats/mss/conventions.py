@@ -1,4 +1,4 @@
-"""The Marine Systems Simulator's conventions (``mss-export.md``), used by the MSS reader and writer.
+"""The Marine Systems Simulator's conventions (``formats/mss.md``), used by the MSS reader and writer.
 
 * MSS's frame is the canonical one (x forward, y starboard, z down; x(t) = Re{X exp(+i omega t)};
   wave direction the propagation direction, 180 deg head seas; SI, radians): :data:`FRAME`;

@@ -1,4 +1,4 @@
-"""MSS's ``vessel`` MAT-files (``<name>.mat``, ``mss-export.md`` §2) and their ``vesselABC``
+"""MSS's ``vessel`` MAT-files (``<name>.mat``, ``formats/mss.md`` §2) and their ``vesselABC``
 companions (``<name>ABC.mat``, §3) back to a canonical vessel dataset.
 
 The values are in MSS's frame, which is the canonical one, about CO. The reader undoes MSS's
@@ -7,7 +7,7 @@ drift cells give up their unused speed slots, ``main.CG``/``main.CB`` turn from 
 keel into z (down from the waterline), the drift cells surge, sway, yaw go back to their DOFs.
 A VERES-style file has no A(inf); the ``vesselABC`` next to it gives MSS's ``MA`` instead.
 
-MSS's own importers have known defects (``mss-export.md`` §5). ``undo_mss_defects="auto"``
+MSS's own importers have known defects (``formats/mss.md`` §5). ``undo_mss_defects="auto"``
 finds the two that the numbers show and undoes them: the WAMIT drift at 190..350 deg copied from
 10..170 deg without reversing the heading order (defect 1), the VERES yaw drift not negated when
 mirrored (defect 2). The VERES RAOs and drift left at the VERES motion reference point (defect 3)
@@ -316,10 +316,10 @@ def _undo_drift_mirroring(D: np.ndarray, notes: list) -> np.ndarray:
     if equal(upper, lower * sign) and not equal(upper, reverse * sign):
         out[:, :, 19:36] = reverse * sign
         notes.append("mean drift at 190..350 deg mirrored again from 10..170 deg: MSS copied it without reversing "
-                     "the heading order (mss-export.md §5, defect 1)")
+                     "the heading order (formats/mss.md §5, defect 1)")
     elif equal(upper[..., 2], reverse[..., 2]) and not equal(upper[..., 2], -reverse[..., 2]):
         out[:, :, 19:36, 2] = -reverse[..., 2]
-        notes.append("yaw drift at 190..350 deg negated: MSS mirrored it without the sign change (mss-export.md §5, "
+        notes.append("yaw drift at 190..350 deg negated: MSS mirrored it without the sign change (formats/mss.md §5, "
                      "defect 2)")
     return out
 
@@ -335,7 +335,7 @@ def _moved_to_co(waves: dict, grid: dict, point: np.ndarray, particulars: dict, 
                            attrs={})
     ds = transforms.move_reference_point(ds, np.zeros(3))
     notes.append(f"RAOs and drift moved from {np.round(point, 6).tolist()} m (where the file has them, "
-                 "mss-export.md §5 defect 3) to CO")
+                 "formats/mss.md §5 defect 3) to CO")
     return {name: ds.variables[name].transpose(SPEED, OMEGA, DIRECTION, ...).values for name in waves}
 
 

@@ -1,4 +1,4 @@
-"""Nemoh's results (``formats/capytaine-nemoh-aqwa-hams.md`` §2): the reader of a Nemoh v2/v3 case
+"""Nemoh's results (``formats/nemoh.md``): the reader of a Nemoh v2/v3 case
 and of capytaine's Nemoh-format export, and its conventions table."""
 
 from __future__ import annotations

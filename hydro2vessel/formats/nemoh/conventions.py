@@ -1,4 +1,4 @@
-"""Nemoh's conventions (``formats/capytaine-nemoh-aqwa-hams.md`` §2), as capytaine's:
+"""Nemoh's conventions (``formats/nemoh.md``), as capytaine's:
 
 * mesh axes, z up: x forward and y to port (``mesh_axes="x-forward"``, the default) or x aft and
   y to starboard (``"x-aft"``); x(t) = Re{X exp(-i omega t)} (conjugated on conversion);
