@@ -18,28 +18,50 @@ import xarray as xr
 from ..errors import FormatError
 from .base import Format
 from .finish import finish
+from .writer_module import ModuleWriterFormat
 
 # Detection asks the readers in this order; the first that claims the input reads it. HAMS claims
 # only its Output/Wamit_format folders, so it comes before WAMIT, whose reader would accept those
-# files too; VERES before SEAWAY (a run's exact files win over its .swy export). Writer-only
-# formats follow. Name -> the package whose FORMATS holds it (imported when first asked for).
+# files too; VERES before SEAWAY (a run's exact files win over its .swy export). Name -> the package
+# whose FORMATS holds it (imported when first asked for).
 ORDER = ("hams", "wamit", "veres", "seaway", "capytaine", "nemoh", "aqwa", "mss")
 PACKAGES = {"hams": "wamit", "wamit": "wamit", "veres": "veres", "seaway": "veres", "capytaine": "capytaine",
             "nemoh": "nemoh", "aqwa": "aqwa", "mss": "mss"}
+# Writer-only packages, listed after the readers, one line each: formats/<name>/writer.py exposes
+# write(ds, path, **options), NAME, DESCRIPTION, EXTENSIONS and OPTIONS ({name: doc});
+# hydro2vessel.formats.writer_module says what else it may define. A package whose __init__ defines
+# FORMATS (a Format subclass of its own) is taken as it is.
+WRITER_PACKAGES: tuple[str, ...] = ()
+_WRITER_CACHE: dict[str, Format] = {}
 
 
 def get_format(name: str) -> Format:
     """The registered format ``name``."""
-    if name not in PACKAGES:
-        raise FormatError(f"unknown format {name!r}; known formats: {', '.join(ORDER)}")
-    package = importlib.import_module(f"{__package__}.{PACKAGES[name]}")
-    return package.FORMATS[name]
+    if name in PACKAGES:
+        package = importlib.import_module(f"{__package__}.{PACKAGES[name]}")
+        return package.FORMATS[name]
+    if name in WRITER_PACKAGES:
+        if name not in _WRITER_CACHE:
+            _WRITER_CACHE[name] = _writer_package(name)
+        return _WRITER_CACHE[name]
+    raise FormatError(f"unknown format {name!r}; known formats: {', '.join(ORDER + WRITER_PACKAGES)}")
+
+
+def _writer_package(name: str) -> Format:
+    package = importlib.import_module(f"{__package__}.{name}")
+    formats = getattr(package, "FORMATS", None)
+    if formats is not None:
+        return formats[name]
+    fmt = ModuleWriterFormat(importlib.import_module(f"{__package__}.{name}.writer"))
+    if fmt.name != name:
+        raise FormatError(f"{__package__}.{name}.writer: NAME is {fmt.name!r}, its package {name!r}")
+    return fmt
 
 
 def list_formats() -> dict[str, Format]:
     """Every format, in the registry's order: name -> :class:`~hydro2vessel.formats.base.Format`
     (``can_read``, ``can_write``, ``read_options``, ``write_options``; ``describe()`` prints one)."""
-    return {name: get_format(name) for name in ORDER}
+    return {name: get_format(name) for name in ORDER + WRITER_PACKAGES}
 
 
 def readers() -> list[str]:

@@ -841,3 +841,96 @@ def test_export_is_atomic_and_leaves_nothing_on_failure(tmp_path, tanker):
     with pytest.raises(ConventionError):
         mss.export_mss(tanker.drop_vars("draught"), target)
     assert not os.listdir(tmp_path)
+
+
+# ---------------------------------------------------------------------------------------------
+# reader: MSS's own files against our conversions of the same inputs (independent references),
+# and our files back through it
+# ---------------------------------------------------------------------------------------------
+# largest difference relative to the variable's largest entry: the radiation matrices and M_RB are
+# the same numbers; MSS's C comes from the 5-digit .out listing (ours from the 7-digit .hst); the
+# RAOs and drift print 7 digits
+TANKER_READ = {"added_mass": 1e-6, "radiation_damping": 1e-6, "inertia_matrix": 1e-6,
+               "added_mass_zero_frequency": 1e-6, "added_mass_infinite_frequency": 1e-6,
+               "hydrostatic_stiffness": 1e-4, "motion_rao": 1e-5, "excitation_force": 1e-5,
+               "mean_drift_force": 1e-5}
+
+
+def _relative(ours, theirs) -> float:
+    ours, theirs = np.asarray(ours), np.asarray(theirs)
+    return float(np.nanmax(np.abs(ours - theirs)) / np.nanmax(np.abs(theirs)))
+
+
+def _read_mss(*parts, **options):
+    import hydro2vessel as h2v
+
+    return h2v.read(sample(*parts), reference="co", mirror=False, **options)
+
+
+@pytest.fixture(scope="module")
+def tanker_mat():
+    return _read_mss("mss-tanker-wamit", "mss-reference", "tanker.mat")
+
+
+def test_mss_tanker_mat_reads_as_our_wamit_conversion(tanker, tanker_mat):
+    assert "wamit2vessel" in tanker_mat.attrs["source_code"]
+    np.testing.assert_allclose(tanker_mat.omega.values, tanker.omega.values, rtol=1e-12)
+    np.testing.assert_allclose(tanker_mat.wave_direction.values, tanker.wave_direction.values, atol=1e-12)
+    for name, tolerance in TANKER_READ.items():
+        assert _relative(tanker_mat[name].transpose(*tanker[name].dims).values, tanker[name].values) < tolerance, name
+    for key in ("Lpp", "beam", "draught", "mass"):
+        assert float(tanker_mat[key]) == pytest.approx(float(tanker[key]), rel=1e-6), key
+    np.testing.assert_allclose(tanker_mat.center_of_gravity.values, tanker.center_of_gravity.values, atol=1e-3)
+
+
+def test_mss_drift_mirroring_defect_is_undone_only_when_asked(tanker, tanker_mat):
+    """Negative control: with MSS's values kept (defect 1: 190..350 deg copied from 10..170 deg
+    without reversing the order), the drift is far from ours; undone, it is ours."""
+    kept = _read_mss("mss-tanker-wamit", "mss-reference", "tanker.mat", undo_mss_defects=False)
+    assert _relative(kept.mean_drift_force.values, tanker.mean_drift_force.values) > 1e-2
+    assert "defect 1" in tanker_mat.attrs["history"]
+
+
+def test_mss_supply_mat_reads_as_our_veres_conversion():
+    """supply.mat (veres2vessel, Söding surge terms) against our VERES conversion of the same run:
+    the RAOs, forces and drift are at the VERES motion reference point in MSS's file (defect 3),
+    which ``rao_reference_point`` names; without it they differ (negative control)."""
+    ours = fixture_dataset("mss-supply-veres-soding")
+    point = np.asarray(ours["source_reference_point"].values, float).reshape(-1, 3)[0]
+    theirs = _read_mss("mss-supply-shipx", "mss-reference", "supply.mat", rao_reference_point=point)
+    assert "veres2vessel" in theirs.attrs["source_code"]
+    for name in ("added_mass", "radiation_damping", "hydrostatic_stiffness", "inertia_matrix"):
+        assert _relative(theirs[name].transpose(*ours[name].dims).values, ours[name].values) < 1e-7, name
+    for name in ("motion_rao", "excitation_force", "mean_drift_force"):
+        mine = theirs[name].sel(wave_direction=ours.wave_direction.values, method="nearest")
+        assert _relative(mine.transpose(*ours[name].dims).values, ours[name].values) < 1e-12, name
+    at_veres_point = _read_mss("mss-supply-shipx", "mss-reference", "supply.mat")
+    mine = at_veres_point.motion_rao.sel(wave_direction=ours.wave_direction.values, method="nearest")
+    assert _relative(mine.transpose(*ours.motion_rao.dims).values, ours.motion_rao.values) > 0.05
+
+
+@pytest.mark.parametrize("fixture", ["mss-tanker-wamit", "mss-supply-veres-soding"])
+def test_mss_writer_round_trips_through_the_mss_reader(tmp_path, fixture):
+    """Our vessel file read back: MSS's doubles, so the dataset to round-off, on the variables the
+    vessel structure holds (A(inf) of a VERES-style file is not one of them; the drift cells are
+    surge, sway and yaw)."""
+    import hydro2vessel as h2v
+
+    original = fixture_dataset(fixture)
+    h2v.write(original, tmp_path / "v.mat", format="mss")
+    back = h2v.read(tmp_path / "v.mat", reference="co", mirror=False)
+    compared = []
+    for name in ("added_mass", "radiation_damping", "hydrostatic_stiffness", "inertia_matrix", "motion_rao",
+                 "excitation_force", "mean_drift_force", "added_mass_zero_frequency",
+                 "added_mass_infinite_frequency", "mass", "Lpp", "beam", "draught", "center_of_gravity"):
+        if name in original and name in back and np.isfinite(original[name].values).any():
+            mine, reference = back[name], original[name]
+            if "wave_direction" in mine.dims:
+                mine = mine.sel(wave_direction=original.wave_direction.values, method="nearest")
+            if name == "mean_drift_force":
+                mine, reference = (v.isel(influenced_dof=[0, 1, 5]) for v in (mine, reference))
+            np.testing.assert_allclose(mine.transpose(*reference.dims).values, reference.values,
+                                       rtol=1e-12, atol=1e-12 * float(np.nanmax(np.abs(reference.values))),
+                                       err_msg=name)
+            compared.append(name)
+    assert {"added_mass", "radiation_damping", "motion_rao", "excitation_force", "mean_drift_force"} <= set(compared)

@@ -74,12 +74,24 @@ def parse_ah1(stream: TextIO) -> Ah1File:
     keyword sections whose records start with index integers (structure, [structure,
     direction,] frequency) followed by their numbers, continued on the next lines."""
     reader = Lines.from_stream(stream)
+    version = _ah1_version(reader)
+    nstruct, directions, omega = _ah1_header(reader)
+    sections, ignored = _ah1_sections(reader)
+    return Ah1File(nstruct, directions, omega, sections, ignored, version, reader.name)
+
+
+def _ah1_version(reader: Lines) -> str | None:
+    """The AQWA version of the leading comment lines (``*``), which are skipped."""
     version = None
     while reader.peek() is not None and (reader.peek().lstrip().startswith("*") or not reader.peek().strip()):
         line = reader.next()
         if m := re.search(r"AQWA(?:-LINE)?\s+VERSION\s+(.+?)\.?\s*$", line, re.IGNORECASE):
             version = m.group(1).strip()
-    # header: NSTRUCT NDIR NFREQ DIR(1..NDIR) FREQ(1..NFREQ), wrapped over several lines
+    return version
+
+
+def _ah1_header(reader: Lines) -> tuple[int, np.ndarray, np.ndarray]:
+    """NSTRUCT NDIR NFREQ DIR(1..NDIR) FREQ(1..NFREQ), wrapped over several lines."""
     tokens: list[tuple[str, int]] = []
     counts = None
     while True:
@@ -97,19 +109,23 @@ def parse_ah1(stream: TextIO) -> Ah1File:
     if len(tokens) != 3 + counts[1] + counts[2]:
         raise reader.error(f"{counts[1]} directions and {counts[2]} frequencies", f"{len(tokens) - 3} numbers")
     values = []
-    for token, line in tokens[3:]:
+    for token, line_number in tokens[3:]:
         try:
             value = to_float(token)
         except ValueError:
-            raise ParseError(reader.name, line, "a number (direction or frequency)", repr(token)) from None
+            raise ParseError(reader.name, line_number, "a number (direction or frequency)", repr(token)) from None
         if not math.isfinite(value):
-            raise ParseError(reader.name, line, "a finite number (direction or frequency)", repr(token))
+            raise ParseError(reader.name, line_number, "a finite number (direction or frequency)", repr(token))
         values.append(value)
-    nstruct, ndir, nfreq = counts
+    nstruct, ndir, _ = counts
     directions, omega = np.array(values[:ndir]), np.array(values[ndir:])
     if np.any(omega <= 0) or np.any(np.diff(omega) <= 0):
         raise ParseError(reader.name, tokens[-1][1], "positive, increasing frequencies (rad/s)", repr(omega[:6]))
+    return nstruct, directions, omega
 
+
+def _ah1_sections(reader: Lines) -> tuple[dict[str, list[Record]], list[str]]:
+    """The keyword sections (``KEYWORDS``) as records; other keywords' names in ``ignored``."""
     sections: dict[str, list[Record]] = {}
     ignored = []
     keyword = None
@@ -129,27 +145,31 @@ def parse_ah1(stream: TextIO) -> Ah1File:
             continue
         if keyword is None:
             raise reader.error("a keyword (GENERAL, COG, ...)", repr(line.strip()[:60]), line=reader.index)
-        if keyword not in KEYWORDS:
-            continue
-        nidx, nval = KEYWORDS[keyword]
-        start = reader.index
-        parts = line.split()
-        if len(parts) < nidx:
-            raise reader.error(f"{nidx} index integers starting a {keyword} record", repr(line.strip()[:60]),
-                               line=start)
-        index = tuple(_int_token(reader, t, f"{keyword} index") for t in parts[:nidx])
-        numbers = reader.numbers_of(" ".join(parts[nidx:]), None, f"{keyword} values", line_number=start)
-        while len(numbers) < nval:
-            more = reader.next(f"the rest of the {keyword} record of line {start}")
-            if _is_keyword(more) or not more.strip():
-                raise reader.error(f"{nval} numbers in the {keyword} record of line {start}",
-                                   f"{len(numbers)} numbers", line=reader.index)
-            numbers += reader.numbers_of(more, None, f"{keyword} values", line_number=reader.index)
-        if len(numbers) != nval:
-            raise reader.error(f"{nval} numbers in the {keyword} record of line {start}", f"{len(numbers)}",
-                               line=reader.index)
-        sections[keyword].append(Record(index, np.array(numbers), start))
-    return Ah1File(nstruct, directions, omega, sections, ignored, version, reader.name)
+        if keyword in KEYWORDS:
+            sections[keyword].append(_ah1_record(reader, keyword, line))
+    return sections, ignored
+
+
+def _ah1_record(reader: Lines, keyword: str, line: str) -> Record:
+    """One record: its index integers, then its numbers, continued on the next lines."""
+    nidx, nval = KEYWORDS[keyword]
+    start = reader.index
+    parts = line.split()
+    if len(parts) < nidx:
+        raise reader.error(f"{nidx} index integers starting a {keyword} record", repr(line.strip()[:60]),
+                           line=start)
+    index = tuple(_int_token(reader, t, f"{keyword} index") for t in parts[:nidx])
+    numbers = reader.numbers_of(" ".join(parts[nidx:]), None, f"{keyword} values", line_number=start)
+    while len(numbers) < nval:
+        more = reader.next(f"the rest of the {keyword} record of line {start}")
+        if _is_keyword(more) or not more.strip():
+            raise reader.error(f"{nval} numbers in the {keyword} record of line {start}",
+                               f"{len(numbers)} numbers", line=reader.index)
+        numbers += reader.numbers_of(more, None, f"{keyword} values", line_number=reader.index)
+    if len(numbers) != nval:
+        raise reader.error(f"{nval} numbers in the {keyword} record of line {start}", f"{len(numbers)}",
+                           line=reader.index)
+    return Record(index, np.array(numbers), start)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -78,25 +78,13 @@ def _left_out(ds: xr.Dataset) -> list[str]:
     return [name for name in ds.data_vars if name not in WRITTEN]
 
 
-def to_capytaine(ds: xr.Dataset, *, mesh_axes: str = "x-forward", co_in_mesh=(0.0, 0.0, 0.0),
-                 body_name: str | None = None) -> xr.Dataset:
-    """The capytaine dataset (complex values native; :func:`write` splits them) for ``ds``."""
-    _check(ds, mesh_axes)
-    convention = MESH_AXES[mesh_axes]
-    R = convention.R
-    # phases relative to the wave at the mesh origin (canonical coordinates -R co_in_mesh)
-    origin = -(R @ np.asarray(co_in_mesh, float))
-    ds = transforms.shift_phase_reference(ds, [origin[0], origin[1], 0.0])
-    src = transforms.from_canonical(ds, convention, co_in_source=co_in_mesh).isel({SPEED: 0})
-    dofs = [str(d) for d in src[INFLUENCED].values]
-    multi = dsm.BODY in src.dims
-    n = len(dofs)
-    g, rho, depth = (float(src[k].values) for k in ("g", "rho", "water_depth"))
-
+def _radiation_blocks(src: xr.Dataset, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(omega, A, B) as capytaine stores them: omega = 0 and inf in the omega coordinate where the
+    dataset has A(0), A(inf) (their damping zero), NaN where the dataset has no A or B."""
     omega = src[OMEGA].values
     blocks_A, blocks_B, omegas = [], [], []
     limits = {}
-    for which, w in (("zero", 0.0), ("infinite", np.inf)):
+    for which in ("zero", "infinite"):
         name = f"added_mass_{which}_frequency"
         limits[which] = name in src and np.isfinite(src[name].values).any()
     if limits["zero"]:
@@ -115,20 +103,43 @@ def to_capytaine(ds: xr.Dataset, *, mesh_axes: str = "x-forward", co_in_mesh=(0.
         omegas.append(np.inf)
         blocks_A.append(src["added_mass_infinite_frequency"].transpose(INFLUENCED, RADIATING).values[None])
         blocks_B.append(np.zeros((1, n, n)))
-    omegas = np.asarray(omegas, float)
-    finite = (omegas > 0) & np.isfinite(omegas)
+    return np.asarray(omegas, float), np.concatenate(blocks_A), np.concatenate(blocks_B)
 
+
+def _frequency_coords(omegas: np.ndarray, depth: float, g: float) -> dict:
+    """capytaine's frequency-like coordinates over ``omegas`` (rad/s, 0 and inf included)."""
+    finite = (omegas > 0) & np.isfinite(omegas)
     k = np.full(omegas.shape, np.inf)
     k[omegas == 0] = 0.0
     k[finite] = transforms.wavenumber(omegas[finite], depth, g)
     with np.errstate(divide="ignore"):
-        coords = {
+        return {
             OMEGA: (OMEGA, omegas, ATTRS[OMEGA]),
             "freq": (OMEGA, omegas / (2 * np.pi), ATTRS["freq"]),
             "period": (OMEGA, np.where(omegas == 0, np.inf, 2 * np.pi / omegas), ATTRS["period"]),
             "wavenumber": (OMEGA, k, ATTRS["wavenumber"]),
             "wavelength": (OMEGA, np.where(k == 0, np.inf, 2 * np.pi / k), ATTRS["wavelength"]),
         }
+
+
+def to_capytaine(ds: xr.Dataset, *, mesh_axes: str = "x-forward", co_in_mesh=(0.0, 0.0, 0.0),
+                 body_name: str | None = None) -> xr.Dataset:
+    """The capytaine dataset (complex values native; :func:`write` splits them) for ``ds``."""
+    _check(ds, mesh_axes)
+    convention = MESH_AXES[mesh_axes]
+    R = convention.R
+    # phases relative to the wave at the mesh origin (canonical coordinates -R co_in_mesh)
+    origin = -(R @ np.asarray(co_in_mesh, float))
+    ds = transforms.shift_phase_reference(ds, [origin[0], origin[1], 0.0])
+    src = transforms.from_canonical(ds, convention, co_in_source=co_in_mesh).isel({SPEED: 0})
+    dofs = [str(d) for d in src[INFLUENCED].values]
+    multi = dsm.BODY in src.dims
+    n = len(dofs)
+    g, rho, depth = (float(src[k].values) for k in ("g", "rho", "water_depth"))
+
+    omegas, added_mass, damping = _radiation_blocks(src, n)
+    finite = (omegas > 0) & np.isfinite(omegas)
+    coords = _frequency_coords(omegas, depth, g)
     coords.update({
         DIRECTION: (DIRECTION, src[DIRECTION].values, ATTRS[DIRECTION]),
         INFLUENCED: (INFLUENCED, np.array(dofs), ATTRS[INFLUENCED]),
@@ -145,8 +156,8 @@ def to_capytaine(ds: xr.Dataset, *, mesh_axes: str = "x-forward", co_in_mesh=(0.
         coords["center_of_mass"] = (point_dims, src["center_of_gravity"].values.astype(float))
 
     data = {
-        "added_mass": ((OMEGA, INFLUENCED, RADIATING), np.concatenate(blocks_A), ATTRS["added_mass"]),
-        "radiation_damping": ((OMEGA, INFLUENCED, RADIATING), np.concatenate(blocks_B), ATTRS["radiation_damping"]),
+        "added_mass": ((OMEGA, INFLUENCED, RADIATING), added_mass, ATTRS["added_mass"]),
+        "radiation_damping": ((OMEGA, INFLUENCED, RADIATING), damping, ATTRS["radiation_damping"]),
     }
     for name in ("diffraction_force", "Froude_Krylov_force", "excitation_force"):
         if name in src:
