@@ -10,6 +10,7 @@ viscous damping from time constants and damping ratios). The import pipeline's f
 from __future__ import annotations
 
 import warnings
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -76,7 +77,7 @@ def estimate_surge(ds: xr.Dataset, method: str = "soding") -> xr.Dataset:
         values = var.values
         i_in, i_rad = var.dims.index(dsm.INFLUENCED), var.dims.index(dsm.RADIATING)
         estimate = (alpha * ref).transpose(*[d for d in var.dims if d not in (dsm.INFLUENCED, dsm.RADIATING)]).values
-        index = [slice(None)] * values.ndim
+        index: list[Any] = [slice(None)] * values.ndim
         index[i_in], index[i_rad] = surge, surge
         current = values[tuple(index)]
         values[tuple(index)] = np.where(np.isnan(current), estimate, current)
@@ -149,7 +150,8 @@ def remove_equilibrium_residues(ds: xr.Dataset, tolerance: float = RESIDUE_TOLER
     g = float(ds.variables["g"].values) if "g" in ds else transforms.STANDARD_GRAVITY
     limit = tolerance * length_scale(ds)
     labels = [str(d) for d in ds[dsm.INFLUENCED].values]
-    zeroed, kept = {}, {}
+    zeroed: dict[str, dict] = {}
+    kept: dict[str, dict] = {}
     for b in range(C.shape[0] // 6):
         weight = float(M[6 * b, 6 * b]) * g
         block = C[6 * b:6 * b + 6, 6 * b:6 * b + 6]

@@ -14,6 +14,7 @@ not a number makes the result None, and the caller reports it line by line.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -89,7 +90,7 @@ def decimal_values(data: bytes, raw: np.ndarray, starts: np.ndarray, ends: np.nd
     done = np.zeros(count, bool)
     sizes = np.bincount(np.minimum(length, MAX_WIDTH + 1), minlength=MAX_WIDTH + 2)
     for width in np.flatnonzero(sizes[1:MAX_WIDTH + 1] >= MIN_GROUP) + 1:
-        windows = _windows(padded, width)
+        windows = _windows(padded, int(width))
         group = np.flatnonzero(length == width)
         for first_row in range(0, group.size, CHUNK):     # chunks small enough for the temporaries to stay in cache
             members = group[first_row:first_row + CHUNK]
@@ -153,7 +154,7 @@ def _read_layout(columns: np.ndarray, sample: np.ndarray, good: np.ndarray) -> t
     if dot >= 0:
         good &= columns[:, dot] == DOT
     mantissa = _digits_value(columns, mantissa_columns, good)
-    power = -(mantissa_end - dot - 1) if dot >= 0 else 0
+    power: Any = -(mantissa_end - dot - 1) if dot >= 0 else 0   # an array once there is an exponent
     if letter >= 0:
         good &= (columns[:, letter] | 32) == LOWER_E
         exponent = _digits_value(columns, exponent_columns, good)   # a float; inexact only far above 22

@@ -13,7 +13,7 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import Iterable, TextIO
+from typing import IO, Any, Iterable, TextIO, cast
 
 import numpy as np
 
@@ -65,7 +65,7 @@ class TextBuffer(io.TextIOBase):
         self._pos = end
         return self._text if (start == 0 and end == len(self._text)) else self._text[start:end]
 
-    def readline(self, size: int | None = -1) -> str:
+    def readline(self, size: int | None = -1) -> str:  # type: ignore[override]  # a text stream's
         end = self._text.find("\n", self._pos)
         end = len(self._text) if end < 0 else end + 1
         if size is not None and size >= 0:
@@ -76,7 +76,7 @@ class TextBuffer(io.TextIOBase):
 
 def text_stream(data: bytes, name: str) -> TextIO:
     """A text stream over bytes already read."""
-    return TextBuffer(data.decode("utf-8", errors="replace"), name)
+    return cast(TextIO, TextBuffer(data.decode("utf-8", errors="replace"), name))
 
 
 class SourceFiles:
@@ -101,7 +101,7 @@ def _record(name: str, data: bytes) -> dict:
     return {"path": name, "sha256": hashlib.sha256(data).hexdigest()}
 
 
-def stream_name(stream: TextIO, default: str = "<stream>") -> str:
+def stream_name(stream: IO[Any], default: str = "<stream>") -> str:
     name = getattr(stream, "name", None)
     return os.fspath(name) if isinstance(name, (str, os.PathLike)) else default
 
@@ -282,7 +282,7 @@ def numeric_table(lines: list[str], first: int, ncols: int, name: str, *,
     return table, line_numbers
 
 
-def integer_column(table: np.ndarray, column: int, name: str, line_numbers: np.ndarray,
+def integer_column(table: np.ndarray, column: int, name: str, line_numbers: np.ndarray | RowLines,
                    what: str, lo: int | None = None, hi: int | None = None) -> np.ndarray:
     """Column ``column`` of a numeric table as integers, checked for integrality and range."""
     values = table[:, column]

@@ -21,6 +21,8 @@ The result is in the canonical frame, about the source's reference point(s): the
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import xarray as xr
 
@@ -59,7 +61,7 @@ def assemble(case: SourceCase) -> xr.Dataset:
 def provenance_attrs(case: SourceCase) -> dict:
     """The global attributes every import records, then the reader's own."""
     data = {**case.data, **(case.speeds[0].data if case.speeds else {})}
-    attrs = {
+    attrs: dict[str, Any] = {
         "source_code": case.source_code,
         "source_version": case.source_version,
         "source_files": list(case.source_files),
@@ -89,11 +91,11 @@ def packed_bodies(case: SourceCase, reference_point=None) -> dict:
     points = {"reference_point": [b.reference_point for b in case.bodies] if reference_point is None
               else [reference_point]}
     for key in BODY_POINTS[1:] + BODY_SCALARS + ("radii_of_gyration",):
-        values = [getattr(b, key) for b in case.bodies]
-        if key != "radii_of_gyration" or any(v is not None for v in values):
-            points[key] = values
-    for key, values in points.items():
-        values = np.asarray(values, float)
+        given = [getattr(b, key) for b in case.bodies]
+        if key != "radii_of_gyration" or any(v is not None for v in given):
+            points[key] = given
+    for key, listed in points.items():
+        values = np.asarray(listed, float)
         out[key] = values if case.multibody else values[0]
     out["phase_reference_point"] = np.asarray(case.phase_reference_point, float)
     return out
@@ -136,7 +138,7 @@ def _stack_speeds(case: SourceCase, attrs: dict) -> xr.Dataset:
                           "supported for one body only")
     converted = [_canonical(case, {**case.data, **block.data}, [block.forward_speed], attrs,
                             case.notes if k == 0 else (), reference_point=block.reference_point)
-                 for k, block in enumerate(case.speeds)]
+                 for k, block in enumerate(case.speeds or ())]
     common = converted[0]["reference_point"].values.astype(float)
     moved, notes = [], []
     for ds in converted:

@@ -15,7 +15,7 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from .. import dataset as dsm
 from ..errors import ExportError, FormatError
@@ -63,8 +63,8 @@ class Format:
     :meth:`output_paths`.
     """
 
-    reader = None
-    writer = None
+    reader: Callable[..., Any] | None = None    # (path, **options) -> SourceCase
+    writer: Callable[..., Any] | None = None    # (ds, path, **options) -> export log (list of lines) or anything
 
     name: str = ""
     display_name: str = ""            # as the format's users write it (WAMIT, capytaine, MSS)

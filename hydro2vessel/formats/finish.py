@@ -12,6 +12,8 @@ their parameters as JSON records in the ``completion_steps`` attribute.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import xarray as xr
 
@@ -130,7 +132,7 @@ PARTICULAR_VARIABLES = ("Lpp", "beam", "draught", "displacement_volume", "mass",
 def mirror_particulars_in_attrs(ds: xr.Dataset) -> xr.Dataset:
     """conventions §12: particulars, rho, g and depth are global attributes too (where known), so
     that ``ncdump -h`` tells what the file describes."""
-    values = {}
+    values: dict[str, Any] = {}
     for name in PARTICULAR_VARIABLES:
         if name in ds.variables and np.isfinite(ds.variables[name].values).all():
             v = np.asarray(ds.variables[name].values, float)

@@ -83,7 +83,7 @@ def parse_ah1(stream: TextIO) -> Ah1File:
 def _ah1_version(reader: Lines) -> str | None:
     """The AQWA version of the leading comment lines (``*``), which are skipped."""
     version = None
-    while reader.peek() is not None and (reader.peek().lstrip().startswith("*") or not reader.peek().strip()):
+    while (ahead := reader.peek()) is not None and (ahead.lstrip().startswith("*") or not ahead.strip()):
         line = reader.next()
         if m := re.search(r"AQWA(?:-LINE)?\s+VERSION\s+(.+?)\.?\s*$", line, re.IGNORECASE):
             version = m.group(1).strip()
@@ -390,7 +390,7 @@ def _lis_tables(lis: LisFile, ah1: Ah1File, omega: np.ndarray) -> dict[str, np.n
     nfreq, ndir, n = omega.size, ah1.directions_deg.size, 6 * ah1.nstruct
     spacing = np.min(np.diff(omega)) if omega.size > 1 else 1.0
     layouts: dict[tuple, np.ndarray] = {}
-    first_line = {}
+    first_line: dict[tuple, int] = {}
     for (structure, kind, layout), rows in lis.tables.items():
         if not 1 <= structure <= ah1.nstruct:
             raise ParseError(lis.name, rows[0][3], f"a structure in 1..{ah1.nstruct}", str(structure))
@@ -407,7 +407,7 @@ def _lis_tables(lis: LisFile, ah1: Ah1File, omega: np.ndarray) -> dict[str, np.n
             if np.isfinite(table[f, d, 6 * s]):
                 raise ParseError(lis.name, line, "one row per frequency and direction", "a second row")
             table[f, d, 6 * s:6 * s + 6] = values
-    out = {}
+    out: dict[str, np.ndarray] = {}
     for (kind, layout), table in sorted(layouts.items()):
         if np.isnan(table).any():
             f, d, k = np.argwhere(np.isnan(table))[0]
@@ -565,7 +565,7 @@ def _listing_data(listing: LisFile, ah1: Ah1File, force, files: dict, notes: lis
     excitation must equal FORCERAO."""
     n = 6 * ah1.nstruct
     tables = _lis_tables(listing, ah1, ah1.omega)
-    data = {}
+    data: dict[str, np.ndarray] = {}
     if "total" in tables and force is not None:
         scale = np.maximum(np.abs(force).max(axis=(0, 1), keepdims=True), 1e-300)
         worst = float(np.max(np.abs(tables["total"] - force) / scale))

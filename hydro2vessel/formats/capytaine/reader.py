@@ -301,7 +301,7 @@ def _frequency_dimension(raw: xr.Dataset, name: str) -> str:
     present = [k for k in MATRICES + FORCES if k in raw.data_vars]
     if not present:
         raise ParseError(name, None, "capytaine results (added_mass, radiation_damping or excitation forces)",
-                         f"variables {sorted(raw.data_vars)[:8]}")
+                         f"variables {sorted(map(str, raw.data_vars))[:8]}")
     freq_dims = {d for k in present for d in raw[k].dims if d in FREQUENCY_DIMS}
     if len(freq_dims) != 1:
         raise ParseError(name, None, f"one frequency dimension ({', '.join(FREQUENCY_DIMS)})",

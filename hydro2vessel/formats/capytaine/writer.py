@@ -75,7 +75,7 @@ def _check(ds: xr.Dataset, mesh_axes: str) -> None:
 
 
 def _left_out(ds: xr.Dataset) -> list[str]:
-    return [name for name in ds.data_vars if name not in WRITTEN]
+    return [str(name) for name in ds.data_vars if name not in WRITTEN]
 
 
 def _radiation_blocks(src: xr.Dataset, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -155,7 +155,7 @@ def to_capytaine(ds: xr.Dataset, *, mesh_axes: str = "x-forward", co_in_mesh=(0.
     if "center_of_gravity" in src and np.isfinite(src["center_of_gravity"].values).all():
         coords["center_of_mass"] = (point_dims, src["center_of_gravity"].values.astype(float))
 
-    data = {
+    data: dict[str, tuple] = {
         "added_mass": ((OMEGA, INFLUENCED, RADIATING), added_mass, ATTRS["added_mass"]),
         "radiation_damping": ((OMEGA, INFLUENCED, RADIATING), damping, ATTRS["radiation_damping"]),
     }

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -210,7 +211,7 @@ def _on_grid(values: np.ndarray, w: np.ndarray, omega: np.ndarray, axis: int) ->
     shape = list(values.shape)
     shape[axis] = omega.size
     out = np.full(shape, np.nan, dtype=values.dtype if values.dtype.kind == "c" else float)
-    where = [slice(None)] * values.ndim
+    where: list[Any] = [slice(None)] * values.ndim
     where[axis] = index
     out[tuple(where)] = values
     return out
@@ -234,7 +235,7 @@ def _matrices(vessel: dict, grid: dict, path, notes: list) -> dict:
     if A.shape[1] != freqs.size or B.shape[1] != freqs.size:
         raise ParseError(path, None, f"vessel.A and vessel.B over the {freqs.size} frequency slots",
                          f"{A.shape[1]} and {B.shape[1]} slots")
-    data = {"added_mass": _on_grid(A[:, slots], freqs[slots], grid["omega"], 1),
+    data: dict[str, Any] = {"added_mass": _on_grid(A[:, slots], freqs[slots], grid["omega"], 1),
             "radiation_damping": _on_grid(B[:, slots], freqs[slots], grid["omega"], 1)}
     nan = np.full((nv, 6, 6), np.nan)
     data["added_mass_zero_frequency"] = A[:, 0] if grid["zero"] else nan
@@ -371,7 +372,7 @@ def read_abc(path) -> dict:
     ``couplings`` {(i, k): (A, B, C, D)} (0-based DOFs) of every coupling with a model;
     ``no_data`` lists the couplings MSS writes as scalar zeros."""
     record = load(path, "vesselABC")
-    out = {}
+    out: dict[str, Any] = {}
     for key in ("MRB", "MA", "G", "Minv"):
         value = np.asarray(record.get(key), float) if key in record else None
         if value is None or value.shape != (6, 6):

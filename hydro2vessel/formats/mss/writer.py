@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from typing import Any, cast
 
 import numpy as np
 import xarray as xr
@@ -234,7 +235,7 @@ def _source_ainf(ds: xr.Dataset) -> tuple[str, str]:
     (vesselABC's MA is the fit's)."""
     if "added_mass_infinite_frequency_of_source" in ds:
         var = ds["added_mass_infinite_frequency_of_source"]
-        return var.name, str(var.attrs.get("source", "computed"))
+        return str(var.name), str(var.attrs.get("source", "computed"))
     return "added_mass_infinite_frequency", str(ds.attrs.get("added_mass_infinite_frequency_source", "missing"))
 
 
@@ -350,7 +351,7 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
     if not _finite(ds, "center_of_gravity"):
         raise ConventionError("MSS needs the centre of gravity (center_of_gravity)")
     cg = np.asarray(ds["center_of_gravity"].values, float)
-    main = {"name": name, "T": T, "B": beam, "Lpp": Lpp, "m": m, "rho": rho, "g": g, "nabla": nabla}
+    main: dict[str, Any] = {"name": name, "T": T, "B": beam, "Lpp": Lpp, "m": m, "rho": rho, "g": g, "nabla": nabla}
     M_k = MRB
     if mss_compat and style == "veres":
         # D6: veres2vessel takes k_ii from M_RB about the VERES motion reference point, before the move
@@ -370,7 +371,7 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
         cb = np.asarray(ds["center_of_buoyancy"].values, float)
         main["CB"] = _row([cb[0], cb[1], height_above_keel(T, cb[2])])
     C = np.nan_to_num(ds["hydrostatic_stiffness"].values)
-    source = {key: ds.attrs.get(attr) for key, attr in SOURCE_HYDROSTATICS.items() if attr in ds.attrs}
+    source: dict[str, Any] = {key: ds.attrs.get(attr) for key, attr in SOURCE_HYDROSTATICS.items() if attr in ds.attrs}
     if ds.attrs.get("restoring_includes_gravity", "true") == "false" and not ("GM_T" in source and "GM_L" in source):
         log.append("GM_T, GM_L: the restoring matrix has no gravity terms, so neither do they")
     if source:
@@ -418,11 +419,11 @@ def _roll_struct(ds: xr.Dataset, keep, mss_compat: bool, log: list) -> dict | No
     if not all(name in ds for name in ROLL_DAMPING):
         return None
     beta = MSS_ROLL_HEADING if mss_compat else ROLL_HEADING
-    lines = []
+    blocks = []
     for name in ROLL_DAMPING:
         var = _heading_block(ds, name, beta, log) if DIRECTION in ds[name].dims else ds[name]
-        lines.append(var.transpose(OMEGA, SPEED).values[keep])
-    lines = _zero_nan(np.stack(lines), "vessel.roll", log)              # (3, Nf, Nv)
+        blocks.append(var.transpose(OMEGA, SPEED).values[keep])
+    lines = _zero_nan(np.stack(blocks), "vessel.roll", log)              # (3, Nf, Nv)
     log.append(f"roll: VERES roll damping of the {np.degrees(beta):g} deg heading block"
                + (" (MSS's choice, D4, mss_compat)" if mss_compat else
                   " (MSS's layout has no heading; MSS takes the following-sea block)"))
@@ -560,7 +561,7 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
     roll = _roll_struct(ds, keep, mss_compat, log)
     if roll is not None:
         parts["roll"] = roll
-    waves = _rao_point_dataset(ds, point, log) if (veres_compat and has_waves) else ds
+    waves = _rao_point_dataset(ds, cast(np.ndarray, point), log) if (veres_compat and has_waves) else ds
     beta, omega = waves[DIRECTION].values, waves[OMEGA].values
     interpolated = False
     for field, variable in (("forceRAO", "excitation_force"), ("motionRAO", "motion_rao")):
@@ -679,7 +680,9 @@ def transfer_functions_from_fit(ds: xr.Dataset, speed_index: int = 0) -> tuple[d
             if "radiation_model_added_mass_infinite_frequency" in ds else np.full(status.size, np.nan))
     rows = ds["coupling_influenced_dof"].values
     cols = ds["coupling_radiating_dof"].values
-    tfs, others, ainf = {}, {}, {}
+    tfs: dict[tuple[int, int], Any] = {}
+    others: dict[str, list[str]] = {}
+    ainf: dict[Any, Any] = {}
     for c in range(status.size):
         pair = (labels.index(str(rows[c])), labels.index(str(cols[c])))
         text, n = str(status[c]), int(order[c])

@@ -21,7 +21,7 @@ import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 import xarray as xr
@@ -433,7 +433,8 @@ def _excitation(tec: TecFile, forces: list[str]):
         raise ParseError(tec.name, int(zone0.lines[0]), f"{1 + 2 * n_force} columns (omega, then |F| and phase "
                          f"for {n_force} forces)", f"{zone0.rows.shape[1]}")
     grid = _omega_column(tec, zone0)
-    headings, blocks = [], []
+    headings: list[float] = []
+    blocks: list[np.ndarray] = []
     for zone in tec.zones:
         beta = _heading(zone, tec.name)
         if any(abs(beta - b) < 1e-6 for b in headings):
@@ -560,7 +561,10 @@ def _layout_of_cal(cal: CalFile) -> _Layout:
     if len(set(names)) < len(names):
         names = [f"{n}{k + 1}" for k, n in enumerate(names)]
     multi = len(names) > 1
-    dof_labels, force_labels, per_body, points = [], [], [], []
+    dof_labels: list[str] = []
+    force_labels: list[str] = []
+    per_body: list[Any] = []
+    points: list[Any] = []
     for name, body in zip(names, cal.bodies):
         prefix = f"{name}{dsm.BODY_SEPARATOR}" if multi else ""
         for modes, out in ((body.dofs, dof_labels), (body.forces, force_labels)):
@@ -607,8 +611,9 @@ def _radiation_data(tecs: dict, layout: _Layout):
     finite = (w > 0) & np.isfinite(w)
     full_A = np.full((w.size, n, n), np.nan)
     full_B = full_A.copy()
-    full_A[np.ix_(np.arange(w.size), layout.force_index, layout.dof_index)] = A
-    full_B[np.ix_(np.arange(w.size), layout.force_index, layout.dof_index)] = B
+    where = np.ix_(np.arange(w.size), np.asarray(layout.force_index), np.asarray(layout.dof_index))
+    full_A[where] = A
+    full_B[where] = B
     data["added_mass"] = full_A[finite][None]
     data["radiation_damping"] = full_B[finite][None]
     for which, mask in (("zero", w == 0), ("infinite", np.isinf(w))):
@@ -677,7 +682,7 @@ def _hydrostatics(files: dict, layout: _Layout, notes: list):
         n = len(layout.dofs)
         C = np.full((n, n), np.nan)
         rigid = [dsm.dof_info([label])[0].rigid for label in layout.dofs]
-        C[np.ix_(range(n), range(n))] = block[np.ix_(rigid, rigid)]
+        C[np.ix_(range(n), range(n))] = block[np.ix_(np.asarray(rigid), np.asarray(rigid))]
     elif bodies > 1 and any(k.lower().startswith("kh_") for k in files):
         notes.append("multi-body KH_k.dat files not read (their numbering is unverified)")
     return hydro, C

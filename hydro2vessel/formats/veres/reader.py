@@ -32,7 +32,7 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO, cast
 
 import numpy as np
 
@@ -186,9 +186,9 @@ def parse_header(reader: Lines, kind: str) -> Header:
         version = match.group(1)
     text = {}
     for n in range(2, 7):
-        line = reader.next(f"text line {n} of the header").strip()
-        if ":" in line:
-            key, value = line.split(":", 1)
+        entry = reader.next(f"text line {n} of the header").strip()
+        if ":" in entry:
+            key, value = entry.split(":", 1)
             text[key.strip().lower().replace(" ", "_")] = value.strip()
     rho, g = reader.numbers(2, "RHO G", skip_blank=False)
     _positive(reader, (rho, g), ("RHO", "G"), reader.index)
@@ -539,7 +539,7 @@ def parse_re7(stream: TextIO) -> CoefficientFile:
     reader = _export_reader(stream)
     head = parse_header(reader, "re7")
     nv, nh, nf, n = head.nvel, head.nhead, head.nfreq, head.ndof
-    names = ("A", "A_add", "B", "B_add", "C", "C_add") if head.re7_version >= 2 else ("A", "B", "C")
+    names = ("A", "A_add", "B", "B_add", "C", "C_add") if (head.re7_version or 1) >= 2 else ("A", "B", "C")
     nmat = len(names)
     limit = reader.row_limit()
     per_freq = sequence(lines_of(1, FREQ), lines_of(n, MATRIX_ROW, n * nmat), lines_of(3, ROLL_LINE), limit=limit)
@@ -549,9 +549,9 @@ def parse_re7(stream: TextIO) -> CoefficientFile:
     what[MATRIX_ROW] = f"a matrix row of {n} numbers"
     body = structured_body(reader, sequence(lines_of(n, MATRIX_ROW, n), repeat(per_speed, nv, limit), limit=limit), what)
     mass = body.values[:n * n].reshape(n, n)
-    per_speed = body.values[n * n:].reshape(nv, -1)
-    speed_lines = per_speed[:, :5]
-    per_head_values = per_speed[:, 5:].reshape(nv, nh, -1)
+    per_speed_values = body.values[n * n:].reshape(nv, -1)
+    speed_lines = per_speed_values[:, :5]
+    per_head_values = per_speed_values[:, 5:].reshape(nv, nh, -1)
     head_values = per_head_values[..., 0]
     per_freq_values = per_head_values[..., 1:].reshape(nv, nh, nf, -1)
     freq_values = per_freq_values[..., 0]
@@ -613,7 +613,7 @@ def parse_re9(stream: TextIO) -> ImpulseFile:
                 for _ in range(npoles[v, i - 1, j - 1]):
                     reader.numbers(4, WHAT[POLE])
     if not reader.at_end():
-        raise ParseError(reader.name, reader.line_number, "the end of the file", repr(reader.peek().strip()[:60]))
+        raise ParseError(reader.name, reader.line_number, "the end of the file", repr((reader.peek() or "").strip()[:60]))
     return ImpulseFile(head, np.asarray(speed_lines), npoles, reader.name)
 
 
@@ -643,7 +643,8 @@ def parse_hyd(stream: TextIO) -> HydFile:
         if re.search(r"\bSpecified\b.*\bCalculated\b", line):
             columns = (line.index("Specified") + len("Specified"), line.index("Calculated") + len("Calculated"))
             continue
-        key, rest_start = None, None
+        key: str | None = None
+        rest_start = 0
         for name, pattern in HYD_LABELS:
             match = pattern.search(line)
             if match:
@@ -662,7 +663,7 @@ def parse_hyd(stream: TextIO) -> HydFile:
         if not 1 <= len(tokens) <= 2:
             raise ParseError(reader.name, k + 1, f"one or two values of {key} (Specified, Calculated)",
                              f"{len(tokens)} fields: {line.strip()[:70]!r}")
-        entry = {"specified": None, "calculated": None, "used": None, "line": k + 1}
+        entry: dict[str, Any] = {"specified": None, "calculated": None, "used": None, "line": k + 1}
         for position, (token, end) in enumerate(tokens):
             match = _HYD_VALUE.match(token)
             if not match:
@@ -679,7 +680,7 @@ def parse_hyd(stream: TextIO) -> HydFile:
             if match.group(2):
                 entry["used"] = value
         if entry["used"] is None:
-            entry["used"] = to_float(_HYD_VALUE.match(tokens[-1][0]).group(1))
+            entry["used"] = to_float(cast(re.Match, _HYD_VALUE.match(tokens[-1][0])).group(1))   # matched above
         if key in values:
             raise ParseError(reader.name, k + 1, f"{key} once (first on line {values[key]['line']})", "it again")
         values[key] = entry
@@ -747,7 +748,7 @@ def case_files(path, kinds=VERES_KINDS) -> dict[str, Path]:
             if item.is_dir():
                 raise FormatError(f"{item}: give files or one folder, not both")
             kind = _check_titled(item, kinds)
-            if kind not in kinds:
+            if kind is None or kind not in kinds:
                 raise FormatError(f"{item}: not a {'/'.join(kinds)} file (identified by its title line)")
             if kind in found:
                 raise FormatError(f"{item}: a second {kind} file (first: {found[kind]})")
@@ -760,7 +761,7 @@ def case_files(path, kinds=VERES_KINDS) -> dict[str, Path]:
         for item in sorted(path.iterdir()):
             if item.is_file():
                 kind = identify(item)
-                if kind in kinds:
+                if kind is not None and kind in kinds:
                     by_stem.setdefault(_stem(item), {})[kind] = item
                 elif kind is None and item.suffix.lower().lstrip(".") in kinds:
                     untitled.setdefault(_stem(item), []).append(item)
@@ -775,13 +776,13 @@ def case_files(path, kinds=VERES_KINDS) -> dict[str, Path]:
     if not path.exists():
         raise FormatError(f"{path}: no such file")
     kind = _check_titled(path, kinds)
-    if kind not in kinds:
+    if kind is None or kind not in kinds:
         raise FormatError(f"{path}: not a {'/'.join(kinds)} file (identified by its title line)")
     found = {kind: path}
     for item in sorted(path.parent.iterdir()):
         if item != path and item.is_file() and _stem(item) == _stem(path):
             other = _check_titled(item, kinds)
-            if other in kinds and other not in found:
+            if other is not None and other in kinds and other not in found:
                 found[other] = item
     return found
 
@@ -922,7 +923,7 @@ def open_case(path, *, motion_reference=None, water_depth: float = np.inf,
         raise FormatError(f"{path}: no VERES hydrodynamic data (.re1, .re2, .re7 or .re8) in "
                           f"{', '.join(str(p) for p in files.values())}")
     sources = SourceFiles()      # each file read once: its text for the parser, its sha256 from the same bytes
-    records = {kind: PARSERS[kind](sources.stream(p)) for kind, p in files.items()}
+    records: dict[str, Any] = {kind: PARSERS[kind](sources.stream(p)) for kind, p in files.items()}
     notes: list[str] = []
     hyd, impulse = records.pop("hyd", None), records.pop("re9", None)
     header = _check_headers(records)
@@ -936,7 +937,7 @@ def open_case(path, *, motion_reference=None, water_depth: float = np.inf,
     speed_lines = _motion_reference(path, speed_lines, motion_reference, header, hydv, lcg, notes)
     points = np.column_stack([speed_lines[:, 3], np.zeros(speed_lines.shape[0]), speed_lines[:, 4]])
     order = np.argsort(omega)
-    data_speed = [dict() for _ in points]
+    data_speed: list[dict] = [dict() for _ in points]
     attrs: dict = {}
     coef = records.get("re7")
     if coef is not None:
@@ -1133,7 +1134,7 @@ def _coefficients(coef: CoefficientFile, data_speed, order, cg_veres, points, at
         + ("; negative totals clipped to 0" if clip else ""))
     attrs["inertia_matrix_source"] = f"{os.path.basename(coef.name)} (rigid-body mass matrix)"
     attrs["restoring_source"] = f"{os.path.basename(coef.name)} (C blocks, with the weight terms)"
-    if coef.header.re7_version >= 2:
+    if (coef.header.re7_version or 1) >= 2:
         attrs["additional_blocks"] = ("VERES version-2 'additional' A, B, C blocks kept as *_additional; "
                                       "VERES's own RAOs include them")
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import TextIO
+from typing import TextIO, cast
 
 import numpy as np
 
@@ -87,7 +87,7 @@ def open_case(path, *, motion_reference=None, water_depth: float = np.inf) -> So
         veres._check_hyd(hyd, head, files["swy"].name)
     hydv = hyd.values if hyd else {}
     if motion_reference is None:
-        xm, zm = head.lcg, head.draught
+        xm, zm = cast(float, head.lcg), head.draught   # a .swy header always has its LCG ZG line
         notes.append(f"motion reference point not in the .swy: (LCG, waterline) = ({xm:.6g}, {zm:.6g}) m in VERES "
                      "coordinates assumed (ShipX's default; option motion_reference)")
     else:
@@ -99,7 +99,8 @@ def open_case(path, *, motion_reference=None, water_depth: float = np.inf) -> So
     nv = motions.values.shape[0]
     mass = hydv["displacement"]["used"] * 1000.0 if "displacement" in hydv else np.nan
     body = SourceBody(
-        name="ship", reference_point=point(xm, zm), center_of_gravity=point(head.lcg, head.vcg),
+        name="ship", reference_point=point(xm, zm),
+        center_of_gravity=point(cast(float, head.lcg), cast(float, head.vcg)),
         center_of_buoyancy=point(head.lpp / 2.0 - hydv["LCB"]["used"], hydv["KB"]["used"])
         if "LCB" in hydv and "KB" in hydv else NO_POINT, mass=mass,
         displacement_volume=mass / head.rho if np.isfinite(mass) else np.nan,
@@ -139,7 +140,7 @@ def _speed_data(motions: TransferFile, order) -> list[dict]:
     scale = head.rho * head.g * head.beam**2 / head.lpp
     out = []
     for v in range(motions.values.shape[0]):
-        R = motions.resistance[v][:, order]                               # (NH, NF, 2)
+        R = cast(np.ndarray, motions.resistance)[v][:, order]                               # (NH, NF, 2)
         parts = []
         for values in (R[..., 0], R[..., 1], R[..., 0] + R[..., 1]):
             D = np.full((order.size, motions.headings_deg.size, head.ndof), np.nan)

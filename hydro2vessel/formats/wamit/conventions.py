@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -114,6 +115,6 @@ class Modes:
         if any(d.rigid is None for d in info):
             raise ExportError("generalised modes cannot be written: WAMIT's numeric files do not say which modes "
                               "they are (that needs the .cfg NEWMDS) nor how they scale")
-        return cls([d.label for d in info], np.array([6 * d.body_index + d.rigid + 1 for d in info]),
+        return cls([d.label for d in info], np.array([6 * d.body_index + cast(int, d.rigid) + 1 for d in info]),
                    np.array([d.rigid for d in info]), np.array([d.body_index for d in info]),
                    np.ones(len(info), bool))

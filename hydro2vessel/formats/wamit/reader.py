@@ -19,7 +19,7 @@ import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TextIO
+from typing import TextIO, cast
 
 import numpy as np
 import xarray as xr
@@ -31,8 +31,8 @@ from ..case import SourceBody, SourceCase
 from .conventions import (CONJUGATED_EXCITATION, CONTROL_EXTENSIONS, DRIFT_FILES, DRIFT_METHOD, DRIFT_PREFERENCE,
                           EXCITATION_FILES, EXTENSIONS, FRAME, HAMS_FRAME, HST_EXPONENT_OFFSET, NUMERIC_EXTENSIONS,
                           SOURCE_CODES, SOURCE_NAMES, TRANSPOSED_RADIATION, Modes, omega_from_per)
-from .._text import (Lines, SourceFiles, first_token_is_number, integer_column, numeric_table, open_text,
-                    stream_name)
+from .._text import (Lines, RowLines, SourceFiles, first_token_is_number, integer_column, numeric_table,
+                    open_text, stream_name)
 
 class WamitWarning(UserWarning):
     """Something in a WAMIT case that the user should know about."""
@@ -107,7 +107,7 @@ class RadiationFile:
     added_mass: np.ndarray
     damping: np.ndarray
     limits: dict             # PER value -> list of (i, j, A) for the 4-field lines
-    lines: np.ndarray        # line numbers of finite-frequency rows
+    lines: np.ndarray | RowLines        # line numbers of finite-frequency rows
     name: str
 
 
@@ -117,7 +117,7 @@ class ResponseFile:          # .2 .3 .3fk .3sc .4
     beta: np.ndarray
     i: np.ndarray
     value: np.ndarray        # complex Re + i Im
-    lines: np.ndarray
+    lines: np.ndarray | RowLines
     name: str
 
 
@@ -128,7 +128,7 @@ class DriftFile:             # .7 .8 .9
     beta2: np.ndarray
     i: np.ndarray
     value: np.ndarray        # real part
-    lines: np.ndarray
+    lines: np.ndarray | RowLines
     name: str
 
 
@@ -230,9 +230,9 @@ def parse_pot(stream: TextIO, ialtpot: int | None = None) -> PotFile:
     bodies = []
     for _ in range(nbody):
         gdf = reader.next("GDF file name", skip_blank=True).split()[0]
-        xbody = tuple(reader.leading_numbers(4, "XBODY(1..4)"))
+        placement = tuple(reader.leading_numbers(4, "XBODY(1..4)"))
         imode = tuple(int(v) for v in reader.leading_numbers(6, "IMODE(1..6)"))
-        bodies.append(PotBody(gdf, xbody, imode))
+        bodies.append(PotBody(gdf, placement, imode))
     return PotFile(_depth(hbot), periods, headings, bodies, form)
 
 
@@ -463,6 +463,7 @@ def parse_radiation(stream: TextIO) -> RadiationFile:
         per, i, j, a = reader.numbers_of(lines[k], 4, "PER I J A(I,J)", line_number=k + 1)
         limits.setdefault(per, []).append((reader.as_int(i, "I", k + 1), reader.as_int(j, "J", k + 1), a, k + 1))
         k += 1
+    numbers: np.ndarray | RowLines
     try:
         table, numbers = numeric_table(lines, k, 5, name, what="PER I J A(I,J) B(I,J)")
     except ParseError as error:
@@ -492,15 +493,15 @@ def parse_radiation(stream: TextIO) -> RadiationFile:
         for (_, _, a, ln) in values:
             if not np.isfinite(a):
                 raise ParseError(name, ln, "a finite added-mass value", repr(lines[ln - 1].strip()))
-    i = integer_column(table, 1, name, numbers, "mode index I", 1, 10**6)
-    j = integer_column(table, 2, name, numbers, "mode index J", 1, 10**6)
+    mode_i = integer_column(table, 1, name, numbers, "mode index I", 1, 10**6)
+    mode_j = integer_column(table, 2, name, numbers, "mode index J", 1, 10**6)
     if table.shape[0] and np.any(table[:, 0] <= 0):
         row = int(np.nonzero(table[:, 0] <= 0)[0][0])
         raise ParseError(name, int(numbers[row]), "4 fields (PER I J A) on a limit line with PER <= 0",
                          repr(lines[numbers[row] - 1].strip()))
     if table.shape[0] == 0 and not limits:
         raise ParseError(name, start + 1, "radiation data rows (PER I J A B)", "no data")
-    return RadiationFile(table[:, 0], i, j, table[:, 3], table[:, 4], limits, numbers, name)
+    return RadiationFile(table[:, 0], mode_i, mode_j, table[:, 3], table[:, 4], limits, numbers, name)
 
 
 def parse_response(stream: TextIO) -> ResponseFile:
@@ -552,7 +553,7 @@ def _check_positive_period(per, name, numbers, lines):
         raise ParseError(name, ln, "a positive period/frequency in the first column", repr(lines[ln - 1].strip()))
 
 
-def _check_unique(keys: np.ndarray, name: str, numbers: np.ndarray, what: str) -> None:
+def _check_unique(keys: np.ndarray, name: str, numbers: np.ndarray | RowLines, what: str) -> None:
     if keys.shape[0] < 2:
         return
     order = np.lexsort(keys.T[::-1])
@@ -744,7 +745,7 @@ def _count_keys(keys: np.ndarray, shape: tuple) -> np.ndarray:
     return np.bincount(flat, minlength=int(np.prod(shape))).reshape(shape)
 
 
-def _check_blocks(count: np.ndarray, keys: np.ndarray, lines: np.ndarray, name: str, what: str,
+def _check_blocks(count: np.ndarray, keys: np.ndarray, lines: np.ndarray | RowLines, name: str, what: str,
                   nblock: int) -> None:
     """Every block (the leading ``nblock`` dims: period, heading) must hold the same set of rows
     (the trailing dims: modes or mode pairs). A row missing from one block is a damaged file
@@ -756,7 +757,7 @@ def _check_blocks(count: np.ndarray, keys: np.ndarray, lines: np.ndarray, name: 
         raise ParseError(name, int(lines[rows[1]]), f"one row per {what} in each block",
                          f"a second row (first at line {int(lines[rows[0]])})")
     blocks = count.reshape(int(np.prod(block_shape)), -1).astype(bool)
-    pattern = blocks.any(axis=0)
+    pattern = np.asarray(blocks.any(axis=0))
     bad = (blocks != pattern[None]).any(axis=1)
     if not bad.any():
         return
@@ -792,7 +793,7 @@ def _drift(drift: DriftFile, modes: Modes, omega, beta_deg, iperout, g, L, depth
     _check_blocks(count, keys, drift.lines, name, "mode I", 2)
     D = np.full((omega.size, beta_deg.size, 2 * n), np.nan)
     D[f, b, column] = drift.value
-    return D[..., :n], D[..., n:], count.any(axis=(0, 1))[n:]
+    return D[..., :n], D[..., n:], np.asarray(count.any(axis=(0, 1)))[n:]
 
 
 def _check_periods(omega_case: np.ndarray, omega_file: np.ndarray, name: str, reference: str,
@@ -826,7 +827,7 @@ class _Case:
     names: list = field(default_factory=list)
     xbody: list = field(default_factory=list)
     newmds: list = field(default_factory=list)
-    modes: Modes | None = None
+    modes: Modes = None  # type: ignore[assignment]  # set from the .cfg/.out/.1 before any numeric file is read
     g: float = np.nan
     rho: float = np.nan
     rho_source: str = "user"
@@ -953,10 +954,11 @@ def _control(path, source_code: str) -> _Case:
 def _constants(case: _Case, path, rho, g, length_scale, water_depth, iperout) -> None:
     """g, rho, ULEN, depth and IPEROUT: stated, else from the case files (each source recorded)."""
     out, mmx, frc, pot = case.out, case.mmx, case.frc, case.pot
-    case.g = g if g is not None else (out.g if out and out.g else (mmx.g if mmx and mmx.g else None))
-    if case.g is None:
+    gravity = g if g is not None else (out.g if out and out.g else (mmx.g if mmx and mmx.g else None))
+    if gravity is None:
         raise FormatError(f"{path}: the acceleration of gravity is not in the case files (no .out or .mmx): "
                           "give g (CLI --g)")
+    case.g = gravity
     if rho is None and out and out.rho:
         rho, case.rho_source = out.rho, ".out"
     elif rho is None and frc and frc.rho:
@@ -983,7 +985,7 @@ def _constants(case: _Case, path, rho, g, length_scale, water_depth, iperout) ->
         depth = np.inf
         case.notes.append("water depth not in the case files (no .out or .pot): assumed infinite")
     case.depth = depth
-    case.iperout = iperout if iperout is not None else _cfg_int(case.cfg, "IPEROUT", _cfg_int(case.cfg, "IPERIO", 1))
+    case.iperout = iperout if iperout is not None else cast(int, _cfg_int(case.cfg, "IPEROUT", _cfg_int(case.cfg, "IPERIO", 1)))
     if case.source_code == "hams" and case.iperout != 1:
         raise FormatError("HAMS WAMIT-format files with non-period output: the meaning of their limit lines "
                           "is ambiguous; export periods (or state iperout=1 if they are periods)")

@@ -138,10 +138,10 @@ def _radiation_lines(ds: xr.Dataset, modes: Modes, rho: float, L: float) -> list
     Bbar = B / (rho * omega[:, None, None] * L ** k)
     index = np.nonzero(present)[0]
     for f, w in enumerate(omega):
-        per = _number(period(w))
+        printed = _number(period(w))
         for i in index:
             for j in index:
-                lines.append(f"{per}{modes.number[i]:6d}{modes.number[j]:6d}{_number(Abar[f, i, j])}"
+                lines.append(f"{printed}{modes.number[i]:6d}{modes.number[j]:6d}{_number(Abar[f, i, j])}"
                              f"{_number(Bbar[f, i, j])}\n")
     return lines
 
@@ -260,7 +260,7 @@ def write(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool = Fal
     left_out = [name for name in ds.data_vars if name not in WRITTEN and name not in DRIFT.values()]
     if left_out:
         warnings.warn(f"not in the WAMIT files (WAMIT's numeric outputs have no place for them): "
-                      f"{', '.join(left_out)}", ExportWarning, stacklevel=2)
+                      f"{', '.join(map(str, left_out))}", ExportWarning, stacklevel=2)
     targets = {ext: stem.parent / (stem.name + ext) for ext in texts}
     stale = [stem.parent / (stem.name + ext) for ext in EXTENSIONS
              if ext not in texts and (stem.parent / (stem.name + ext)).exists()]
