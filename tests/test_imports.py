@@ -26,9 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "hydro2vessel"
 
-# A circle that the branch 'formats' (issue 14 items 1-3: completion.py and particulars.py are its
-# files) cuts. Allowed only as exactly this strongly connected set; drop this entry once merged.
-PENDING = [frozenset({"hydro2vessel.completion", "hydro2vessel.particulars"})]
+PENDING: list = []   # circles allowed for a while (none)
 
 
 def module_names(package: Path) -> dict[str, tuple[Path, bool]]:
