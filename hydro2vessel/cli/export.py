@@ -142,3 +142,7 @@ def mss(input, output, abc_output, name, viscous, ainf_slot, a0_slot, speed_inde
     for line in log:
         say(f"  {line}")
     say(f"wrote {shown(output)}" + (f" and {shown(abc_output)}" if abc_output else ""))
+
+
+from .export_targets import add_targets  # noqa: E402  (MCSimPython, OpenFAST, BEMIO, OrcaFlex)
+add_targets(export, load_input=load_input, input_options=_input_options)

@@ -1,0 +1,1 @@
+"""MCSimPython (NTNU) vessel JSON files."""
