@@ -5,7 +5,11 @@ HydroDyn, WEC-Sim BEMIO, OrcaFlex (docs/exports.md). :func:`add_targets` adds th
 
 from __future__ import annotations
 
+import os
+
 import click
+
+from ..errors import ExportError
 
 from ._common import guard_outputs, output_path, report_errors, say, shown
 
@@ -39,7 +43,50 @@ def _mcsimpython(load_input, input_options):
     return mcsimpython
 
 
-TARGETS = (_mcsimpython,)
+def _openfast(load_input, input_options):
+    @click.command("openfast", short_help="OpenFAST HydroDyn: the WAMIT set and the state-space radiation .ss.")
+    @click.argument("input", type=click.Path(exists=True))
+    @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+                  help="Output path without extension (STEM: writes STEM.1, STEM.3, STEM.hst, ..., STEM.ss).")
+    @click.option("--fit", "fit_first", is_flag=True,
+                  help="Fit the fluid-memory model first (hydro2vessel fit's defaults) when INPUT has none.")
+    @click.option("--ulen", "length_scale", type=float, default=1.0, show_default=True,
+                  help="WAMIT length scale ULEN (m) of the numeric files.")
+    @input_options
+    @report_errors
+    def openfast(input, output, fit_first, length_scale, fmt, options):
+        """HydroDyn's potential-flow input for PotMod = 1, RdtnMod = 2: the WAMIT numeric files
+        without header lines and STEM.ss, the fitted radiation model in HydroDyn's layout (WAMIT
+        axes about CO, output = radiation force, states grouped by DOF). Exit status 1 when --fit
+        did not meet its target (the files are written all the same)."""
+        import sys
+
+        from ..formats.openfast import writer
+
+        stem = os.path.splitext(output)[0] if os.path.splitext(output)[1].lower() in writer.EXTENSIONS else output
+        guard_outputs("export openfast", [input], {"-o": [stem + ext for ext in writer.EXTENSIONS]})
+        ds = load_input(input, fmt, options, "export openfast")
+        converged = True
+        if "radiation_model_A" not in ds:
+            if not fit_first:
+                raise ExportError(f"{input} has no fitted fluid-memory model, which HydroDyn's .ss holds: run "
+                                  "'hydro2vessel fit' first, or add --fit")
+            from ..fitting import fit
+
+            ds = fit(ds)
+            converged = str(ds.attrs.get("radiation_model_converged", "1")) != "0"
+        paths = writer.write(ds, stem, length_scale=length_scale)
+        say(f"wrote {', '.join(p.name for p in paths)} in {paths[0].parent} (ULEN = {length_scale:g}); HydroDyn: "
+            f"PotFile = {os.path.basename(stem)}, RdtnMod = 2")
+        if not converged:
+            click.echo("error: the fluid-memory fit did not meet its target (run 'hydro2vessel fit' for its table)",
+                       err=True)
+            sys.exit(1)
+
+    return openfast
+
+
+TARGETS = (_mcsimpython, _openfast)
 
 
 def add_targets(group: click.Group, *, load_input, input_options) -> None:

@@ -1,0 +1,1 @@
+"""OpenFAST HydroDyn potential-flow input (WAMIT set + state-space .ss)."""
