@@ -86,7 +86,36 @@ def _openfast(load_input, input_options):
     return openfast
 
 
-TARGETS = (_mcsimpython, _openfast)
+def _bemio(load_input, input_options):
+    @click.command("bemio", short_help="WEC-Sim's BEMIO .h5 (readBEMIOH5), with state_space from a fit.")
+    @click.argument("input", type=click.Path(exists=True))
+    @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, allow_dash=True),
+                  help="Output .h5 file (written atomically).")
+    @click.option("--reference", type=click.Choice(["cg", "dataset"]), default="cg", show_default=True,
+                  help="Coefficients about each body's centre of gravity (where WEC-Sim applies them) or about "
+                       "the dataset's reference point.")
+    @click.option("--irf-duration", type=float, default=100.0, show_default=True,
+                  help="Length (s) of the radiation impulse response functions.")
+    @input_options
+    @report_errors
+    def bemio(input, output, reference, irf_duration, fmt, options):
+        """WEC-Sim's BEMIO HDF5 file: simulation_parameters, body properties, hydro_coeffs
+        normalised as BEMIO does (A/rho, B/(rho w), X/(rho g)), radiation IRFs and, for a fitted
+        dataset, state_space; WAMIT's frame, phases at the origin (needs h5py: the bemio extra)."""
+        from ..formats.bemio import writer
+
+        guard_outputs("export bemio", [input], {"-o": output}, stdout={"-o": None})
+        ds = load_input(input, fmt, options, "export bemio")
+        with output_path(output, ".h5") as target:
+            writer.write(ds, target, reference=reference, irf_duration=irf_duration)
+        say(f"wrote {shown(output)}: {ds.sizes['omega']} frequencies, {ds.sizes['wave_direction']} headings, "
+            f"about {'each body' + chr(39) + 's CG' if reference == 'cg' else 'the dataset reference point'}"
+            + ("" if "radiation_model_A" in ds else " (no state_space: the dataset is not fitted)"))
+
+    return bemio
+
+
+TARGETS = (_mcsimpython, _openfast, _bemio)
 
 
 def add_targets(group: click.Group, *, load_input, input_options) -> None:

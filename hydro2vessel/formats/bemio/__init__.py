@@ -1,0 +1,1 @@
+"""WEC-Sim BEMIO HDF5 files (writer and reader)."""
