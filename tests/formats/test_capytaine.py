@@ -323,6 +323,8 @@ def test_capytaine_round_trip_through_capytaines_reader(tmp_path, capy, wamit_ca
     if source == "rm3":   # two bodies: labels body__DOF, one rotation centre per body
         assert merged["rotation_center"].dims == ("body", "space_coordinate")
         assert list(merged["body"].values) == ["float", "spar"]
+    # BEMIO's readCAPYTAINE.m reads body_name (capytaine 3.0 writes body): both, equal
+    assert np.array_equal(np.atleast_1d(merged["body_name"].values), np.atleast_1d(merged["body"].values))
     back = capytaine.parse_dataset(merged, "export.nc")
     back = finish(back, reference=reference, mirror=False)
     for name in EXPORTED:

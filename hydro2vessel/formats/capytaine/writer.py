@@ -140,6 +140,7 @@ def to_capytaine(ds: xr.Dataset, *, mesh_axes: str = "x-forward", co_in_mesh=(0.
     names = [str(b) for b in src[dsm.BODY].values] if multi else [
         body_name or str(ds.attrs.get("vessel_name") or ds.attrs.get("capytaine_body_name") or "body")]
     coords["body"] = (dsm.BODY, np.array(names)) if multi else ((), names[0])
+    coords["body_name"] = coords["body"]     # what BEMIO's readCAPYTAINE.m reads (capytaine 3.0 writes body)
     point_dims = (dsm.BODY, SPACE_DIM) if multi else (SPACE_DIM,)
     coords["rotation_center"] = (point_dims, src["reference_point"].values.astype(float))
     if "center_of_gravity" in src and np.isfinite(src["center_of_gravity"].values).all():
