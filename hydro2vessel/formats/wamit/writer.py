@@ -38,7 +38,7 @@ from ...errors import ExportError
 from ..base import ExportWarning, require_canonical
 
 # every extension this writer may produce (a stale file of the same stem would mix two cases)
-EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx")
+EXTENSIONS = (".1", ".2", ".3", ".3fk", ".3sc", ".4", ".7", ".8", ".9", ".hst", ".mmx", ".out")
 EXCITATION = {".2": "excitation_force_haskind", ".3": "excitation_force", ".3fk": "Froude_Krylov_force",
               ".3sc": "diffraction_force"}
 WRITTEN = {"added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",
@@ -269,7 +269,7 @@ def file_texts(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool 
     return out
 
 
-def write(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool = False) -> list[Path]:
+def write(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool = False, out: bool = False) -> list[Path]:
     """Write the WAMIT-format files ``STEM.1``, ``STEM.3`` ... (see the module docstring).
 
     ``stem``: the path without extension (an extension of the list is stripped). All files are
@@ -281,6 +281,12 @@ def write(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool = Fal
     if stem.suffix.lower() in EXTENSIONS:
         stem = stem.with_suffix("")
     texts = file_texts(ds, stem, length_scale=length_scale, header=header)
+    if out:  # the .out summary BEMIO's readWAMIT and OrcaFlex's import parse, from the same numbers
+        from .out_writer import out_text
+
+        w = wamit_frame(_check(ds, float(length_scale)))
+        texts[".out"] = out_text(texts, w, rho=float(w["rho"].values), g=float(w["g"].values),
+                                 L=float(length_scale), nbody=_Modes(ds).nbody)
     left_out = [name for name in ds.data_vars if name not in WRITTEN and name not in DRIFT.values()]
     if left_out:
         warnings.warn(f"not in the WAMIT files (WAMIT's numeric outputs have no place for them): "
