@@ -66,7 +66,7 @@ INVOCATIONS = {
     "convert": (lambda f, o, w: ["convert", f, "-o", f"{o}/x.nc"], (HYDRO,)),
     "info": (lambda f, o, w: ["info", f], (VESSEL, FITTED, HYDRO)),
     "check": (lambda f, o, w: ["check", f], (VESSEL, FITTED)),
-    "fit": (lambda f, o, w: ["fit", f, "-o", f"{o}/x.nc", "--couplings", "3-3"], (VESSEL, FITTED)),
+    "fit": (lambda f, o, w: ["fit", f, "-o", f"{o}/x.nc", "--method", "fdi", "--couplings", "3-3"], (VESSEL, FITTED)),
     "report": (lambda f, o, w: ["report", f, "-o", f"{o}/x.html", "--dpi", "30"], (VESSEL, FITTED)),
     **{f"plot {k}": ((lambda k: lambda f, o, w: ["plot", k, f, "-o", f"{o}/x.png", "--dof", "Heave"])(k), kinds)
        for k, kinds in PLOTS.items()},
@@ -84,7 +84,7 @@ INVOCATIONS = {
     "maneuvering": (lambda f, o, w: ["maneuvering", f, "-o", f"{o}/x.nc", "--peak-frequencies", "0.6"], (VESSEL, FITTED)),
     "controlmodel": (lambda f, o, w: ["controlmodel", f, "-o", f"{o}/x.json"], (VESSEL, FITTED)),
 }
-NO_INPUT_FILE = {"template"}
+NO_INPUT_FILE = {"template", "formats"}
 # how a refusal names each kind (a hydrodynamic code's output by its format)
 NAMED = {**{k: v.description for k, v in KINDS.items()}, HYDRO: "capytaine output (a hydrodynamic code's)"}
 

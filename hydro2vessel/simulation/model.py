@@ -102,7 +102,7 @@ class CumminsModel:
         return self.restoring + self.mooring_stiffness + self.radiation_restoring
 
     def low_frequency_added_mass(self) -> np.ndarray:
-        """A(0): the dataset's when given, else A_inf - C_r A_r^-2 B_r from the memory model (P10)."""
+        """A(0): the dataset's when given, else A_inf - C_r A_r^-2 B_r from the memory model (fluid-memory P10)."""
         if self.added_mass_zero is not None and np.isfinite(self.added_mass_zero).all():
             return self.added_mass_zero
         if self.n_memory == 0:
@@ -138,6 +138,22 @@ class CumminsModel:
 
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.system_matrices()[0])
+
+    def vessel_eigenvalues(self) -> np.ndarray:
+        """The eigenvalues of the state matrix whose modes live mostly in the vessel states
+        [eta, nu]: participation factors |l_k,i r_i,k| (left and right eigenvectors, scale-free)
+        summed over the vessel states above one half. The others are the memory's own modes,
+        which the RK4 path integrates exponentially (they set no step limit there)."""
+        F = self.system_matrices()[0]
+        lam, right = np.linalg.eig(F)
+        try:
+            left = np.linalg.inv(right)
+        except np.linalg.LinAlgError:
+            return lam
+        share = np.abs(left * right.T)
+        total = share.sum(axis=1)
+        vessel = share[:, :2 * self.n].sum(axis=1) / np.where(total > 0, total, 1.0)
+        return lam[vessel > 0.5]
 
     def restoring_modes(self) -> list:
         """(dof label, omega_n rad/s, zeta) of every DOF with restoring (C_ii > 0), from the model's

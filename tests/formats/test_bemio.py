@@ -68,7 +68,8 @@ def test_layout_and_normalisation(at_cg, tanker):
 
 @pytest.mark.parametrize("reference", ["dataset", "cg"])
 def test_round_trip(tanker, reference, tmp_path):
-    path = writer.write(tanker, tmp_path / "t.h5", reference=reference, irf_steps=11)
+    path = tmp_path / "t.h5"
+    writer.write(tanker, path, reference=reference, irf_steps=11)
     back = reader.read(path)
     source = plain(tanker)
     if reference == "cg":

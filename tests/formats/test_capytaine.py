@@ -1,6 +1,6 @@
 """The capytaine format package: the reader on both layouts in use (capytaine 3.0 and 2.3, complex
 values split or native, every frequency-like dimension) and the writer (round trips through
-capytaine's own reader, capytaine's frame, mesh axes)."""
+capytaine's own reader, capytaine's frame, mesh axes); formats/capytaine.md, conventions §10.4."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import xarray as xr
 import hydro2vessel as h2v
 from hydro2vessel import io as h2v_io
 from hydro2vessel import transforms
-from hydro2vessel.completion import finish
+from hydro2vessel.formats.finish import finish
 from hydro2vessel.errors import ExportError, Hydro2VesselError
 from hydro2vessel.formats.base import ExportWarning
 from hydro2vessel.formats.capytaine import reader as capytaine

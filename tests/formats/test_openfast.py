@@ -66,8 +66,8 @@ def test_openfast_set_with_the_fits_added_mass(tmp_path):
     """STEM.1 .3 .hst ... and STEM.ss together; the .1's A(inf) line is the A(inf) the model was
     fitted with (read back with the WAMIT reader)."""
     ds = fitted_dataset("wecsim-cylinder-wamit")
-    paths = writer.write(ds, tmp_path / "cyl")
-    assert {p.suffix for p in paths} >= {".1", ".3", ".hst", ".ss"}
+    writer.write(ds, tmp_path / "cyl")
+    assert {p.suffix for p in tmp_path.iterdir()} >= {".1", ".3", ".hst", ".ss"}
     back = h2v.read(tmp_path / "cyl.1", rho=float(ds.rho), g=float(ds.g))
     fitted = ds.added_mass_infinite_frequency.isel(forward_speed=0).values
     got = back.added_mass_infinite_frequency.isel(forward_speed=0).values

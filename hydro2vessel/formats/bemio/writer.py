@@ -37,16 +37,22 @@ from ... import transforms
 from ...dataset import BODY, DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, body_names, dof_info
 from ...errors import ExportError
 from ...io import atomic_path
-from ..base import require_canonical
+from ..base import Option, require_canonical
 
 NAME = "bemio"
-DESCRIPTION = "WEC-Sim BEMIO HDF5 (readBEMIOH5): hydro_coeffs normalised as BEMIO does, IRFs, state_space"
+DESCRIPTION = "WEC-Sim BEMIO .h5 (readBEMIOH5), with state_space from the fit"
 EXTENSIONS = (".h5",)
-OPTIONS = {
-    "reference": "cg (each body's centre of gravity, where WEC-Sim applies the loads) or dataset",
-    "irf_duration": "length (s) of the radiation impulse response functions [100]",
-    "irf_steps": "number of IRF time steps [1001]",
-}
+OPTIONS = (
+    Option("reference", "cg", "coefficients about each body's centre of gravity (where WEC-Sim applies them) or "
+           "about the dataset's reference point", str, ("cg", "dataset")),
+    Option("irf_duration", 100.0, "length (s) of the radiation impulse response functions", float),
+    Option("irf_steps", 1001, "number of time steps of the impulse response functions", int),
+)
+HELP = ("WEC-Sim's BEMIO HDF5 file (readBEMIOH5): simulation_parameters, body properties, hydro_coeffs normalised "
+        "as BEMIO does (A/rho, B/(rho w), X/(rho g)), radiation IRFs and, for a fitted dataset, state_space; "
+        "WAMIT's frame, phases at the origin (needs h5py: the bemio extra).")
+DISPLAY_NAME = "WEC-Sim BEMIO"
+NOTES = "`.h5` as `writeBEMIOH5` (about each CG), `state_space` from a fit; needs h5py"
 EXCITATION = {"excitation": "excitation_force", "scattering": "diffraction_force",
               "froude-krylov": "Froude_Krylov_force"}
 MEAN_DRIFT = {"momentum_conservation": "mean_drift_force_momentum",
@@ -230,7 +236,8 @@ def bemio_content(ds: xr.Dataset, *, reference: str = "cg", irf_duration: float 
     return content
 
 
-def write(ds: xr.Dataset, path, *, reference: str = "cg", irf_duration: float = 100.0, irf_steps: int = 1001) -> Path:
+def write(ds: xr.Dataset, path, *, reference: str = "cg", irf_duration: float = 100.0,
+          irf_steps: int = 1001) -> list[str]:
     """Write the BEMIO ``.h5`` atomically (needs h5py: ``pip install hydro2vessel[bemio]``)."""
     try:
         import h5py
@@ -245,4 +252,5 @@ def write(ds: xr.Dataset, path, *, reference: str = "cg", irf_duration: float = 
         with h5py.File(tmp, "w") as handle:
             for key, value in content.items():
                 handle.create_dataset(key, data=np.bytes_(value) if isinstance(value, str) else value)
-    return Path(path)
+    return [f"BEMIO file about {'each body' + chr(39) + 's centre of gravity' if reference == 'cg' else 'the dataset reference point'}"
+            + ("" if "radiation_model_A" in ds else "; no state_space (the dataset is not fitted)")]

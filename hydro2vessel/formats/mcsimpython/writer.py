@@ -39,17 +39,27 @@ from ..._version import __version__
 from ...dataset import INFLUENCED, OMEGA, RADIATING, SPEED
 from ...errors import ExportError
 from ...io import write_text_atomic
-from ..base import ExportWarning, require_canonical
+from ..base import ExportWarning, Option, require_canonical
 from ..mss import writer as mss
 
 NAME = "mcsimpython"
-DESCRIPTION = "MCSimPython's vessel_json.json and vesselABC_json.json (WaveLoad, FluidMemory, vessel classes)"
+DESCRIPTION = "MCSimPython's vessel_json.json and vesselABC_json.json"
 EXTENSIONS = (".json",)
-OPTIONS = {
-    "abc_path": "also write the fluid-memory file (vesselABC_json.json); needs a fitted dataset",
-    "name": "main.name [default: the dataset's vessel_name]",
-    "speed_index": "forward speed (index) of the fluid-memory model",
-}
+OPTIONS = (
+    Option("abc_path", None, "also write the fluid-memory file (vesselABC_json.json); needs a fitted dataset", "path",
+           cli="--abc", suffix=".json"),
+    Option("name", None, "main.name [default: the dataset's vessel_name]", str),
+    Option("speed_index", 0, "forward speed (index) of the fluid-memory model", int),
+)
+HELP = ("MCSimPython's vessel_json.json (and with --abc vesselABC_json.json): MSS's vessel structures as JSON, "
+        "RAO phases as lags (MCSimPython's WaveLoad), about CO, 36 headings 0:10:350 deg.")
+DISPLAY_NAME = "MCSimPython"
+NOTES = "`vessel_json.json` (`--abc` `vesselABC_json.json` of a fit)"
+
+
+def needs_fit(abc_path=None, **options) -> bool:
+    """The fluid-memory file needs a fitted dataset."""
+    return abc_path is not None
 # MSS's importers drop frequencies at or above its 10 rad/s placeholder; MCSimPython's A, B must
 # share the RAO grid, so those frequencies are left out of every array
 MAX_OMEGA = mss.INFINITY_PLACEHOLDER

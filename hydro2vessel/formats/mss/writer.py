@@ -1,9 +1,9 @@
 """The Marine Systems Simulator's MAT-files: ``vessel`` (``<name>.mat``) and ``vesselABC``
 (``<name>ABC.mat``), as MSS's ``wamit2vessel``/``veres2vessel`` and ``vessel2ss`` write them
-(``../shared/docs/mss-export.md``).
+(``docs/formats/mss.md``).
 
 MSS uses the canonical axes, time convention, units and wave direction, so the export is mostly a
-relabelling. What it does (mss-export.md §1, §4):
+relabelling. What it does (formats/mss.md §1, §4):
 
 * moves everything to CO, phase reference included (conventions §8), when the dataset is elsewhere;
 * puts the RAOs on MSS's 36 headings 0:10:350 deg (copied when the data have exactly those,
@@ -13,7 +13,7 @@ relabelling. What it does (mss-export.md §1, §4):
 * ``main.CG``/``main.CB`` third component = height above keel (T - z), drift cells surge, sway, yaw;
 * doubles only, row vectors, MSS's field names and field order.
 
-``mss_compat=True`` reproduces MSS's known defects (mss-export.md §5; for VERES data formats/veres.md
+``mss_compat=True`` reproduces MSS's known defects (formats/mss.md §5; for VERES data formats/veres.md
 §9: RAOs and drift left at the VERES motion reference point (D2), the yaw drift copied when mirrored
 (D3), the roll damping of one heading block (D4), k_ii about the VERES point (D6), Minv with
 A(w_max) (D8)) and its interactive defaults (viscous damping, the GM_L approximation) only to
@@ -47,43 +47,24 @@ from ...dataset import DIRECTION, INFLUENCED, OMEGA, PEAK, RADIATING, SPEED, dof
 from ...errors import ConventionError
 from ...io import atomic_path
 
-MSS_HEADINGS_DEG = np.arange(0, 360, 10)
-MSS_HEADINGS = np.deg2rad(MSS_HEADINGS_DEG)
-INFINITY_PLACEHOLDER = 10.0  # rad/s: where WAMIT-style MSS files keep A(inf)
-SPEED_SLOTS = 10
-DRIFT_DOFS = (0, 1, 5)  # surge, sway, yaw
-# The MSS importers' viscous-damping defaults (viscous.m, as used for the reference files).
-MSS_VISCOUS_TIME_CONSTANTS = {0: 50.0, 1: 100.0, 5: 20.0}
-MSS_ROLL_DAMPING_RATIOS = (0.05, 0.10, 0.15, 0.20, 0.25)
-# Largest gap between data headings (deg) that periodic interpolation may bridge.
-MAX_HEADING_GAP_DEG = 90.0
-# main fields the source's own hydrostatics give, by the names its importer stores them under
-# (VERES .hyd: parsers/veres.py)
-SOURCE_HYDROSTATICS = {"GM_T": "hyd_GMt", "GM_L": "hyd_GMl", "C_B": "hyd_Cb"}
-# the VERES roll-damping line (.re7): VISCDL, VISCDN, VISCDNL, as vessel.roll.veres holds them
-ROLL_DAMPING = ("roll_damping_linear", "roll_damping_quadratic", "roll_damping_equivalent_linear")
-ROLL_HEADING = np.pi / 2           # default export: the beam-sea block (where roll damping matters)
-MSS_ROLL_HEADING = 0.0             # MSS: the last block it reads, VERES 180 deg = canonical 0 (D4)
-
-# The 18 SISO blocks MSS's Simulink DP model wires (0-based): the port/starboard-symmetric set.
-_SYMMETRIC_UPPER = ((0, 0), (0, 2), (0, 4), (1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (3, 3), (3, 5), (4, 4), (5, 5))
-SIMULINK_COUPLINGS = frozenset(_SYMMETRIC_UPPER + tuple((k, i) for i, k in _SYMMETRIC_UPPER if i != k))
-
-# Field order of MSS's own files (tanker.mat from wamit2vessel, supply.mat from veres2vessel).
-_ORDER = {
-    "wamit": ("main", "velocities", "headings", "MRB", "C", "freqs", "A", "B", "motionRAO", "forceRAO",
-              "driftfrc", "Bv"),
-    "veres": ("main", "MRB", "A", "B", "C", "roll", "freqs", "headings", "velocities", "Bv", "forceRAO",
-              "motionRAO", "driftfrc"),
-}
-_MAIN_ORDER = {
-    "wamit": ("name", "T", "B", "Lpp", "m", "rho", "k44", "k55", "k66", "k46", "g", "nabla", "CB", "GM_T",
-              "GM_L", "CG", "C_B", "Lwl", "S"),
-    "veres": ("g", "Lpp", "T", "B", "rho", "CG", "m", "k44", "k55", "k66", "k46", "nabla", "name", "GM_L",
-              "GM_T", "C_B", "CB", "Lwl", "S"),
-}
-_RAO_ORDER = {"wamit": ("w", "amp", "phase"), "veres": ("amp", "phase", "w")}
-_DRIFT_ORDER = {"wamit": ("w", "amp"), "veres": ("amp", "w")}
+from .conventions import (  # noqa: F401 - the tables of conventions.py, as the writer's names
+    MSS_HEADINGS_DEG,
+    MSS_HEADINGS,
+    INFINITY_PLACEHOLDER,
+    SPEED_SLOTS,
+    DRIFT_DOFS,
+    MSS_VISCOUS_TIME_CONSTANTS,
+    MSS_ROLL_DAMPING_RATIOS,
+    MAX_HEADING_GAP_DEG,
+    SOURCE_HYDROSTATICS,
+    ROLL_DAMPING,
+    ROLL_HEADING,
+    MSS_ROLL_HEADING,
+    SIMULINK_COUPLINGS,
+    _ORDER,
+    _MAIN_ORDER,
+    _RAO_ORDER,
+    _DRIFT_ORDER, height_above_keel)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -151,7 +132,7 @@ def _require_single_rigid_body(ds: xr.Dataset) -> None:
 
 
 def to_co(ds: xr.Dataset, log: list) -> xr.Dataset:
-    """The dataset with every matrix, RAO and phase referred to CO (mss-export.md §4.3)."""
+    """The dataset with every matrix, RAO and phase referred to CO (formats/mss.md §4.3)."""
     ref = np.asarray(ds["reference_point"].values, float) if "reference_point" in ds else np.zeros(3)
     phase = np.asarray(ds["phase_reference_point"].values, float) if "phase_reference_point" in ds else np.zeros(3)
     if np.all(np.abs(ref) < 1e-12) and np.all(np.abs(phase[:2]) < 1e-12):
@@ -217,7 +198,7 @@ def on_mss_headings(values: np.ndarray, beta: np.ndarray, axis: int) -> tuple[np
 # the vessel structure
 # ---------------------------------------------------------------------------------------------
 def _frequency_grid(ds: xr.Dataset, ainf_slot: str, a0_slot: str, log: list):
-    """(data frequency indices, WAMIT style?, A(0) slot?) following mss-export.md §4.1."""
+    """(data frequency indices, WAMIT style?, A(0) slot?) following formats/mss.md §4.1."""
     omega = ds[OMEGA].values
     keep = np.nonzero(omega < INFINITY_PLACEHOLDER)[0]
     if keep.size < omega.size:
@@ -296,7 +277,7 @@ def _matrices(ds: xr.Dataset, keep, wamit_style: bool, zero_slot: bool, log: lis
 
 
 def mss_default_viscous_damping(freqs, A, B, C, MRB, log: list | None = None) -> np.ndarray:
-    """MSS's importer defaults for ``Bv`` (6 x 6 x Nf; mss-export.md §2.3), on MSS's own arrays
+    """MSS's importer defaults for ``Bv`` (6 x 6 x Nf; formats/mss.md §2.3), on MSS's own arrays
     (first speed): Bv_ii(w) = beta_i exp(-w), beta_i = (MRB_ii + A_ii(freqs(1)))/T_i with
     T = 50, 100, 20 s in surge, sway and yaw; in roll a constant that raises the damping ratio at
     the roll natural frequency to the next of 0.05, 0.10, ... 0.25."""
@@ -376,7 +357,7 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
         M_k = transforms.H_matrix(-veres_point).T @ MRB @ transforms.H_matrix(-veres_point)
         log.append("k44, k55, k66 from M_RB about the VERES motion reference point (MSS, mss_compat)")
     for k, label in ((3, "k44"), (4, "k55"), (5, "k66")):
-        main[label] = np.sqrt(M_k[k, k] / m)  # about CO (mss-export.md §2.1)
+        main[label] = np.sqrt(M_k[k, k] / m)  # about CO (formats/mss.md §2.1)
     if str(ds.attrs.get("wamit_frc_alternative", "")) == "1":
         # wamit2vessel writes k46 for a .frc alternative 1 (the XPRDCT(1,3) radius, M46 = m k46|k46|);
         # here signed in MSS's axes and about CO like k44..k66; MSS copies the WAMIT-axes number
@@ -384,10 +365,10 @@ def _main(ds: xr.Dataset, name: str, MRB: np.ndarray, style: str, mss_compat: bo
         if mss_compat:
             main["k46"] = -main["k46"]
             log.append("k46 in WAMIT's axes, as wamit2vessel copies it from the .frc (mss_compat)")
-    main["CG"] = _row([cg[0], cg[1], T - cg[2]])
+    main["CG"] = _row([cg[0], cg[1], height_above_keel(T, cg[2])])
     if _finite(ds, "center_of_buoyancy"):
         cb = np.asarray(ds["center_of_buoyancy"].values, float)
-        main["CB"] = _row([cb[0], cb[1], T - cb[2]])
+        main["CB"] = _row([cb[0], cb[1], height_above_keel(T, cb[2])])
     C = np.nan_to_num(ds["hydrostatic_stiffness"].values)
     source = {key: ds.attrs.get(attr) for key, attr in SOURCE_HYDROSTATICS.items() if attr in ds.attrs}
     if ds.attrs.get("restoring_includes_gravity", "true") == "false" and not ("GM_T" in source and "GM_L" in source):
@@ -430,7 +411,7 @@ def _heading_block(ds: xr.Dataset, variable: str, beta: float, log: list) -> xr.
 
 
 def _roll_struct(ds: xr.Dataset, keep, mss_compat: bool, log: list) -> dict | None:
-    """``vessel.roll`` (mss-export.md §2.6) from the VERES roll-damping variables, over the
+    """``vessel.roll`` (formats/mss.md §2.6) from the VERES roll-damping variables, over the
     exported frequencies: ``Bv44`` = max(VISCDL + VISCDNL, 0) (Nf x Nv) and ``veres`` = the raw
     line VISCDL, VISCDN, VISCDNL (1 x 3 x Nf x Nv). MSS's layout has no heading: the default takes
     the beam-sea block, ``mss_compat`` MSS's following-sea block (D4)."""
@@ -465,7 +446,7 @@ def _rao_struct(values: np.ndarray, omega: np.ndarray, style: str) -> dict:
 
 
 def _mss_drift_mirroring(D: np.ndarray, style: str) -> np.ndarray:
-    """MSS's drift mirroring defects on the 36-heading grid (mss-export.md §5, bugs 1 and 2).
+    """MSS's drift mirroring defects on the 36-heading grid (formats/mss.md §5, bugs 1 and 2).
     D: (Nv, Nr, 36, 3) surge, sway, yaw."""
     D = D.copy()
     if style == "wamit":  # 190..350 deg copied from 10..170 deg (no reversal), signs +, -, -
@@ -542,7 +523,7 @@ def vessel_struct(ds: xr.Dataset, *, name: str | None = None, mss_compat: bool =
     interactive defaults); ``ainf_slot``: ``"computed"`` (WAMIT style only when A(inf) was
     computed by the source), ``"estimated"`` (force the WAMIT style with an estimated A(inf)) or
     ``"none"``; ``a0_slot``: ``"computed"`` or ``"estimated"`` (allow an estimated A(0) in the zero
-    slot); ``mss_compat``: reproduce MSS's defects (mss-export.md §5, veres.md §9) and its
+    slot); ``mss_compat``: reproduce MSS's defects (formats/mss.md §5, veres.md §9) and its
     defaults; ``veres_motion_reference_point``: the VERES point (m from CO, canonical axes) that
     ``mss_compat`` leaves the RAOs at (default: the dataset's ``source_reference_point``).
     """
@@ -716,7 +697,7 @@ def transfer_functions_from_fit(ds: xr.Dataset, speed_index: int = 0) -> tuple[d
 
 def abc_struct(transfer_functions: dict, *, MRB, MA, G, r_g, Minv=None, symmetric_copies: bool = True,
                ndof: int = 6) -> dict:
-    """The MSS ``vesselABC`` structure (mss-export.md §3).
+    """The MSS ``vesselABC`` structure (formats/mss.md §3).
 
     ``transfer_functions``: {(i, k): (numerator, denominator)} with 0-based DOF indices, or
     {(i, k): None} for a coupling with no data (scalar zeros, as ``supplyABC.mat``); couplings not
@@ -810,23 +791,30 @@ def write_mat(path, variable: str, structure: dict) -> None:
             savemat(handle, {variable: structure}, format="5", do_compression=True, oned_as="row")
 
 
-def export_mss(ds: xr.Dataset, path, abc_path=None, *, transfer_functions: dict | None = None,
-               speed_index: int = 0, **options) -> list[str]:
-    """Write ``vessel`` to ``path`` and, with ``abc_path``, ``vesselABC`` (options: see
-    :func:`vessel_struct`). Returns the export log."""
-    options.setdefault("name", os.path.splitext(os.path.basename(os.fspath(path)))[0])
+def write(ds: xr.Dataset, path, *, abc=None, transfer_functions: dict | None = None, speed_index: int = 0,
+          name: str | None = None, mss_compat: bool = False, viscous: str | None = None,
+          ainf_slot: str = "computed", a0_slot: str = "computed", veres_motion_reference_point=None) -> list[str]:
+    """Write ``vessel`` to ``path`` and, with ``abc``, ``vesselABC`` to that path (the options:
+    :func:`vessel_struct`, :func:`vessel_abc_struct`). Returns the export log."""
+    options = dict(mss_compat=mss_compat, viscous=viscous, ainf_slot=ainf_slot, a0_slot=a0_slot,
+                   veres_motion_reference_point=veres_motion_reference_point,
+                   name=name if name is not None else os.path.splitext(os.path.basename(os.fspath(path)))[0])
     vessel, log = vessel_struct(ds, **options)
-    abc = None
-    if abc_path is not None:
-        abc, abc_log = vessel_abc_struct(ds, transfer_functions, speed_index=speed_index,
-                                         mss_compat=options.get("mss_compat", False))
+    structure = None
+    if abc is not None:
+        structure, abc_log = vessel_abc_struct(ds, transfer_functions, speed_index=speed_index, mss_compat=mss_compat)
         log += abc_log
     write_mat(path, "vessel", vessel)
-    if abc is not None:
-        write_mat(abc_path, "vesselABC", abc)
+    if structure is not None:
+        write_mat(abc, "vesselABC", structure)
     return log
 
 
-__all__ = ["export_mss", "vessel_struct", "vessel_abc_struct", "abc_struct", "tf2ss", "transfer_function",
+def export_mss(ds: xr.Dataset, path, abc_path=None, **options) -> list[str]:
+    """The former name of :func:`write` (``abc_path`` is its ``abc``)."""
+    return write(ds, path, abc=abc_path, **options)
+
+
+__all__ = ["write", "export_mss", "vessel_struct", "vessel_abc_struct", "abc_struct", "tf2ss", "transfer_function",
            "transfer_functions_from_dataset", "transfer_functions_from_fit", "mss_default_viscous_damping",
            "write_mat", "MSS_HEADINGS", "SIMULINK_COUPLINGS"]

@@ -35,17 +35,31 @@ from ..._version import __version__
 from ...dataset import INFLUENCED, SPEED, dof_info
 from ...errors import ExportError
 from ...io import write_text_atomic
-from ..base import require_canonical
+from ..base import Option, require_canonical
 from ..wamit import writer as wamit
 
 NAME = "openfast"
-DESCRIPTION = "OpenFAST HydroDyn: the WAMIT set (.1 .3 .hst ...) and the state-space radiation file .ss"
+DESCRIPTION = "OpenFAST HydroDyn: the WAMIT files and the state-space radiation .ss"
 EXTENSIONS = (*wamit.EXTENSIONS, ".ss")
-OPTIONS = {
-    "fit": "fit the fluid-memory model first when the dataset has none (hydro2vessel fit's defaults)",
-    "length_scale": "WAMIT length scale ULEN (m) of the numeric files",
-    "header": "start every WAMIT numeric file with a header line (HydroDyn wants none)",
-}
+OPTIONS = (
+    Option("fit", False, "fit the fluid-memory model first when the dataset has none (hydro2vessel fit's "
+           "defaults); without it an unfitted dataset is refused", bool, cli="--fit"),
+    Option("length_scale", 1.0, "WAMIT length scale ULEN (m) of the numeric files", float, cli="--ulen"),
+    Option("header", False, "start every WAMIT numeric file with a header line (HydroDyn wants none)", bool,
+           cli="--header/--no-header"),
+)
+HELP = ("HydroDyn's potential-flow input for PotMod = 1, RdtnMod = 2: the WAMIT numeric files without header "
+        "lines and STEM.ss, the fitted radiation model in HydroDyn's layout (WAMIT axes about CO, output = the "
+        "radiation force, states grouped by DOF).")
+DISPLAY_NAME = "OpenFAST HydroDyn"
+NOTES = "`STEM.1 .3 .hst ...` and `STEM.ss` (HydroDyn `RdtnMod = 2`); needs a fit, or `--fit`"
+
+
+def output_paths(path, **options) -> list[str]:
+    """Every file of the export (STEM.1 ... STEM.ss)."""
+    stem = Path(path)
+    stem = stem.with_suffix("") if stem.suffix.lower() in EXTENSIONS else stem
+    return [str(stem.with_name(stem.name + ext)) for ext in EXTENSIONS]
 SPEED_TERMS = ("radiation_damping_infinite_frequency", "radiation_restoring")
 # canonical (x forward, y starboard, z down) -> WAMIT/HydroDyn (x forward, y port, z up), per DOF
 WAMIT_SIGNS = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
@@ -124,8 +138,8 @@ def ss_text(ds: xr.Dataset, *, title: str | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write(ds: xr.Dataset, path, *, fit: bool = False, length_scale: float = 1.0, header: bool = False) -> list[Path]:
-    """Write the WAMIT set and ``STEM.ss`` (``path`` without extension: STEM); returns the paths.
+def write(ds: xr.Dataset, path, *, fit: bool = False, length_scale: float = 1.0, header: bool = False) -> list[str]:
+    """Write the WAMIT set and ``STEM.ss`` (``path`` without extension: STEM); returns the log.
     ``fit``: fit the memory model first (hydro2vessel fit's defaults) when the dataset has none;
     a fit that misses its target is warned about."""
     from ..mss.writer import without_memory_model
@@ -148,4 +162,5 @@ def write(ds: xr.Dataset, path, *, fit: bool = False, length_scale: float = 1.0,
     paths = wamit.write(hydro, stem, length_scale=length_scale, header=header)
     target = stem.with_name(stem.name + ".ss")
     write_text_atomic(target, text)
-    return [*paths, target]
+    return [f"wrote {', '.join(p.name for p in [*paths, target])} in {target.parent} (ULEN = {length_scale:g}); "
+            f"HydroDyn: PotFile = {stem.name}, RdtnMod = 2"]
