@@ -1,5 +1,5 @@
 """WEC-Sim's BEMIO HDF5 file (``readBEMIOH5``/``writeBEMIOH5``), from a canonical dataset
-(docs/exports.md).
+(docs/exports.md §2).
 
 Layout, as ``writeBEMIOH5`` leaves it and ``readBEMIOH5`` reads it (MATLAB writes column-major,
 so an array seen from h5py/C has BEMIO's ``hydro`` index order, e.g. ``added_mass/all`` is

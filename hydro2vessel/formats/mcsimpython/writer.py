@@ -1,4 +1,4 @@
-"""MCSimPython's vessel files: ``vessel_json.json`` and ``vesselABC_json.json`` (docs/exports.md).
+"""MCSimPython's vessel files: ``vessel_json.json`` and ``vesselABC_json.json`` (docs/exports.md §3).
 
 MCSimPython (NTNU's Python successor of MSS's simulators) reads two JSON files: the vessel file
 (``WaveLoad`` takes ``freqs``, ``headings``, ``forceRAO`` and ``driftfrc``; the vessel classes

@@ -1,5 +1,5 @@
 """OpenFAST HydroDyn's potential-flow input: the WAMIT set and the state-space radiation file
-``STEM.ss`` (``RdtnMod = 2``) from a fitted dataset (docs/exports.md).
+``STEM.ss`` (``RdtnMod = 2``) from a fitted dataset (docs/exports.md §1).
 
 HydroDyn reads ``PotFile`` + ``.1 .3 .hst`` (written by the WAMIT writer, without header lines)
 and, for ``RdtnMod = 2``, ``PotFile.ss`` (``SS_Rad_Init`` in HydroDyn's ``SS_Radiation`` module,

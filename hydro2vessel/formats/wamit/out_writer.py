@@ -1,4 +1,4 @@
-"""A WAMIT ``.out`` summary next to the numeric files (docs/exports.md), for the tools that parse
+"""A WAMIT ``.out`` summary next to the numeric files (docs/exports.md §4), for the tools that parse
 ``.out`` rather than the numeric files: BEMIO's ``readWAMIT`` and OrcaFlex's WAMIT import.
 
 The numbers are those of the numeric files, in WAMIT's layout of the ``.out`` (formats/wamit.md):
