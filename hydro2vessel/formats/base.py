@@ -193,3 +193,17 @@ def warn_left_out(ds, written: set, target: str, stacklevel: int = 3) -> list[st
         warnings.warn(f"not in the {target} (its format has no place for them): {', '.join(left_out)}",
                       ExportWarning, stacklevel=stacklevel)
     return left_out
+
+
+# the fit's variables beyond radiation_model_* (fluid-memory.md §15): the source's A(inf) it
+# replaced, and the speed terms B_inf(U), E_U (exactly zero at rest)
+FIT_COMPANIONS = ("added_mass_infinite_frequency_of_source", "radiation_damping_infinite_frequency",
+                  "radiation_restoring")
+
+
+def without_fit(ds):
+    """The hydrodynamic data of a dataset without anything the fluid-memory fit added; A(inf) is
+    the one the fit used (the transforms refuse fitted datasets, whose model would not follow)."""
+    from .mss.writer import without_memory_model
+
+    return without_memory_model(ds).drop_vars(list(FIT_COMPANIONS), errors="ignore")

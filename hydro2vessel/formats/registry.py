@@ -31,7 +31,7 @@ PACKAGES = {"hams": "wamit", "wamit": "wamit", "veres": "veres", "seaway": "vere
 # write(ds, path, **options), NAME, DESCRIPTION, EXTENSIONS and OPTIONS ({name: doc});
 # hydro2vessel.formats.writer_module says what else it may define. A package whose __init__ defines
 # FORMATS (a Format subclass of its own) is taken as it is.
-WRITER_PACKAGES: tuple[str, ...] = ("openfast", "bemio", "mcsimpython")
+WRITER_PACKAGES: tuple[str, ...] = ("openfast", "bemio", "orcaflex", "mcsimpython")
 _WRITER_CACHE: dict[str, Format] = {}
 
 

@@ -10,7 +10,7 @@ import pytest
 from hydro2vessel import transforms
 from hydro2vessel.cli import main
 from hydro2vessel.fitting.statespace import frequency_response, radiation_state_space
-from hydro2vessel.formats.mss.writer import without_memory_model
+from hydro2vessel.formats.base import without_fit
 
 from conftest import fitted_dataset
 
@@ -40,8 +40,7 @@ def at_cg(tanker, tmp_path_factory):
 
 
 def plain(ds):
-    return without_memory_model(ds).drop_vars(["added_mass_infinite_frequency_of_source", "radiation_restoring",
-                                               "radiation_damping_infinite_frequency"], errors="ignore")
+    return without_fit(ds)
 
 
 def test_layout_and_normalisation(at_cg, tanker):

@@ -37,7 +37,7 @@ from ... import transforms
 from ...dataset import BODY, DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED, body_names, dof_info
 from ...errors import ExportError
 from ...io import atomic_path
-from ..base import Option, require_canonical
+from ..base import Option, require_canonical, without_fit
 
 NAME = "bemio"
 DESCRIPTION = "WEC-Sim BEMIO .h5 (readBEMIOH5), with state_space from the fit"
@@ -81,8 +81,6 @@ def _moved_memory_model(ds: xr.Dataset, d: np.ndarray):
 def bemio_frame(ds: xr.Dataset, reference: str = "cg") -> tuple[xr.Dataset, tuple | None]:
     """The unfitted data in BEMIO's frame about ``reference`` (phases at the global origin) and
     the memory model (A, B, C) in the same frame and point, or None without a fit."""
-    from ..mss.writer import without_memory_model
-
     require_canonical(ds)
     if ds.sizes[SPEED] != 1 or float(ds[SPEED].values[0]) != 0.0:
         raise ExportError(f"BEMIO files hold zero-speed data; this dataset has forward speed(s) "
@@ -92,9 +90,7 @@ def bemio_frame(ds: xr.Dataset, reference: str = "cg") -> tuple[xr.Dataset, tupl
         raise ExportError("generalised modes are not exported to BEMIO (hydro.gbm needs their mass and stiffness)")
     nbody = len(info) // 6
     fitted = "radiation_model_A" in ds
-    plain = without_memory_model(ds).drop_vars(["added_mass_infinite_frequency_of_source",
-                                                "radiation_damping_infinite_frequency", "radiation_restoring"],
-                                               errors="ignore")
+    plain = without_fit(ds)
     old = _points(plain, "reference_point", nbody)
     if reference == "cg":
         new = _points(plain, "center_of_gravity", nbody)

@@ -35,7 +35,7 @@ from ..._version import __version__
 from ...dataset import INFLUENCED, SPEED, dof_info
 from ...errors import ExportError
 from ...io import write_text_atomic
-from ..base import Option, require_canonical
+from ..base import Option, require_canonical, without_fit
 from ..wamit import writer as wamit
 
 NAME = "openfast"
@@ -60,7 +60,6 @@ def output_paths(path, **options) -> list[str]:
     stem = Path(path)
     stem = stem.with_suffix("") if stem.suffix.lower() in EXTENSIONS else stem
     return [str(stem.with_name(stem.name + ext)) for ext in EXTENSIONS]
-SPEED_TERMS = ("radiation_damping_infinite_frequency", "radiation_restoring")
 # canonical (x forward, y starboard, z down) -> WAMIT/HydroDyn (x forward, y port, z up), per DOF
 WAMIT_SIGNS = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
 
@@ -142,8 +141,6 @@ def write(ds: xr.Dataset, path, *, fit: bool = False, length_scale: float = 1.0,
     """Write the WAMIT set and ``STEM.ss`` (``path`` without extension: STEM); returns the log.
     ``fit``: fit the memory model first (hydro2vessel fit's defaults) when the dataset has none;
     a fit that misses its target is warned about."""
-    from ..mss.writer import without_memory_model
-
     if fit and "radiation_model_A" not in ds:
         from ... import fitting
 
@@ -155,11 +152,8 @@ def write(ds: xr.Dataset, path, *, fit: bool = False, length_scale: float = 1.0,
     stem = Path(path)
     if stem.suffix.lower() in EXTENSIONS:
         stem = stem.with_suffix("")
-    # the .1's A(inf) is the one the model was fitted with (HydroDyn adds -A(inf) dv/dt to C x);
-    # B_inf(U) and E_U are the fit's speed terms, exactly zero at rest
-    hydro = without_memory_model(ds).drop_vars(["added_mass_infinite_frequency_of_source", *SPEED_TERMS],
-                                               errors="ignore")
-    paths = wamit.write(hydro, stem, length_scale=length_scale, header=header)
+    # the .1's A(inf) is the one the model was fitted with (HydroDyn adds -A(inf) dv/dt to C x)
+    paths = wamit.write(without_fit(ds), stem, length_scale=length_scale, header=header)
     target = stem.with_name(stem.name + ".ss")
     write_text_atomic(target, text)
     return [f"wrote {', '.join(p.name for p in [*paths, target])} in {target.parent} (ULEN = {length_scale:g}); "

@@ -1,0 +1,1 @@
+"""OrcaFlex vessel-type text data (YAML)."""
