@@ -33,12 +33,12 @@ def _unfitted(ds, target: str):
     """The hydrodynamic data of a fitted dataset (its memory model is not part of ``target``)."""
     import warnings
 
-    from ..formats.mss.writer import without_memory_model
+    from ..formats.base import without_fit
 
     if "radiation_model_A" not in ds:
         return ds
     warnings.warn(f"the fitted fluid-memory model is not exported: {target} has no place for it", stacklevel=2)
-    return without_memory_model(ds)
+    return without_fit(ds)   # also the fit's companions, which the transforms do not know
 
 
 @click.group()

@@ -81,3 +81,20 @@ def test_out_tables_are_the_dataset(written):
             assert np.isclose(float(mod), abs(x), rtol=1e-6, atol=1e-6 * np.abs(F).max() / (rho * g))
             if abs(x) > 1e-3 * np.abs(F).max() / (rho * g):
                 assert abs(np.angle(np.exp(1j * (np.radians(float(pha)) - np.angle(x))))) < 1e-3
+
+
+def test_cli_exports_a_fitted_dataset_with_out(tmp_path):
+    """A fitted dataset exports to WAMIT (the model and the fit's companion variables dropped,
+    with a warning) and, with --out, gets its .out; it used to stop at the fit's
+    added_mass_infinite_frequency_of_source (exit 2)."""
+    from click.testing import CliRunner
+
+    from hydro2vessel.cli import main
+
+    from conftest import fitted_dataset
+
+    h2v.save(fitted_dataset("wecsim-cylinder-wamit"), tmp_path / "fitted.nc")
+    result = CliRunner().invoke(main, ["export", "wamit", str(tmp_path / "fitted.nc"), "-o", str(tmp_path / "c"),
+                                       "--out"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "c.out").exists() and (tmp_path / "c.1").exists()

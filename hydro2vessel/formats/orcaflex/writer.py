@@ -45,7 +45,7 @@ OPTIONS = (
     Option("draught", "Draught1", "draught name", str),
 )
 NOTES = "`.yml` vessel type (kN, te; RAO phase lags; not checked with OrcaFlex itself)"
-KEEPS_FIT = False
+KEEPS_FIT = True   # the writer drops the model itself (with a warning)
 # OrcaFlex's vessel axes and heading: those of WAMIT's files (x forward, y port, z up, e^{+iwt})
 ORCAFLEX = transforms.WAMIT
 KILO = 1e-3                     # N -> kN, kg -> te
