@@ -38,6 +38,16 @@ def files(tanker, tmp_path_factory):
     return vessel, abc
 
 
+@pytest.fixture(scope="module")
+def lead_phases(files, tmp_path_factory):
+    """The vessel file with the canonical (lead) phases: what WaveLoad must not be given."""
+    lead = strict_json(files[0])
+    lead["forceRAO"]["phase"] = (-np.asarray(lead["forceRAO"]["phase"])).tolist()
+    path = tmp_path_factory.mktemp("mcsim-lead") / "vessel_json.json"
+    path.write_text(json.dumps(lead))
+    return path
+
+
 def quiet(make):
     """MCSimPython prints progress banners; keep them out of the test log."""
     with contextlib.redirect_stdout(io.StringIO()):
@@ -53,20 +63,20 @@ def strict_json(path):
 
 def test_layout_is_what_mcsimpython_reads(files, tanker):
     vessel, abc = (strict_json(p) for p in files)
-    nf = int((tanker.omega.values < writer.MAX_OMEGA).sum())
+    nf = 4 * (int((tanker.omega.values < writer.MAX_OMEGA).sum()) - 1) + 1     # refine = 4 by default
     assert np.shape(vessel["forceRAO"]["amp"]) == np.shape(vessel["forceRAO"]["phase"]) == (6, nf, 36, 1)
     assert np.shape(vessel["A"]) == np.shape(vessel["C"]) == (6, 6, nf) and np.shape(vessel["Bv"]) == (6, 6)
     assert np.allclose(vessel["headings"], np.deg2rad(np.arange(0, 360, 10)))
     # drift rows surge, sway, yaw (WaveLoad moves row 3 to yaw): the canonical yaw drift is in row 3
     D = tanker.mean_drift_force.isel(forward_speed=0).sel(wave_direction=np.deg2rad(150), method="nearest")
-    assert np.allclose(np.asarray(vessel["driftfrc"]["amp"])[2, :, 15, 0], D.sel(influenced_dof="Yaw").values)
+    assert np.allclose(np.asarray(vessel["driftfrc"]["amp"])[2, ::4, 15, 0], D.sel(influenced_dof="Yaw").values)
     # the WAMIT .frc's external surge and roll damping are in Bv, as the simulator adds them
     assert np.allclose(np.diag(vessel["Bv"])[[0, 3]], np.diag(tanker.external_damping.values)[[0, 3]])
     assert len(abc["Ar"]) == 36 and np.shape(abc["MA"]) == (6, 6)
 
 
 @pytest.mark.parametrize("beta", [HEAD, BEAM], ids=["head", "beam"])
-def test_waveload_gives_the_first_order_force(files, tanker, beta, tmp_path):
+def test_waveload_gives_the_first_order_force(files, lead_phases, tanker, beta):
     """Regular waves of 1 m at four data frequencies (0.08 to 0.96 rad/s), superposed:
     MCSimPython's tau_wf(t) equals sum Re{F_j e^{i w_j t}} of the canonical excitation within 2 %
     of each DOF's sum |F_j|; with the phases written as leads (the canonical sign) it does not."""
@@ -77,11 +87,7 @@ def test_waveload_gives_the_first_order_force(files, tanker, beta, tmp_path):
     t = np.linspace(0.0, 2 * np.pi / w[0], 61)
     ours = np.real(F[None] * np.exp(1j * w[None, :, None] * t[:, None, None])).sum(axis=1)
     scale = np.abs(F).sum(axis=0)
-    lead = strict_json(files[0])
-    lead["forceRAO"]["phase"] = (-np.asarray(lead["forceRAO"]["phase"])).tolist()
-    wrong = tmp_path / "lead.json"
-    wrong.write_text(json.dumps(lead))
-    for path, holds in ((files[0], True), (wrong, False)):
+    for path, holds in ((files[0], True), (lead_phases, False)):
         wl = quiet(lambda: WaveLoad(np.ones(w.size), w, np.zeros(w.size), np.full(w.size, beta), str(path),
                                     rho=float(tanker.rho), g=float(tanker.g), qtf_interp_angles=False))
         theirs = np.array([wl.first_order_loads(tt, np.zeros(6)) for tt in t])
@@ -122,31 +128,16 @@ def test_fluid_memory_gives_our_kernel(files, tanker):
         assert np.abs(mu[late, dof] - expected[late, dof]).max() < 0.01 * np.abs(expected[late, dof]).max()
 
 
-def test_six_dof_run_matches_simulate(files, tanker, monkeypatch):
-    """100 s in JONSWAP head seas (Hs 4 m, Tp 11 s) on the data frequencies: MCSimPython's
-    CSAD_DP_Seakeeping with our MRB, MA, G, Bv, its WaveLoad and FluidMemory gives heave and pitch
-    standard deviations within 5 % of hydro2vessel simulate's on the same wave components."""
-    from hydro2vessel.simulation import setup as sim_setup
+def test_six_dof_run_matches_simulate(files, tanker):
+    """100 s in JONSWAP head seas (Hs 4 m, Tp 11 s, 120 components as simulate draws them):
+    MCSimPython's CSAD_DP_Seakeeping with our MRB, MA, G, Bv, its WaveLoad and FluidMemory gives
+    heave and pitch standard deviations within 5 % of hydro2vessel simulate's on the same waves."""
     from hydro2vessel.simulation.runner import simulate
-    from hydro2vessel.simulation.waves import WaveComponents, wavenumber
 
-    sea_state = sim_setup._sea_state
-
-    def on_data_frequencies(sc, depth, g):
-        # MCSimPython interpolates RAOs in amplitude and phase, hydro2vessel in Re and Im: on the
-        # data's own frequencies both use the data as they are
-        comps, spectrum, ramp, peak = sea_state(sc, depth, g)
-        omega = tanker.omega.values
-        band = (omega > 0.25) & (omega < 2.0)
-        w, dw = omega[band], np.gradient(omega)[band]
-        phase = np.random.default_rng(5).uniform(0, 2 * np.pi, w.size)
-        return (WaveComponents(w, np.full(w.size, HEAD), np.sqrt(2 * spectrum(w) * dw), phase,
-                               wavenumber(w, depth, g), np.inf, comps.attrs), spectrum, ramp, peak)
-
-    monkeypatch.setattr(sim_setup, "_sea_state", on_data_frequencies)
     dt, duration = 0.05, 100.0
     ours = simulate({"simulation": {"duration": duration, "time_step": dt, "output_interval": dt, "ramp_time": 0.0},
-                     "waves": {"spectrum": "jonswap", "Hs": 4.0, "Tp": 11.0, "direction": HEAD, "drift": "none"}},
+                     "waves": {"spectrum": "jonswap", "Hs": 4.0, "Tp": 11.0, "direction": HEAD, "drift": "none",
+                               "n_frequencies": 120}},
                     tanker, progress=False)
     c = {name: ours[f"component_{name}"].values for name in ("omega", "amplitude", "phase", "direction")}
     vessel, abc = (str(p) for p in files)
@@ -176,6 +167,6 @@ def test_refusals_and_cli(tanker, tmp_path):
 
     h2v_io.save(tanker, tmp_path / "fitted.nc")
     result = CliRunner().invoke(main, ["export", "mcsimpython", str(tmp_path / "fitted.nc"), "-o",
-                                       str(tmp_path / "v.json"), "--abc", str(tmp_path / "a.json")])
+                                       str(tmp_path / "v.json"), "--abc", str(tmp_path / "a.json"), "--refine", "1"])
     assert result.exit_code == 0, result.output
     assert strict_json(tmp_path / "a.json")["hydro2vessel"]["euler_time_step_limit"] > 0

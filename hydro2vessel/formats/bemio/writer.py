@@ -28,7 +28,6 @@ B becomes B H(-d) and C becomes H(-d)^T C.
 from __future__ import annotations
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 import xarray as xr

@@ -13,8 +13,11 @@ reads differently:
   lead. The phases are unwrapped along frequency, because ``WaveLoad`` interpolates them
   linearly in frequency.
 * **frequency grid**: ``WaveLoad`` interpolates ``forceRAO`` over ``freqs``, so ``freqs``, ``A``,
-  ``B`` and ``C`` hold the data frequencies only (no MSS zero or 10 rad/s slot); A(inf) is the
-  fluid-memory file's ``MA``.
+  ``B`` and ``C`` share one grid (no MSS zero or 10 rad/s slot; A(inf) is the fluid-memory file's
+  ``MA``): the data frequencies with ``refine - 1`` points between each pair, interpolated in
+  Re/Im as the simulator does (:func:`refined`). ``WaveLoad`` interpolates amplitude and phase, which
+  between the data points of a ship (10 % apart) gives up to 10 % more force than Re/Im where the
+  phase turns fast; on the finer grid the two agree.
 * **arrays**: ``forceRAO``/``motionRAO``/``driftfrc`` ``amp`` (and ``phase``) are one 4-D array
   (DOF, frequency, heading, speed); ``driftfrc`` rows are surge, sway, yaw (MSS's three drift
   cells, which ``WaveLoad`` moves to DOFs 1, 2, 6), rows 4-6 zero; ``Bv`` is one 6 x 6 matrix.
@@ -50,6 +53,8 @@ OPTIONS = (
            cli="--abc", suffix=".json"),
     Option("name", None, "main.name [default: the dataset's vessel_name]", str),
     Option("speed_index", 0, "forward speed (index) of the fluid-memory model", int),
+    Option("refine", 4, "tabulate the RAOs on a grid this many times finer, interpolated in Re/Im as hydro2vessel "
+           "simulate does (MCSimPython interpolates amplitude and phase; 1: the data frequencies only)", int),
 )
 HELP = ("MCSimPython's vessel_json.json (and with --abc vesselABC_json.json): MSS's vessel structures as JSON, "
         "RAO phases as lags (MCSimPython's WaveLoad), about CO, 36 headings 0:10:350 deg.")
@@ -114,10 +119,21 @@ def linear_extras(ds: xr.Dataset, log: list, speed_index: int = 0) -> dict[str, 
     return out
 
 
-def vessel_json(ds: xr.Dataset, *, name: str | None = None) -> tuple[dict, list[str]]:
+def refined(ds: xr.Dataset, refine: int) -> xr.Dataset:
+    """``ds`` with ``refine - 1`` frequencies inserted between data frequencies, every
+    frequency-dependent variable interpolated linearly (complex ones in Re and Im, as the
+    simulator's loads): MCSimPython then interpolates between nearly collinear points."""
+    if refine <= 1:
+        return ds
+    omega = ds[OMEGA].values
+    steps = [omega[:-1] + (omega[1:] - omega[:-1]) * k / refine for k in range(1, refine)]
+    return ds.interp({OMEGA: np.sort(np.concatenate([omega, *steps]))})
+
+
+def vessel_json(ds: xr.Dataset, *, name: str | None = None, refine: int = 4) -> tuple[dict, list[str]]:
     """The content of ``vessel_json.json`` and the export log."""
     require_canonical(ds)
-    ds = _data_frequencies(ds)
+    ds = refined(_data_frequencies(ds), int(refine))
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="A\\(0\\) is not known")  # MCSimPython has no zero slot
         vessel, log = mss.vessel_struct(ds, name=name, ainf_slot="none")
@@ -148,6 +164,8 @@ def vessel_json(ds: xr.Dataset, *, name: str | None = None) -> tuple[dict, list[
         drift[:3] = _array(vessel["driftfrc"]["amp"], nv)[:3]
         out["driftfrc"] = {"amp": drift, "w": freqs}
     log.append("RAO phases as MCSimPython's WaveLoad reads them: lags, unwrapped in frequency")
+    if refine > 1:
+        log.append(f"RAOs, A, B, drift tabulated {int(refine)}x finer than the data, interpolated linearly (Re/Im)")
     out["hydro2vessel"] = _provenance(ds)
     return out, log
 
@@ -226,10 +244,11 @@ def _dump(path, content: dict) -> None:
     write_text_atomic(path, text)
 
 
-def write(ds: xr.Dataset, path, *, abc_path=None, name: str | None = None, speed_index: int = 0) -> list[str]:
+def write(ds: xr.Dataset, path, *, abc_path=None, name: str | None = None, speed_index: int = 0,
+          refine: int = 4) -> list[str]:
     """Write ``vessel_json.json`` to ``path`` and, with ``abc_path``, ``vesselABC_json.json``
     (both atomically, both built before either is written). Returns the export log."""
-    vessel, log = vessel_json(ds, name=name)
+    vessel, log = vessel_json(ds, name=name, refine=refine)
     abc = None
     if abc_path is not None:
         abc, abc_log = vessel_abc_json(ds, speed_index=speed_index)
