@@ -37,7 +37,8 @@ class WamitFormat(Format):
     write_extensions = (".1",)
     give = "any file of the case (`.out`, `.1`, ...)"
     notes = "`-O source_code=capytaine` for capytaine's WAMIT export (transposed `.1`); `--rho` for WAMIT 7"
-    write_notes = "`.1 .2 .3 .3fk .3sc .4 .7 .8 .9 .hst .mmx` about CO, WAMIT's non-dimensionalisation (OpenFAST-ready)"
+    write_notes = ("`.1 .2 .3 .3fk .3sc .4 .7 .8 .9 .hst .mmx` (and `--out` `.out`) about CO, WAMIT's "
+                   "non-dimensionalisation (OpenFAST-ready)")
     read_options = _CONSTANTS + (
         Option("source_code", "wamit", "who wrote the files: wamit, capytaine (transposed .1) or hams "
                "(conjugated excitation)", str, SOURCE_CODES),
@@ -48,6 +49,8 @@ class WamitFormat(Format):
         Option("length_scale", 1.0, "WAMIT length scale ULEN (m) of the non-dimensionalisation", float, cli="--ulen"),
         Option("header", False, "start every numeric file with a text header line (WAMIT NUMHDR=1); OpenFAST "
                "wants none", bool, cli="--header/--no-header"),
+        Option("out", False, "also write STEM.out, the summary BEMIO's readWAMIT and OrcaFlex's WAMIT import parse",
+               bool, cli="--out/--no-out"),
     )
     write_summary = "WAMIT-format numeric files (.1 .3 .4 .hst .mmx ...) about CO, OpenFAST-ready"
     write_help = ("WAMIT-format numeric files (.1 with the omega = 0 and infinity lines, .3 .3fk .3sc, .4, .hst, "
