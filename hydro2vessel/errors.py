@@ -48,3 +48,8 @@ class KindError(Hydro2VesselError, ValueError):
     def __init__(self, message: str, kind: str | None = None):
         super().__init__(message)
         self.kind = kind
+
+
+class NotConvergedWarning(UserWarning):
+    """A result a command computed missed its target (a fit inside an export): the command says so
+    and exits 1, as ``hydro2vessel fit`` does."""

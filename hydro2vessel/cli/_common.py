@@ -35,7 +35,7 @@ def report_errors(func):
                 _flush(caught)
                 click.echo(f"error: {exc}", err=True)
                 sys.exit(2)
-            except click.exceptions.ClickException:
+            except (click.exceptions.ClickException, SystemExit):   # SystemExit: a command's own exit 1
                 _flush(caught)
                 raise
             except KeyboardInterrupt:

@@ -6,9 +6,12 @@ needs no code here."""
 from __future__ import annotations
 
 import contextlib
+import sys
+import warnings
 
 import click
 
+from ..errors import NotConvergedWarning
 from ..formats import list_formats
 from ._common import guard_outputs, output_path, parse_options, parse_point, report_errors, say, shown
 
@@ -88,11 +91,17 @@ def _command(fmt) -> click.Command:
             target = stack.enter_context(output_path(output, fmt.output_suffix))
             for option in extra:
                 values[option.name] = stack.enter_context(output_path(values[option.name], option.suffix))
-            log = fmt.write(ds, target, **{k: v for k, v in values.items() if v is not None})
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                log = fmt.write(ds, target, **{k: v for k, v in values.items() if v is not None})
+        for w in caught:   # shown as every command shows warnings, after the files are in place
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         for line in log:
             say(f"  {line}")
         outputs = [shown(output)] + [shown(path) for path in given.values() if path is not None]
         say(fmt.summary(ds, outputs, output, **values))
+        if any(issubclass(w.category, NotConvergedWarning) for w in caught):
+            sys.exit(1)
 
     params = [click.Argument(["input"], type=click.Path(exists=True)),
               click.Option(["-o", "--output"], required=True, type=click.Path(dir_okay=False, allow_dash=True),

@@ -86,3 +86,18 @@ def test_refusals_and_cli(tmp_path):
     result = runner.invoke(main, ["export", "openfast", str(tmp_path / "plain.nc"), "-o", str(tmp_path / "a"), "--fit"])
     assert result.exit_code == 0, result.output
     assert read_ss((tmp_path / "a.ss").read_text())["flags"] == [1] * 6
+
+
+def test_a_fit_that_misses_its_target_exits_1_with_the_files_written(tmp_path, monkeypatch):
+    """``--fit`` whose fit does not meet its target (flagged as hydro2vessel fit flags it): the files
+    are written, the terminal says so, exit status 1 (as 'hydro2vessel fit')."""
+    from hydro2vessel import fitting
+
+    fitted = fitted_dataset("wecsim-cylinder-wamit").copy()
+    fitted.attrs["radiation_model_converged"] = "0"
+    monkeypatch.setattr(fitting, "fit", lambda ds, **_: fitted)
+    h2v.save(fixture_dataset("wecsim-cylinder-wamit"), tmp_path / "plain.nc")
+    result = CliRunner().invoke(main, ["export", "openfast", str(tmp_path / "plain.nc"), "-o", str(tmp_path / "a"),
+                                       "--fit"])
+    assert result.exit_code == 1, result.output
+    assert "did not meet its target" in result.output and (tmp_path / "a.ss").exists()

@@ -33,7 +33,7 @@ import xarray as xr
 
 from ..._version import __version__
 from ...dataset import INFLUENCED, SPEED, dof_info
-from ...errors import ExportError
+from ...errors import ExportError, NotConvergedWarning
 from ...io import write_text_atomic
 from ..base import Option, require_canonical, without_fit
 from ..wamit import writer as wamit
@@ -140,14 +140,14 @@ def ss_text(ds: xr.Dataset, *, title: str | None = None) -> str:
 def write(ds: xr.Dataset, path, *, fit: bool = False, length_scale: float = 1.0, header: bool = False) -> list[str]:
     """Write the WAMIT set and ``STEM.ss`` (``path`` without extension: STEM); returns the log.
     ``fit``: fit the memory model first (hydro2vessel fit's defaults) when the dataset has none;
-    a fit that misses its target is warned about."""
+    a fit that misses its target is warned about (:class:`NotConvergedWarning`: the CLI exits 1)."""
     if fit and "radiation_model_A" not in ds:
         from ... import fitting
 
         ds = fitting.fit(ds)
         if str(ds.attrs.get("radiation_model_converged", "1")) == "0":
             warnings.warn("the fluid-memory fit did not meet its target (see 'hydro2vessel fit'): the .ss model's "
-                          "motions differ from the data's", UserWarning, stacklevel=2)
+                          "motions differ from the data's", NotConvergedWarning, stacklevel=2)
     text = ss_text(ds)                      # refuses before anything is written
     stem = Path(path)
     if stem.suffix.lower() in EXTENSIONS:
