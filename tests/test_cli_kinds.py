@@ -74,6 +74,10 @@ INVOCATIONS = {
     "export wamit": (lambda f, o, w: ["export", "wamit", f, "-o", f"{o}/x"], (VESSEL, FITTED, HYDRO)),
     "export mss": (lambda f, o, w: ["export", "mss", f, "-o", f"{o}/x.mat"], (VESSEL, FITTED, HYDRO)),
     "export mss --abc": (lambda f, o, w: ["export", "mss", f, "-o", f"{o}/x.mat", "--abc", f"{o}/xABC.mat"], (FITTED,)),
+    "export openfast": (lambda f, o, w: ["export", "openfast", f, "-o", f"{o}/x"], (VESSEL, FITTED, HYDRO)),
+    "export bemio": (lambda f, o, w: ["export", "bemio", f, "-o", f"{o}/x.h5"], (VESSEL, FITTED, HYDRO)),
+    "export orcaflex": (lambda f, o, w: ["export", "orcaflex", f, "-o", f"{o}/x.yml"], (VESSEL, FITTED, HYDRO)),
+    "export mcsimpython": (lambda f, o, w: ["export", "mcsimpython", f, "-o", f"{o}/x.json"], (VESSEL, FITTED, HYDRO)),
     "simulate": (lambda f, o, w: ["simulate", f"{w}/scenario.toml", "--vessel", f, "-o", f"{o}/x.nc"], (FITTED,)),
     "batch": (lambda f, o, w: ["batch", f"{w}/scenario.toml", "--grid", f"{w}/grid.toml", "--vessel", f, "-o",
                                f"{o}/x.nc", "--method", "spectral", "--serial"], (VESSEL, FITTED)),
@@ -93,6 +97,8 @@ def test_every_command_is_in_the_table():
     """A new command must say here which kinds it reads (and get checked like the others)."""
     missing = set(COMMANDS) - NO_INPUT_FILE - {name.split()[0] for name in INVOCATIONS}
     assert not missing, f"add {sorted(missing)} to INVOCATIONS"
+    writers = {f"export {name}" for name, fmt in h2v.list_formats().items() if fmt.can_write}
+    assert not writers - set(INVOCATIONS), f"add {sorted(writers - set(INVOCATIONS))} to INVOCATIONS"
 
 
 @pytest.fixture
