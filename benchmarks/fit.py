@@ -3,8 +3,9 @@ response) on the supply, the tanker, the two-body RM3 and a cylinder, side by si
 MCSimPython's ``system_identification`` (Perez-Fossen joint identification per coupling, order
 raised until R^2 >= 0.99) on the supply's A and B, and with hydro2vessel's own FDI route.
 
-Each hydro2vessel fit is timed as the best of REPEAT runs, in process (imports excluded), and
-reported with its number of states, the worst response error over DOFs, headings and speeds
+Each hydro2vessel fit is timed as the best of REPEAT runs, in process (imports excluded), in wall
+time and in CPU time of this process (BLAS single-threaded: on a shared machine the CPU time is the
+steadier figure; the load average is printed before and after), and reported with its number of states, the worst response error over DOFs, headings and speeds
 (``fitting.response_error``, issue 12's metric) and whether it converged. MCSimPython asks on the
 terminal when an order exceeds its maximum; the benchmark answers "n" (skip the coupling), as a
 batch run must, and counts the couplings it fitted. It runs in this interpreter when MCSimPython is
@@ -48,23 +49,30 @@ import io, contextlib
 from MCSimPython.utils import system_identification
 data = np.load(sys.argv[1])
 w, A, B = data["w"], data["A"], data["B"]
-t = time.perf_counter()
+t, c = time.perf_counter(), time.process_time()
 with contextlib.redirect_stdout(io.StringIO()):
     MA, Ar, Br, Cr = system_identification(w, A, B, max_order=10)
-t = time.perf_counter() - t
+t, c = time.perf_counter() - t, time.process_time() - c
 pairs = [(0, 0), (1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (3, 3), (3, 5), (4, 4), (5, 5)]
 fitted = sum(1 for i, k in pairs if isinstance(Ar[i][k], list) and isinstance(Ar[i][k][0], list))
-print(json.dumps({"time_s": t, "fitted": fitted, "couplings": len(pairs)}))
+print(json.dumps({"time_s": t, "cpu_s": c, "fitted": fitted, "couplings": len(pairs)}))
 """
 
 
 def best_of(function, repeat=REPEAT):
-    times, out = [], None
+    """(best wall time, best CPU time, last result) of ``repeat`` runs."""
+    times, cpus, out = [], [], None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         out = function()
         times.append(time.perf_counter() - start)
-    return min(times), out
+        cpus.append(time.process_time() - cpu)
+    return min(times), min(cpus), out
+
+
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} CPUs"
 
 
 def mcsim(ds) -> dict:
@@ -90,17 +98,21 @@ def mcsim(ds) -> dict:
                 return {"error": done.stderr.strip().splitlines()[-1] if done.stderr else "failed"}
             runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
     best = min(runs, key=lambda r: r["time_s"])
+    best["cpu_s"] = min(r.get("cpu_s", r["time_s"]) for r in runs)
     return best
 
 
 def main():
+    from hydro2vessel._blas import single_threaded_blas
     from hydro2vessel.fitting import identification  # noqa: F401  (import cost outside the timings)
 
-    print(f"fluid-memory fit, best of {REPEAT} (in process; a shared machine: times are provisional)\n")
-    header = f"{'case':<30} {'method':<22} {'time':>8} {'states':>7} {'worst response error':>21} {'converged':>9}"
+    print(f"fluid-memory fit, best of {REPEAT} (in process; a shared machine: times are provisional)")
+    print(f"before: {load()}\n")
+    header = (f"{'case':<30} {'method':<22} {'wall':>8} {'cpu':>8} {'states':>7} {'worst response error':>21} "
+              f"{'converged':>9}")
     print(header)
     print("-" * len(header))
-    supply = None
+    supply, supply_vf = None, None
     for name, (path, options) in CASES.items():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -108,19 +120,27 @@ def main():
         if supply is None:
             supply = ds
         for method in ("vf", "fdi") if name.startswith("supply") else ("vf",):
-            with warnings.catch_warnings():
+            with warnings.catch_warnings(), single_threaded_blas():
                 warnings.simplefilter("ignore")
-                t, out = best_of(lambda: fit(ds, method))
+                t, c, out = best_of(lambda: fit(ds, method))
                 err = response_error(out)["response_error"]
+            if supply_vf is None and method == "vf":
+                supply_vf = (t, c, out)
             conv = out.attrs.get("radiation_model_converged", "-")
-            print(f"{name:<30} {'hydro2vessel ' + method:<22} {t:>7.2f}s {int(out.radiation_model_states.max()):>7d} "
-                  f"{float(np.nanmax(err.values)):>20.2%} {str(conv):>9}")
+            print(f"{name:<30} {'hydro2vessel ' + method:<22} {t:>7.2f}s {c:>7.2f}s "
+                  f"{int(out.radiation_model_states.max()):>7d} {float(np.nanmax(err.values)):>20.2%} {str(conv):>9}")
     peer = mcsim(supply)
     if "error" in peer:
         print(f"{'supply (VERES, Soding surge)':<30} {'MCSimPython':<22} {'-':>8}  ({peer['error']})")
     else:
-        print(f"{'supply (VERES, Soding surge)':<30} {'MCSimPython':<22} {peer['time_s']:>7.2f}s {'-':>7} "
-              f"{'-':>21} {peer['fitted']}/{peer['couplings']} couplings fitted")
+        print(f"{'supply (VERES, Soding surge)':<30} {'MCSimPython':<22} {peer['time_s']:>7.2f}s {peer['cpu_s']:>7.2f}s "
+              f"{'-':>7} {'-':>21} {peer['fitted']}/{peer['couplings']} couplings fitted")
+        t, c, out = supply_vf
+        fitted = int(sum(str(v) == "fitted" for v in out.radiation_model_status.values.ravel()))
+        print(f"\nsupply: hydro2vessel vf is {peer['time_s'] / t:.1f}x faster than MCSimPython in wall time, "
+              f"{peer['cpu_s'] / c:.1f}x in CPU time ({fitted} couplings fitted, every one with data that the response "
+              f"notices; MCSimPython {peer['fitted']}/{peer['couplings']})")
+    print(f"after: {load()}")
 
 
 if __name__ == "__main__":

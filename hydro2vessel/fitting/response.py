@@ -48,6 +48,17 @@ TARGET = 0.02            # issue 12: <= 2 % per DOF, heading and speed
 NOISE = 1e-3             # a DOF whose peak is below 0.1 % of the case's largest (rotations times L) is
                          # the data's numerical noise (sway of a symmetric hull in head seas): not judged
 UNIT_FORCE = "unit_force_dof"
+BASES = 2                # full solutions a ResponseProblem keeps as bases of low-rank updates
+
+
+@dataclass
+class _Base:
+    """A full solution of :meth:`ResponseProblem.solve`: the impedance, the response and (once
+    an update needs it) the inverse of the active block of Z."""
+
+    H: np.ndarray
+    xi: np.ndarray
+    Y: np.ndarray | None = None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -143,6 +154,7 @@ class ResponseProblem:
     xi_data: np.ndarray | None = None
     peak: np.ndarray | None = None
     judged: np.ndarray | None = None  # (h, d) responses above the noise level
+    _bases: list = field(default_factory=list, repr=False)   # full solutions kept for updates (_Base)
 
     def __post_init__(self):
         self.xi_data = self.solve(self.H_data)
@@ -157,17 +169,92 @@ class ResponseProblem:
         return self.Z_rest + 1j * self.omega_e[..., None, None] * H
 
     def solve(self, H) -> np.ndarray:
-        """xi (n, h, d) for a radiation impedance H (n, hz, d, d) on the grid."""
+        """xi (n, h, d) for a radiation impedance H (n, hz, d, d) on the grid.
+
+        The fit asks for many impedances that differ from an earlier one in a few DOFs only (the
+        order loop replaces one DOF group, the significance test one coupling). Where the
+        impedance depends on the heading (at speed: one matrix per frequency and heading) those
+        are solved as a low-rank update of the earlier solution (Woodbury, :meth:`_update`), the
+        rest in full; the last few full solutions are kept for that (:data:`BASES`). At rest one
+        factorisation per frequency serves every heading, and a full solve costs no more."""
+        H = np.asarray(H)
+        if H.shape[1] == 1:
+            return self._solve_full(H)
+        best = None
+        for base in self._bases:
+            changed = self._changed_dofs(H, base.H)
+            if best is None or changed.size < best[1].size:
+                best = (base, changed)
+        if best is not None and 2 * best[1].size <= self._active_index.size:
+            return self._update(best[0], best[1], H)
+        xi = self._solve_full(H)
+        self._remember(H, xi)
+        return xi
+
+    def _solve_full(self, H) -> np.ndarray:
         Z = self.impedance(H)
         act = self.active
         xi = np.zeros(self.force.shape, complex)
-        Za = Z[:, :, act][:, :, :, act]
-        Fa = self.force[:, :, act]
+        every = bool(act.all())
+        Za = Z if every else Z[:, :, act][:, :, :, act]
+        Fa = self.force if every else self.force[:, :, act]
         if Z.shape[1] == 1:
-            sol = np.linalg.solve(Za[:, 0], np.swapaxes(Fa, 1, 2))      # (n, da, h)
-            xi[:, :, act] = np.swapaxes(sol, 1, 2)
+            sol = np.ascontiguousarray(np.swapaxes(np.linalg.solve(Za[:, 0], np.swapaxes(Fa, 1, 2)), 1, 2))
         else:
-            xi[:, :, act] = np.linalg.solve(Za, Fa[..., None])[..., 0]
+            sol = np.linalg.solve(Za, Fa[..., None])[..., 0]
+        if every:
+            return sol
+        xi[:, :, act] = sol
+        return xi
+
+    @property
+    def _active_index(self) -> np.ndarray:
+        return np.flatnonzero(self.active)
+
+    def _changed_dofs(self, H, H_base) -> np.ndarray:
+        """Positions (among the active DOFs) of the rows and columns where H differs from H_base."""
+        ia = self._active_index
+        if H.shape != H_base.shape:
+            return np.arange(ia.size)
+        differs = np.any(H != H_base, axis=(0, 1))[np.ix_(ia, ia)]
+        return np.flatnonzero(differs.any(axis=0) | differs.any(axis=1))
+
+    def _remember(self, H, xi) -> None:
+        """Keep a full solution as a base of later updates: the first one (the data) and the
+        latest :data:`BASES` - 1."""
+        base = _Base(np.array(H, copy=True), xi)
+        if len(self._bases) >= BASES:
+            del self._bases[1]
+        self._bases.append(base)
+
+    def _inverse(self, base) -> np.ndarray:
+        """Z^-1 of a base restricted to the active DOFs (n, hz, da, da), computed once."""
+        if base.Y is None:
+            ia = self._active_index
+            Z = self.impedance(base.H)[:, :, ia[:, None], ia[None, :]]
+            base.Y = np.linalg.inv(Z)
+        return base.Y
+
+    def _update(self, base, changed, H) -> np.ndarray:
+        """xi for an H that differs from ``base.H`` only in the rows and columns ``changed``
+        (positions among the active DOFs): with Z = Z_0 + P D P^T, D = i w_e (H - H_0) on the
+        changed block, xi = xi_0 - Y_0 P (I + D P^T Y_0 P)^-1 D P^T xi_0 (Woodbury), Y_0 = Z_0^-1."""
+        if changed.size == 0:
+            return base.xi.copy()
+        ia = self._active_index
+        g = ia[changed]
+        Y = self._inverse(base)
+        w = self.omega_e[..., None, None]
+        D = 1j * w * (H[:, :, g[:, None], g[None, :]] - base.H[:, :, g[:, None], g[None, :]])     # (n, hz, c, c)
+        Yc = Y[:, :, :, changed]                                                                 # (n, hz, da, c)
+        M = np.eye(g.size) + _small_matmul(D, Yc[:, :, changed, :])
+        xi0 = base.xi if ia.size == self.active.size else base.xi[:, :, ia]                      # (n, h, da)
+        rhs = _small_matmul(D, xi0[:, :, changed, None])                                         # (n, h, c, 1)
+        sol = xi0 - _small_matmul(Yc, np.linalg.solve(M, rhs))[..., 0]
+        if ia.size == self.active.size:
+            return sol
+        xi = np.zeros(self.force.shape, complex)
+        xi[:, :, ia] = sol
         return xi
 
     def errors(self, xi_model) -> np.ndarray:
@@ -187,10 +274,12 @@ class ResponseProblem:
         error of H_jk at that grid point produces, linearised, max over cases
         (|w_e (Z^-1)_ij xi_k| / max|xi_i|)."""
         Z = self.impedance(self.H_data)
-        act = self.active
-        ia = np.flatnonzero(act)
+        ia = self._active_index
         Zinv = np.zeros_like(Z)
-        Zinv[:, :, ia[:, None], ia[None, :]] = np.linalg.inv(Z[:, :, act][:, :, :, act])
+        if self._bases:
+            Zinv[:, :, ia[:, None], ia[None, :]] = self._inverse(self._bases[0])     # the data's own solution
+        else:
+            Zinv[:, :, ia[:, None], ia[None, :]] = np.linalg.inv(Z[:, :, ia[:, None], ia[None, :]])
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_peak = np.where(self.judged, 1.0 / np.where(self.peak > 0, self.peak, 1.0), 0.0)  # (h, d)
         absZ = np.abs(Zinv) * np.abs(self.omega_e)[..., None, None]          # (n, hz, i, j)
@@ -202,6 +291,15 @@ class ResponseProblem:
             return w[:, None]
         a = (absZ * inv_peak[None, :, :, None]).max(axis=2)                           # (n, h, j)
         return a[:, :, :, None] * xi[:, :, None, :]                                   # (n, h, j, k)
+
+
+def _small_matmul(a, b) -> np.ndarray:
+    """a @ b over stacks of small matrices, summed over the (short) inner dimension with
+    elementwise operations (numpy's matmul calls BLAS once per small matrix)."""
+    out = a[..., :, :1] * b[..., :1, :]
+    for k in range(1, a.shape[-1]):
+        out = out + a[..., :, k:k + 1] * b[..., k:k + 1, :]
+    return out
 
 
 def natural_frequencies(omega, A, M, C):

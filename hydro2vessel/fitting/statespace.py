@@ -102,7 +102,10 @@ def frequency_response(A_r, B_r, C_r, omega) -> np.ndarray:
     modal = modal_form(A_r, B_r, C_r)
     if modal is not None:
         lam, left, right = modal
-        return np.einsum("in,wn,nk->wik", left, 1.0 / (1j * omega[:, None] - lam[None, :]), right)
+        # sum_n left_in g_wn right_nk as one matrix product (einsum's three-operand loop is slow)
+        g = 1.0 / (1j * omega[:, None] - lam[None, :])                              # (n_omega, n)
+        scaled = (g[:, None, :] * left[None, :, :]).reshape(-1, n)                 # (n_omega ndof, n)
+        return (scaled @ right).reshape(omega.size, left.shape[0], right.shape[1])
     eye = np.eye(n)
     return np.stack([C_r @ np.linalg.solve(1j * w * eye - A_r, B_r) for w in omega])
 

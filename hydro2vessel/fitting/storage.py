@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from numpy.polynomial import polynomial as npoly
 
 from .. import dataset as dsm
 from ..dataset import INFLUENCED, RADIATING, SPEED
@@ -37,7 +36,23 @@ CASE_DIMS = ("wave_direction", "unit_force_dof")
 def coupling_transfer_function(poles, x, zero_at_origin: bool, rtol: float = 1e-13):
     """(numerator, denominator) of sum_p r_p / (s - a_p), ascending powers, real; poles whose
     residue is below ``rtol`` of the largest are left out. The numerator's constant term is
-    exactly 0 when K(0) = 0 holds by construction."""
+    exactly 0 when K(0) = 0 holds by construction. The report and the dataset both ask for each
+    entry: the result is computed once (:data:`_TRANSFER_CACHE`)."""
+    poles, x = np.asarray(poles, complex), np.asarray(x, float)
+    key = (poles.tobytes(), x.tobytes(), bool(zero_at_origin), float(rtol))
+    if key not in _TRANSFER_CACHE:
+        if len(_TRANSFER_CACHE) >= _TRANSFER_CACHE_SIZE:
+            _TRANSFER_CACHE.pop(next(iter(_TRANSFER_CACHE)))
+        _TRANSFER_CACHE[key] = _transfer_function(poles, x, zero_at_origin, rtol)
+    num, den, a = _TRANSFER_CACHE[key]
+    return num.copy(), den.copy(), a.copy()
+
+
+_TRANSFER_CACHE: dict = {}
+_TRANSFER_CACHE_SIZE = 512
+
+
+def _transfer_function(poles, x, zero_at_origin: bool, rtol: float):
     r = vectorfit.residues(poles, x)
     if not np.any(r):
         return np.zeros(1), np.ones(1), np.zeros(0, complex)
@@ -51,14 +66,22 @@ def coupling_transfer_function(poles, x, zero_at_origin: bool, rtol: float = 1e-
         else:
             p += 1
     a, r = poles[keep], r[keep]
-    den = npoly.polyfromroots(a).real
+    den = _from_roots(a).real
     num = np.zeros(a.size, complex)
     for q in range(a.size):
-        num += r[q] * npoly.polyfromroots(np.delete(a, q))
+        num += r[q] * _from_roots(np.delete(a, q))
     num = num.real
     if zero_at_origin:
         num[0] = 0.0
     return num, den, a
+
+
+def _from_roots(roots) -> np.ndarray:
+    """prod (s - a) in ascending powers (complex), one convolution per root."""
+    out = np.ones(1, complex)
+    for a in roots:
+        out = np.convolve(out, np.array([-a, 1.0]))
+    return out
 
 
 def store(ds: xr.Dataset, fits: list, rep: dict, settings) -> xr.Dataset:

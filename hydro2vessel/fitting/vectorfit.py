@@ -102,9 +102,6 @@ def extra_columns(s: np.ndarray, terms: Terms) -> np.ndarray:
     return np.stack(cols, axis=1) if cols else np.zeros((s.size, 0), complex)
 
 
-def _real_rows(M):
-    return np.vstack([M.real, M.imag])
-
 
 def relocate(s: np.ndarray, F: np.ndarray, W: np.ndarray, poles: np.ndarray, terms: list[Terms],
              iterations: int = RELOCATIONS, max_ratio: float = MAX_POLE_RATIO) -> np.ndarray:
@@ -113,23 +110,21 @@ def relocate(s: np.ndarray, F: np.ndarray, W: np.ndarray, poles: np.ndarray, ter
     place them (in the band they act like a constant), and they make the model stiff."""
     N, m = F.shape
     poles = sort_poles(poles)
+    fitted = [e for e in range(m) if np.any(W[:, e] > 0)]
+    # entries with the same extra terms share their columns: one stacked QR per kind
+    kinds: dict = {}
+    for e in fitted:
+        kinds.setdefault((terms[e].s, terms[e].const, terms[e].inverse), []).append(e)
+    FW = F * W
     for _ in range(iterations):
         P = poles.size
         Phi = basis(s, poles)
-        rows = []
-        for e in range(m):
-            w = W[:, e]
-            if not np.any(w > 0):
-                continue
-            own = np.hstack([Phi, extra_columns(s, terms[e])]) * w[:, None]
-            sig = -np.hstack([Phi, np.ones((N, 1))]) * (F[:, e] * w)[:, None]
-            Ae = _real_rows(np.hstack([own, sig]))
-            scale = np.linalg.norm(Ae, axis=0)
-            scale[scale == 0] = 1.0
-            R = np.linalg.qr(Ae / scale, mode="r")
-            k = own.shape[1]
-            R22 = R[k:k + P + 1, k:] * scale[k:]
-            rows.append(R22)
+        sig_cols = np.hstack([Phi, np.ones((N, 1))])
+        blocks: dict = {}
+        for kind, members in kinds.items():
+            X = np.hstack([Phi, extra_columns(s, terms[members[0]])])
+            blocks.update(zip(members, _sigma_rows(X, sig_cols, W[:, members], FW[:, members])))
+        rows = [blocks[e] for e in fitted]
         if not rows:
             break
         # relaxation: Re sum_k sigma(s_k) = N, weighted like the rest
@@ -151,6 +146,23 @@ def relocate(s: np.ndarray, F: np.ndarray, W: np.ndarray, poles: np.ndarray, ter
     top = max_ratio * float(np.abs(s).max())
     kept = poles[np.abs(poles) <= top]
     return sort_poles(kept) if kept.size else poles
+
+
+def _sigma_rows(X, sig_cols, W, FW) -> np.ndarray:
+    """The sigma block R22 (m, P + 1, P + 1) of the QR factor of each entry's relaxed-VF matrix
+    [w X, -(w f) [phi, 1]] (real rows; columns scaled to unit norm, unscaled after): with the
+    entry's own unknowns eliminated, only these rows enter the pole problem (fast VF).
+    X (N, k) the entry's own columns, W, FW (N, m) the weights and weighted samples."""
+    own = X[None, :, :] * W.T[:, :, None]
+    sig = -sig_cols[None, :, :] * FW.T[:, :, None]
+    A = np.concatenate([own, sig], axis=2)
+    A = np.concatenate([A.real, A.imag], axis=1)                  # (m, 2N, k + P + 1)
+    scale = np.linalg.norm(A, axis=1)
+    scale[scale == 0] = 1.0
+    R = np.linalg.qr(A / scale[:, None, :], mode="r")
+    k = X.shape[1]
+    n_sigma = sig_cols.shape[1]
+    return R[:, k:k + n_sigma, k:] * scale[:, None, k:]
 
 
 def _sigma_matrix(poles, c, c0):
