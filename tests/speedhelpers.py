@@ -169,11 +169,10 @@ def exact_speed_dataset(speeds=SPEEDS):
 @functools.lru_cache(maxsize=None)
 def fit_stores_speed_terms() -> bool:
     """Whether ``hydro2vessel fit`` stores the forward-speed terms the simulator needs at U > 0
-    (B_inf(U) and E_U: the fit side of issue 13), probed on one coupling at one speed."""
-    from hydro2vessel import fitting
-
-    probe = stf_dataset(supply_at_rest(), speeds=(5.0,))
-    return "radiation_restoring" in fitting.fit(probe, max_poles=4)
+    (B_inf(U) and E_U: the fit side of issue 13), read from the session's fit of the STF supply
+    (the tests that ask need that fit anyway: no separate probe fit)."""
+    out = fitted_stf_dataset()
+    return "radiation_restoring" in out and "radiation_damping_infinite_frequency" in out
 
 
 @functools.lru_cache(maxsize=None)
