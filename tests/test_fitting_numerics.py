@@ -55,11 +55,11 @@ def test_response_solves_by_low_rank_update_equal_the_direct_solve():
             for j in dofs:
                 for k in dofs:
                     H[:, :, j, k] += 0.5 * (rng.standard_normal(H.shape[:2]) + 1j * rng.standard_normal(H.shape[:2]))
-            kept = len(prob._bases)
+            last = prob._bases[-1]
             xi = prob.solve(H)
             ref = _direct(prob, H)
             # the update path (no new full solution kept) where at most half the DOFs change
-            assert (len(prob._bases) == kept) == (2 * len(dofs) <= prob.active.sum()), (inactive, dofs)
+            assert (prob._bases[-1] is last) == (2 * len(dofs) <= prob.active.sum()), (inactive, dofs)
             assert np.abs(xi - ref).max() <= 1e-11 * np.abs(ref).max(), (inactive, dofs)
             # a second impedance of the same group, now relative to the kept solution
             H2 = H.copy()
