@@ -84,12 +84,12 @@ def save(path, only=None):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             ds = make()
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             out = fit(ds, **options)
-            elapsed = time.perf_counter() - t
+            elapsed, cpu = time.perf_counter() - t, time.process_time() - c
         result[name] = summary(out)
-        result[name]["time_s"] = elapsed
-        print(f"{name:<28} {elapsed:7.2f} s", flush=True)
+        result[name]["time_s"], result[name]["cpu_s"] = elapsed, cpu
+        print(f"{name:<28} {elapsed:7.2f} s wall {cpu:7.2f} s cpu", flush=True)
     Path(path).write_text(json.dumps(result, indent=1))
 
 
@@ -104,7 +104,7 @@ def _close(a, b, atol):
 def _diff(a, b, atol, where, out):
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
-            if k == "time_s":
+            if k in ("time_s", "cpu_s"):
                 continue
             if k not in a or k not in b:
                 out.append(f"{where}.{k}: only in {'new' if k in b else 'old'}")
@@ -140,7 +140,9 @@ def compare(old_path, new_path, atol) -> int:
         diffs = [line for line in diffs if line not in trials]
         worst = max([abs(x - y) for x, y in zip(old[name]["response_error"], new[name]["response_error"])
                      if x is not None and y is not None] + [0.0])
-        print(f"{name:<28} {old[name]['time_s']:7.2f} s -> {new[name]['time_s']:6.2f} s  "
+        cpu = (f"cpu {old[name]['cpu_s']:6.2f} s -> {new[name]['cpu_s']:6.2f} s" if "cpu_s" in old[name] and "cpu_s" in new[name]
+               else f"wall {old[name]['time_s']:6.2f} s -> {new[name]['time_s']:6.2f} s")
+        print(f"{name:<28} {cpu}  "
               f"max |d response error| {worst:.1e}  {'same' if not diffs else f'{len(diffs)} DIFFERENCES'}"
               + (f"  ({len(trials)} trial error(s) moved: {'; '.join(t.split('.')[-1] for t in trials[:3])})"
                  if trials else ""))

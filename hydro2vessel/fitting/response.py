@@ -180,13 +180,10 @@ class ResponseProblem:
         H = np.asarray(H)
         if H.shape[1] == 1:
             return self._solve_full(H)
-        best = None
-        for base in self._bases:
+        for base in reversed(self._bases):          # the latest first: the order loop's group
             changed = self._changed_dofs(H, base.H)
-            if best is None or changed.size < best[1].size:
-                best = (base, changed)
-        if best is not None and 2 * best[1].size <= self._active_index.size:
-            return self._update(best[0], best[1], H)
+            if 2 * changed.size <= self._active_index.size:
+                return self._update(base, changed, H)
         xi = self._solve_full(H)
         self._remember(H, xi)
         return xi
@@ -250,7 +247,8 @@ class ResponseProblem:
         M = np.eye(g.size) + _small_matmul(D, Yc[:, :, changed, :])
         xi0 = base.xi if ia.size == self.active.size else base.xi[:, :, ia]                      # (n, h, da)
         rhs = _small_matmul(D, xi0[:, :, changed, None])                                         # (n, h, c, 1)
-        sol = xi0 - _small_matmul(Yc, np.linalg.solve(M, rhs))[..., 0]
+        y = _small_solve(M, rhs)
+        sol = xi0 - _small_matmul(Yc, y)[..., 0]
         if ia.size == self.active.size:
             return sol
         xi = np.zeros(self.force.shape, complex)
@@ -300,6 +298,20 @@ def _small_matmul(a, b) -> np.ndarray:
     for k in range(1, a.shape[-1]):
         out = out + a[..., :, k:k + 1] * b[..., k:k + 1, :]
     return out
+
+
+def _small_solve(M, b) -> np.ndarray:
+    """M^-1 b over stacks of small systems: 1 x 1 by division, 2 x 2 by Cramer's rule (forward
+    stable for n = 2, Higham 2002 section 1.10.1), larger ones by LAPACK (one call per matrix)."""
+    c = M.shape[-1]
+    if c == 1:
+        return b / M
+    if c == 2:
+        a11, a12, a21, a22 = M[..., 0, 0, None], M[..., 0, 1, None], M[..., 1, 0, None], M[..., 1, 1, None]
+        det = a11 * a22 - a12 * a21
+        b1, b2 = b[..., 0, :], b[..., 1, :]
+        return np.stack([(a22 * b1 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det], axis=-2)
+    return np.linalg.solve(M, b)
 
 
 def natural_frequencies(omega, A, M, C):

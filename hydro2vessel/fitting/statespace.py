@@ -102,10 +102,11 @@ def frequency_response(A_r, B_r, C_r, omega) -> np.ndarray:
     modal = modal_form(A_r, B_r, C_r)
     if modal is not None:
         lam, left, right = modal
-        # sum_n left_in g_wn right_nk as one matrix product (einsum's three-operand loop is slow)
+        # K_w,ik = sum_n g_wn (left_in right_nk): one matrix product with the modes' residue
+        # matrices as rows (einsum's three-operand loop is slow, and no (n_omega, ndof, n) temporary)
         g = 1.0 / (1j * omega[:, None] - lam[None, :])                              # (n_omega, n)
-        scaled = (g[:, None, :] * left[None, :, :]).reshape(-1, n)                 # (n_omega ndof, n)
-        return (scaled @ right).reshape(omega.size, left.shape[0], right.shape[1])
+        residues = (left.T[:, :, None] * right[:, None, :]).reshape(n, -1)          # (n, ndof ndof)
+        return (g @ residues).reshape(omega.size, left.shape[0], right.shape[1])
     eye = np.eye(n)
     return np.stack([C_r @ np.linalg.solve(1j * w * eye - A_r, B_r) for w in omega])
 
