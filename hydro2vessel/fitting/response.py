@@ -154,7 +154,7 @@ class ResponseProblem:
     xi_data: np.ndarray | None = None
     peak: np.ndarray | None = None
     judged: np.ndarray | None = None  # (h, d) responses above the noise level
-    _bases: list = field(default_factory=list, repr=False)   # full solutions kept for updates (_Base)
+    _bases: list = field(default_factory=list, init=False, repr=False, compare=False)   # kept full solutions (_Base)
 
     def __post_init__(self):
         self.xi_data = self.solve(self.H_data)
