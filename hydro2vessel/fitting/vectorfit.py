@@ -121,7 +121,7 @@ def relocate(s: np.ndarray, F: np.ndarray, W: np.ndarray, poles: np.ndarray, ter
         Phi = basis(s, poles)
         sig_cols = np.hstack([Phi, np.ones((N, 1))])
         blocks: dict = {}
-        for kind, members in kinds.items():
+        for members in kinds.values():
             X = np.hstack([Phi, extra_columns(s, terms[members[0]])])
             blocks.update(zip(members, _sigma_rows(X, sig_cols, W[:, members], FW[:, members])))
         rows = [blocks[e] for e in fitted]
