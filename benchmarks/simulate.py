@@ -12,13 +12,16 @@ tanker, 600 s, side by side with MCSimPython's own 6-DOF seakeeping loop (its CS
 loads with its full Newman QTF matrix, the same number of components and the same dt) and with the
 previous RK4 loop of hydro2vessel (``tests/reference_rk4.py``; it also checks that both give the
 same motions). Also the 9-direction short-crested sea (9 x 22 components for both tools, and
-hydro2vessel with 9 x 200). The peer and the previous loop are timed over ``--peer-seconds`` of
+hydro2vessel with 9 x 200), and the DP case: the demo scenario (its DP controller, 0.5 s
+output) with nonlinear kinematics and Newman drift, its controller inside the compiled stage
+against the previous path (the Python controller evaluated at every stage through the hook) —
+MCSimPython's peer loop has no DP controller, so this one is against real time. The peer and the previous loop are timed over ``--peer-seconds`` of
 simulated time (default 60) and compared per simulated second.
 
 ``steps``: the RK4 path's motion error against a converged run at its default step and beyond
 (the table of docs/simulation-rk4.md).
 
-    PYTHONPATH=. python benchmarks/simulate.py [--case linear|nonlinear|steps|all]
+    PYTHONPATH=. python benchmarks/simulate.py [--case linear|nonlinear|dp|steps|all]
         [--baseline-minutes 20] [--peer-seconds 60]
 
 MCSimPython is a peer, not a dependency (``pip install MCSimPython`` into the benchmark's venv).
@@ -48,7 +51,8 @@ from conftest import sample  # noqa: E402
 import hydro2vessel as h2v  # noqa: E402
 from hydro2vessel import fitting  # noqa: E402
 
-from hydro2vessel.simulation import runner  # noqa: E402
+from hydro2vessel.simulation.api import execute  # noqa: E402
+from hydro2vessel.simulation.setup import build_setup  # noqa: E402
 from hydro2vessel.simulation import scenario as scn  # noqa: E402
 from hydro2vessel.simulation.output import make_output  # noqa: E402
 
@@ -67,15 +71,15 @@ def hydro2vessel_run(ds, duration, output_interval=H, repeat=3):
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
-        setup = runner.build_setup(scenario(duration, output_interval), "", ds)
-        out = make_output(setup, runner.execute(setup, False))
+        setup = build_setup(scenario(duration, output_interval), "", ds)
+        out = make_output(setup, execute(setup, False))
         best = min(best, time.perf_counter() - start)
     return best, out
 
 
 def baseline_run(ds, duration):
     """Plain Python RK4 of the same equations: x = [eta, nu, x_r], loads from the same components."""
-    setup = runner.build_setup(scenario(duration), "", ds)
+    setup = build_setup(scenario(duration), "", ds)
     F, G = setup.model.system_matrices(setup.memory_input)
     Gt = G[:, :setup.n]
     waves = setup.waves
@@ -152,8 +156,8 @@ def nonlinear_run(ds, sc, repeat=3):
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
-        setup = runner.build_setup(sc, "", ds)
-        out = make_output(setup, runner.execute(setup, False))
+        setup = build_setup(sc, "", ds)
+        out = make_output(setup, execute(setup, False))
         best = min(best, time.perf_counter() - start)
     return best, out, setup
 
@@ -217,10 +221,40 @@ def reference_loop(ds, seconds, time_step):
     """Seconds per simulated second of the previous RK4 loop and its motions over ``seconds``."""
     import reference_rk4
 
-    setup = runner.build_setup(nonlinear_scenario(seconds, time_step), "", ds)
+    setup = build_setup(nonlinear_scenario(seconds, time_step), "", ds)
     start = time.perf_counter()
     ref = reference_rk4.run(setup)
     return (time.perf_counter() - start) / seconds, ref
+
+
+def dp_case(ds):
+    """The demo scenario's DP run, 600 s: the library call (setup, run, output dataset) with the
+    controller compiled in the stage, and the previous path (DPController through the hook), the
+    same setup; the motions of both compared."""
+    from hydro2vessel.simulation import rk4
+
+    raw, _ = scn.load(os.path.join(ROOT, "sample_data", "mss-tanker-wamit", "demo_scenario.toml"))
+    sc = scn.validate(scn.apply_overrides(raw, [("simulation.duration", NONLINEAR_DURATION),
+                                                ("simulation.kinematics", "nonlinear"), ("waves.drift", "newman")]))
+    nonlinear_run(ds, scn.validate(scn.apply_overrides(raw, [("simulation.duration", 10.0),
+                                                             ("simulation.kinematics", "nonlinear")])), repeat=1)
+    ours, out, setup = nonlinear_run(ds, sc)
+    start = time.perf_counter()
+    previous = rk4.run(setup, python_loads=True)
+    previous_time = time.perf_counter() - start
+    start = time.perf_counter()
+    compiled = rk4.run(setup)
+    run_time = time.perf_counter() - start
+    scale = np.abs(previous["motion"][:, :6]).max(axis=0)
+    diff = np.abs(compiled["motion"][:, :6] - previous["motion"][:, :6]).max(axis=0) / scale
+    print(f"DP: demo scenario (DP controller, wave filter), nonlinear, Newman drift, {setup.components.size} components, "
+          f"dt = {setup.h:g} s, {NONLINEAR_DURATION:g} s")
+    print(f"hydro2vessel, controller compiled in the stage (setup, run, output dataset): {ours:7.3f} s "
+          f"({NONLINEAR_DURATION / ours:6.0f}x real time); the run alone {run_time:7.3f} s")
+    print(f"previous path, DPController through the Python hook (the run alone): {previous_time:7.3f} s "
+          f"({NONLINEAR_DURATION / previous_time:6.0f}x real time)   ratio {previous_time / run_time:6.1f}x")
+    print("  max |eta difference| / max |eta| (N, E, D, roll, pitch, yaw): " + ", ".join(f"{d:.1e}" for d in diff))
+    return out
 
 
 def nonlinear_case(ds, args):
@@ -250,12 +284,13 @@ def nonlinear_case(ds, args):
           f"{per_second * 1e3:7.3f} ms/s  ({1 / per_second:6.0f}x real time)")
     print(f"hydro2vessel, default dt = {setup_auto.h:g} s ({setup_auto.guidance['binding']} rule): {auto:7.3f} s = "
           f"{auto / NONLINEAR_DURATION * 1e3:7.3f} ms/s  ({NONLINEAR_DURATION / auto:6.0f}x real time)")
-    print(f"hydro2vessel simulate CLI process, dt = {PEER_H} s (imports, read, run, netCDF written): {cli:7.3f} s "
-          f"({NONLINEAR_DURATION / cli:6.0f}x real time)")
+    print(f"hydro2vessel simulate CLI process, demo scenario with DP, dt = {PEER_H} s (imports, read, run, netCDF "
+          f"written): {cli:7.3f} s ({NONLINEAR_DURATION / cli:6.0f}x real time)")
     print(f"previous hydro2vessel RK4 loop, dt = {PEER_H} s, {seconds:g} s timed: {previous * 1e3:7.3f} ms/s  "
           f"({1 / previous:6.1f}x real time)   ratio {previous / per_second:6.1f}x")
     print("  max |eta difference| / max |eta| against it (N, E, D, roll, pitch, yaw): "
           + ", ".join(f"{d:.1e}" for d in diff))
+    dp_case(ds)
     try:
         import MCSimPython  # noqa: F401
     except ImportError:
@@ -285,8 +320,8 @@ def steps_case(ds, args):
 
     def run(h, previous=False):
         sc = nonlinear_scenario(NONLINEAR_DURATION, h, output_interval=3.0)
-        setup = runner.build_setup(sc, "", ds)
-        return setup, (reference_rk4.run(setup)["eta"] if previous else runner.execute(setup, False).motion[:, :6])
+        setup = build_setup(sc, "", ds)
+        return setup, (reference_rk4.run(setup)["eta"] if previous else execute(setup, False).motion[:, :6])
 
     auto, _ = run("auto")
     rules = {name: round(rule["limit"], 4) for name, rule in auto.guidance["rules"].items()}
@@ -305,7 +340,8 @@ def steps_case(ds, args):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--case", choices=("linear", "nonlinear", "steps", "all"), default="all")
+    parser.add_argument("--case", choices=("linear", "nonlinear", "dp", "steps", "all"), default="all",
+                        help="nonlinear includes dp")
     parser.add_argument("--baseline-minutes", type=float, default=20.0,
                         help="simulated minutes of the RK4 baseline (scaled to 3 hours)")
     parser.add_argument("--peer-seconds", type=float, default=60.0,
@@ -319,6 +355,8 @@ def main():
         linear_case(ds, args)
     if args.case in ("nonlinear", "all"):
         nonlinear_case(ds, args)
+    if args.case == "dp":
+        dp_case(ds)
     if args.case in ("steps", "all"):
         steps_case(ds, args)
 

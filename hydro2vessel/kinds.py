@@ -26,10 +26,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import KindError
+from .filetype import is_netcdf
 
 VESSEL, FITTED, SIMULATION, BATCH, HYDRO = "vessel", "fitted", "simulation", "batch", "hydro"
 UNKNOWN_NETCDF, UNKNOWN = "netcdf", "unknown"
-NETCDF_MAGIC = (b"CDF\x01", b"CDF\x02", b"CDF\x05", b"\x89HDF")
 
 SIMULATION_TITLE = "hydro2vessel time-domain simulation"
 BATCH_TITLE = "hydro2vessel batch results"
@@ -55,16 +55,6 @@ KINDS = {
 }
 
 
-def is_netcdf(path) -> bool:
-    if os.path.isdir(path):
-        return False
-    try:
-        with open(path, "rb") as handle:
-            return handle.read(4) in NETCDF_MAGIC
-    except OSError:
-        return False
-
-
 def kind_of_dataset(ds) -> str:
     """The kind of an opened netCDF dataset, from its attributes and variables."""
     title = str(ds.attrs.get("title", ""))
@@ -80,31 +70,66 @@ def kind_of_dataset(ds) -> str:
     return UNKNOWN_NETCDF
 
 
+@dataclass(frozen=True)
+class Header:
+    """What :func:`kind_of_dataset` reads of a netCDF file, without its data."""
+
+    attrs: dict
+    dims: frozenset
+    variables: frozenset
+
+
+def netcdf_header(path) -> Header | None:
+    """The global attributes, dimension and variable names of a netCDF file, read with netCDF4
+    alone (no data decoded, no xarray); None when it cannot be opened."""
+    if not is_netcdf(path):
+        return None
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(os.fspath(path), "r") as handle:
+            return Header({name: handle.getncattr(name) for name in handle.ncattrs()}, frozenset(handle.dimensions),
+                          frozenset(handle.variables))
+    except (OSError, RuntimeError, ValueError, KeyError):
+        return None
+
+
+def own_kind(path) -> str | None:
+    """The kind of one of hydro2vessel's own netCDF files (vessel, fitted, simulation, batch) from
+    its header alone, else None (not netCDF, unreadable, or another netCDF)."""
+    header = netcdf_header(path)
+    kind = kind_of_dataset(header) if header is not None else UNKNOWN_NETCDF
+    return None if kind == UNKNOWN_NETCDF else kind
+
+
 def kind_of_file(path) -> tuple[str, object]:
     """``(kind, dataset)`` of a file or folder; the dataset is the loaded hydro2vessel netCDF
-    (None for other kinds). For ``hydro`` the second item is the format name."""
-    from .parsers import FORMATS, format_module
+    (None for other kinds). For ``hydro`` the second item is the format name. A netCDF file is
+    recognised from its header (:func:`own_kind`); only hydro2vessel's own files are loaded, and
+    only other netCDF files are offered to the capytaine reader."""
+    from .formats import get_format, readers
 
     path = os.fspath(path)
     if is_netcdf(path):
-        from .io import load
+        if own_kind(path) is not None:
+            from .io import load
 
-        try:
-            ds = load(path)
-        except Exception:  # noqa: BLE001 - unreadable netCDF: a reader may still claim it
-            ds = None
-        if ds is not None:
-            kind = kind_of_dataset(ds)
-            if kind != UNKNOWN_NETCDF:
-                return kind, ds
-        if format_module("capytaine").can_read(Path(path)):
+            try:
+                ds = load(path)
+            except Exception:  # noqa: BLE001 - unreadable netCDF: a reader may still claim it
+                ds = None
+            if ds is not None:
+                kind = kind_of_dataset(ds)
+                if kind != UNKNOWN_NETCDF:
+                    return kind, ds
+        if get_format("capytaine").guess_can_open(Path(path)):
             return HYDRO, "capytaine"
         return UNKNOWN_NETCDF, None
-    for name in FORMATS:
+    for name in readers():
         if name == "capytaine":
             continue
         try:
-            if format_module(name).can_read(Path(path)):
+            if get_format(name).guess_can_open(Path(path)):
                 return HYDRO, name
         except Exception:  # noqa: BLE001 - a reader that cannot tell does not claim the file
             continue

@@ -36,9 +36,11 @@ One step from t_k to t_k + h:
   r (tested on a turning vessel).
 
 The kernels are written once, as loops in the numpy subset numba compiles (:mod:`._jit`): with
-numba installed the whole time loop of a run without Python-level loads runs compiled; a run with
-a controller, wind, mooring lines, current coefficients, nonlinear damping or user callbacks (or
-linear kinematics with RK4) loops in Python and calls the compiled kernels per stage (:class:`Hook`).
+numba installed the whole time loop of a run without Python-level loads runs compiled, the example
+DP controller, current and wind coefficient loads, mooring lines and nonlinear damping included
+(:mod:`.stage_loads`, evaluated inside the compiled stage); a run with user callbacks, a user
+controller or a force fixed in NED (or linear kinematics with RK4) loops in Python and calls the
+compiled kernels per stage (:class:`Hook`).
 Without numba the same code runs as plain numpy (vectorised forms of the wave sums and of the
 small loop helpers, :data:`PLAIN_HELPERS`); tests hold both to round-off.
 
@@ -58,9 +60,14 @@ import math
 
 import numpy as np
 
-from . import _jit
+from ..constants import TWO_PI
+from . import _jit, stage_loads
+from .environment import feedback_loads
+from .kinematics import linear_to_ned, measurement, pose_function
 
-TWO_PI = 2.0 * np.pi
+dp_law = stage_loads.dp_law  # the compiled stage loads (compiled with these kernels)
+environment = stage_loads.environment
+
 ANCHOR = 64  # steps between exact recomputations of the wave components' time factors
 
 # The kernels take a few packed arrays (numba compiles and calls those much faster than tuples
@@ -211,6 +218,64 @@ def coriolis_rows(nu, nu_r, mass, added_mass, frame_mass, U, coriolis, added_mas
     return out
 
 
+# the row kernels applied to a setup's poses and velocities: one row or whole records (the output)
+def _rows(x):
+    x = np.ascontiguousarray(x, float)
+    return x.reshape(1, -1) if x.ndim == 1 else x.reshape(-1, x.shape[-1])
+
+
+def current_body(setup, eta_ned):
+    """nu_c per body (n-vector, or (..., n) for poses (..., n)): R(Theta)^T [V_N, V_E, 0] (linear
+    kinematics: heading psi0, no roll/pitch; ``eta_ned`` may then be None)."""
+    n = setup.n
+    nonlinear = setup.kinematics != "linear"
+    if not np.any(setup.current_ned) or eta_ned is None or not nonlinear:
+        shape = (n,) if eta_ned is None else np.shape(eta_ned)
+        if not np.any(setup.current_ned):
+            return np.zeros(shape)
+        row = current_rows(np.zeros((1, n)), np.asarray(setup.current_ned, float), False, float(setup.psi0),
+                           setup.n_bodies)[0]
+        return np.broadcast_to(row, shape).copy()
+    rows = current_rows(_rows(eta_ned), np.asarray(setup.current_ned, float), True, float(setup.psi0),
+                        setup.n_bodies)
+    return rows.reshape(np.shape(eta_ned))
+
+
+def restoring_displacement(setup, eta_ned, eq):
+    """[Rz2(psi)^T ([N, E] - [N, E]_eq); D - D_eq; phi; theta; wrap(psi - psi_eq)] per body: the
+    displacement that the restoring matrix multiplies in nonlinear kinematics (simulation.md §2.1);
+    ``eta_ned`` (n,) or (..., n), ``eq`` (n,) or like eta_ned, e.g. :func:`.kinematics.moving_equilibrium`. At
+    speed it is the seakeeping displacement xi of the straight-course perturbation model."""
+    shape = np.shape(eta_ned)
+    eq = np.broadcast_to(np.asarray(eq, float), shape)
+    return restoring_rows(_rows(eta_ned), _rows(eq), setup.n_bodies).reshape(shape)
+
+
+def speed_coupling(setup, xi):
+    """U L xi per body, L xi = [0, psi, -theta, 0, 0, 0] (Fossen's unified model): the part of the
+    seakeeping velocity xi' = nu - U e1 + U L xi that a pitch or yaw angle adds at forward speed
+    (heave velocity of the hull w - U theta, sway v + U psi). Zero at rest."""
+    if not setup.speed:
+        return np.zeros(np.shape(xi))
+    return speed_coupling_rows(_rows(xi), float(setup.speed)).reshape(np.shape(xi))
+
+
+def coriolis_load(setup, nu, nu_r):
+    """C_RB(nu) nu + C_A(nu_r) nu_r (options of simulation.md §2.1), as it appears on the left-hand
+    side, for nu, nu_r (n,) or (..., n); at forward speed in nonlinear kinematics also the frame
+    term U M L nu of the straight-course perturbation model (Fossen's unified model: the
+    seakeeping acceleration is xi'' = nu' + U L nu, L nu = [0, r, -q, 0, 0, 0]) with
+    M = A_inf + A_ext, plus M_RB when the rigid-body C_RB(nu) nu (whose linearisation about U e1 it
+    is) is off. :func:`coriolis_row` has the formulas."""
+    model, sim = setup.model, setup.scenario["simulation"]
+    U = float(setup.speed) if setup.kinematics == "nonlinear" else 0.0
+    frame_mass = model.total_mass - (model.mass if sim["coriolis"] else 0.0)
+    out = coriolis_rows(_rows(nu), _rows(np.broadcast_to(nu_r, np.shape(nu))), np.ascontiguousarray(model.mass),
+                        np.ascontiguousarray(model.added_mass), np.ascontiguousarray(frame_mass), U,
+                        bool(sim["coriolis"]), bool(sim["added_mass_coriolis"]), setup.n_bodies)
+    return out.reshape(np.shape(nu))
+
+
 def pose_rates(eta, nu, nb):
     """eta' = J(Theta) nu per body: R(Theta) [u, v, w] and T(Theta) [p, q, r] (simulation.md §1.2)."""
     out = np.empty_like(nu)
@@ -351,8 +416,8 @@ def heading_interval(beta, hd):
     if nh == 1:
         return 0, 0, 0.0, abs(wrap_scalar(beta - hd[0, 0])) <= 1e-6
     ext = hd[1]
-    i = -1  # the last heading <= beta (ext is sorted; a short scan)
-    while i + 1 <= nh and ext[i + 1] <= beta:
+    i = -1  # the last heading <= beta (ext is sorted; a short scan); beta = 2 pi (what x % 2 pi
+    while i + 1 < nh and ext[i + 1] <= beta:  # gives for x = -1e-17) stays in the last interval
         i += 1
     if i < 0:
         i0, i1, lo, hi = nh - 1, 0, ext[nh - 1] - TWO_PI, ext[0]
@@ -597,33 +662,51 @@ def rates(t, X, mu, tau, vm, vv, vp, out):
     accumulate(out[1], vm[MINV], loads, 1.0)
 
 
-def _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion, mean, held,
-           spatial, base, wp, hook, wv, r_):
-    """One RK4 stage: the loads at (ts, Xs) and the rates into r_; False when the status was set."""
+def _stage(k, s, ts, Xs, zs, mus, update, h, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion, mean, held,
+           spatial, base, wp, cg, cf, cs, tables, sizes, ep, gust, mg, mt, strips, dp, status, hook, wv, r_, dc, lo):
+    """One RK4 stage: the loads at (ts, Xs) and the rates into r_ (vessel) and dc (the compiled
+    controller's state), the compiled loads into the rows of lo (:data:`.stage_loads.LOAD_NAMES`);
+    False when the status was set."""
+    n = wv.shape[1]
     if vp[NONLINEAR] != 0.0:
         wave_loads(zs, ramp_value(ts, wp[T_RAMP]), Xs, s, s == 0 and k % ANCHOR == 0, update, comp, groups, dirs, hd,
                    force, drift, motion, mean, held, spatial, base, wp, wv)
         if wp[STATUS] != 0.0:
             return False
-    tau = np.empty(wv.shape[1])
+    tau = np.empty(n)
     if hook is not None:
         extra = hook.stage(k, s, ts, Xs, wv)  # fills wv in linear kinematics
-        for i in range(tau.size):
+        for i in range(n):
             tau[i] = wv[0, i] + wv[1, i] + vv[CONSTANT, i] + extra[i]
     else:
-        for i in range(tau.size):
+        for i in range(n):
             tau[i] = wv[0, i] + wv[1, i] + vv[CONSTANT, i]
+    if cg.shape[0]:
+        dp_law(ts, Xs[2 * n:], Xs[:n], Xs[n:2 * n], wv, cg, cf, cs, lo[0], dc)
+        add_scaled(tau, 1.0, lo[0])
+    if ep[0, 0] != 0.0 or ep[1, 0] != 0.0 or mg.shape[0] > 0 or dp.shape[0] > 0:
+        nu = Xs[n:2 * n]
+        nu_r = np.empty(n)
+        current_row(Xs[:n], vp[VN:VE + 1], True, vp[PSI0], int(vp[NB]), nu_r)
+        for i in range(n):
+            nu_r[i] = nu[i] - nu_r[i]
+        environment(int(round(ts / h)), Xs[:n], nu, nu_r, tables, sizes, ep, gust, mg, mt, strips, dp, status, lo)
+        for row in range(1, lo.shape[0]):
+            add_scaled(tau, 1.0, lo[row])
     rates(ts, Xs, mus, tau, vm, vv, vp, r_)
     return True
 
 
 def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, groups, dirs, hd, force, drift, motion,
-            mean, held, spatial, base, wp, rot, every_heading, every_out, states, memory_force, memory_states,
-            waves_out, hook):
+            mean, held, spatial, base, wp, rot, cg, cf, cs, tables, sizes, ep, gust, mg, mt, strips, dp, status,
+            every_heading, every_out, states, memory_force, memory_states, waves_out, loads_out, hook):
     """Steps k0 .. k1-1 of RK4 (vessel) + ETDRK4 (memory) from X = [eta, nu, x_c], x_r and the
     time factors zk = a e^{i(omega t_k0 + eps)} (all updated in place), recording every
     ``every_out`` steps (and step k1 itself when ``final``) into states, memory_force,
-    memory_states (when it has rows) and waves_out. ``hook`` (None when compiled) supplies the
+    memory_states (when it has rows), waves_out and loads_out (the compiled stage loads).
+    ``cg``, ``cf``, ``cs``: the compiled DP controller (:mod:`.stage_loads`; ``cg`` without rows:
+    none), its states X[2 n:]; ``tables`` .. ``status``: the compiled environmental loads
+    (:func:`.stage_loads.environment_arrays`). ``hook`` (None when compiled) supplies the
     Python-level loads, the controller's rates and the linear kinematics' exogenous waves per
     stage. Returns 0, or 1 when the status was set (a relative heading outside the data)."""
     n = vm.shape[1]
@@ -633,6 +716,8 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
     r_ = np.zeros((3, n))
     dX = np.zeros((4, nx))
     delta = np.zeros((4, n))
+    dc = np.zeros(nx - 2 * n)
+    lo = np.zeros((loads_out.shape[1], n))
     last = k1 + 1 if final else k1
     nc = zk.size
     zh = np.empty(nc, np.complex128)
@@ -656,13 +741,16 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
                 ts, Xs, zs, mus = t + h, axpy(X, h, dX[2]), zf, y[2 * n:].copy()
                 accumulate(mus, Md[3], delta[0], 1.0)
                 accumulate(mus, Md[4], delta[2], 1.0)
-            if not _stage(k, s, ts, Xs, zs, mus, update, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
-                          mean, held, spatial, base, wp, hook, wv, r_):
+            if not _stage(k, s, ts, Xs, zs, mus, update, h, vm, vv, vp, comp, groups, dirs, hd, force, drift, motion,
+                          mean, held, spatial, base, wp, cg, cf, cs, tables, sizes, ep, gust, mg, mt, strips, dp,
+                          status, hook, wv, r_, dc, lo):
                 return 1
             copy_into(dX[s, :n], r_[0])
             copy_into(dX[s, n:2 * n], r_[1])
             copy_into(delta[s], r_[2])
-            if hook is not None and nx > 2 * n:
+            if cg.shape[0]:
+                copy_into(dX[s, 2 * n:], dc)
+            elif hook is not None and nx > 2 * n:
                 dX[s, 2 * n:] = hook.controller_rate()
             if s == 0:
                 if k % every_out == 0:
@@ -672,6 +760,7 @@ def advance(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md, comp, grou
                     if memory_states.shape[0]:
                         copy_into(memory_states[j], xr)
                     copy_into(waves_out[j], wv)
+                    copy_into(loads_out[j], lo)
                     if hook is not None:
                         hook.record(j, t, X)
                 if k == k1:
@@ -702,6 +791,7 @@ def kernels() -> dict:
     ``advance_hooked`` (plain loop and stages calling the compiled wave loads and rates) and the
     plain functions of :func:`plain_kernels`."""
     if not _KERNELS:
+        globals().update({name: stage_loads.kernels()["compiled"][name] for name in ("dp_law", "environment")})
         plain = _jit.compile_module(globals(), KERNELS)
         if _jit.available():  # the loop form of the wave loads where it is compiled
             globals()["wave_loads"] = globals()["wave_loads_compiled"]
@@ -721,6 +811,7 @@ def plain_kernels() -> dict:
     for name in KERNELS:
         namespace[name] = _jit.rebind(plain[name], namespace)
     namespace.update(PLAIN_HELPERS)
+    namespace.update({name: stage_loads.plain_kernels()[name] for name in ("dp_law", "environment")})
     return {name: namespace[name] for name in KERNELS}
 
 
@@ -816,21 +907,19 @@ class Hook:
     lines, nonlinear damping, NED forces, user callbacks), the controller, and in linear
     kinematics the exogenous wave loads sampled on the half-step grid."""
 
-    def __init__(self, setup, n_out):
-        from .kinematics import current_body, measurement, pose_function
-        from .runner import feedback_loads
-
+    def __init__(self, setup, n_out, controller, feedback):
         self.setup, self.n = setup, setup.n
+        self.feedback = feedback  # the loads left to Python
         self.h = setup.h
         self.nonlinear = setup.kinematics == "nonlinear"
-        self.ctrl = setup.controller
+        self.ctrl = controller
         self.both = hasattr(self.ctrl, "output_and_derivative")
         self.feedback_loads, self.measurement, self.current_body = feedback_loads, measurement, current_body
         self.pose = None if self.nonlinear else pose_function(setup)
         self.forward = np.zeros(self.n)
         self.forward[0::6] = setup.speed
         self.motion = setup.waves.motion is not None
-        self.fb_out = {name: np.zeros((n_out, self.n)) for name, _ in setup.feedback}
+        self.fb_out = {name: np.zeros((n_out, self.n)) for name, _ in feedback}
         if self.ctrl is not None:
             self.fb_out["tau_control"] = np.zeros((n_out, self.n))
         self.reference, self.elevation = [], None
@@ -868,8 +957,8 @@ class Hook:
             self.wave_elevation = block["wave_elevation"][m]
             eta_ned, nu_abs, nu_r = self.pose(eta, t), nu + self.forward, nu - self.nu_c
         self.names = {} if s == 0 else None
-        total = self.feedback_loads(setup, int(round(t / self.h)), eta_ned, nu_abs, nu_r, self.names) \
-            if setup.feedback else np.zeros(n)
+        total = self.feedback_loads(self, int(round(t / self.h)), eta_ned, nu_abs, nu_r, self.names) \
+            if self.feedback else np.zeros(n)  # (feedback_loads reads .n and .feedback)
         if self.ctrl is not None:
             meas = self.measurement(setup, eta_ned, nu_abs, wv[2] if self.motion else None,
                                     wv[3] if self.motion else None)
@@ -907,10 +996,12 @@ def check_status(waves: dict) -> None:
                                 "the headings (symmetric hull) or compute the full circle")
 
 
-def run(setup, bar=None, plain: bool = False) -> dict:
+def run(setup, bar=None, plain: bool = False, python_loads: bool = False) -> dict:
     """RK4 of a setup (nonlinear kinematics, or linear with integrator = 'rk4'): the recorded
     arrays of :class:`.runner.Record` by name. ``plain``: the plain numpy kernels even where numba
-    is installed (the reference of the compiled ones)."""
+    is installed (the reference of the compiled ones); ``python_loads``: the controller and the
+    environmental loads through the Python :class:`Hook` even where they compile (the reference of
+    :mod:`.stage_loads`)."""
     model, n, h, N = setup.model, setup.n, setup.h, setup.n_steps
     ctrl = setup.controller
     nonlinear = setup.kinematics == "nonlinear"
@@ -922,10 +1013,14 @@ def run(setup, bar=None, plain: bool = False) -> dict:
     n_out = N // every_out + 1
     x0 = setup.x0
     if ctrl is not None:
-        from .kinematics import linear_to_ned
         xc0 = ctrl.initial_state(0.0, x0[:n] if nonlinear else linear_to_ned(setup, x0[:n], 0.0), x0[n:2 * n])
     else:
         xc0 = np.zeros(0)
+    compiled = nonlinear and not python_loads and ctrl is not None and stage_loads.compiles(ctrl)
+    cg, cf, cs = stage_loads.dp_arrays(ctrl if compiled else None, setup.waves.motion is not None)
+    python_ctrl = None if compiled else ctrl
+    env = stage_loads.environment_arrays(setup.feedback if nonlinear and not python_loads else [], N)
+    rest = env["rest"] if nonlinear and not python_loads else setup.feedback
     X = np.ascontiguousarray(np.concatenate([x0[:2 * n], xc0]), float)
     xr = np.array(x0[2 * n:], float)
     zk = np.zeros(waves["comp"].shape[1], complex)
@@ -934,18 +1029,20 @@ def run(setup, bar=None, plain: bool = False) -> dict:
     keep_memory = setup.scenario["simulation"]["save_memory_states"]
     memory_states = np.zeros((n_out if keep_memory else 0, model.n_memory))
     waves_out = np.zeros((n_out, 4, n))
-    hooked = bool(setup.feedback) or ctrl is not None or not nonlinear
+    loads_out = np.zeros((n_out, len(stage_loads.LOAD_NAMES) if compiled or env["names"] else 0, n))
+    hooked = bool(rest) or python_ctrl is not None or not nonlinear
     kernel = kernels()
     advance_ = plain_kernels()["advance"] if plain else kernel["advance_hooked"] if hooked else kernel["advance"]
-    hook = Hook(setup, n_out) if hooked else None
+    hook = Hook(setup, n_out, python_ctrl, rest) if hooked else None
     w = waves
     chunk = max(1, int(setup.scenario["simulation"]["chunk"]))
     for k0 in range(0, N + 1, chunk):
         k1 = min(k0 + chunk, N)
         final = k1 == N
         status = advance_(k0, k1, final, h, X, xr, zk, vm, vv, vp, Phi, Wm, Mo, Md,
-                          *(w[name] for name in WAVE_ARGUMENTS), w["rot"], every_heading, every_out, states,
-                          memory_force, memory_states, waves_out, hook)
+                          *(w[name] for name in WAVE_ARGUMENTS), w["rot"], cg, cf, cs,
+                          *(env[name] for name in stage_loads.ENVIRONMENT_ARGUMENTS), every_heading, every_out,
+                          states, memory_force, memory_states, waves_out, loads_out, hook)
         if status:
             check_status(w)
         if bar is not None:
@@ -957,6 +1054,11 @@ def run(setup, bar=None, plain: bool = False) -> dict:
         exogenous.update(eta_wf=waves_out[:, 2], nu_wf=waves_out[:, 3])
     if hook is not None and hook.elevation is not None:
         exogenous["wave_elevation"] = hook.elevation
-    return {"motion": states[:, :2 * n], "memory_force": memory_force, "exogenous": exogenous,
-            "feedback": hook.fb_out if hook is not None else {}, "reference": hook.reference if hook else [],
-            "memory_states": memory_states if keep_memory else None}
+    feedback, reference = (hook.fb_out, hook.reference) if hook is not None else ({}, [])
+    stage_loads.report(env)
+    for name in env["names"] + (["tau_control"] if compiled else []):
+        feedback[name] = loads_out[:, stage_loads.LOAD_NAMES.index(name)]
+    if compiled:
+        reference = [{"reference": r} for r in states[:, 2 * n:2 * n + 9].reshape(-1, 3, 3)]  # DPController.record
+    return {"motion": states[:, :2 * n], "memory_force": memory_force, "exogenous": exogenous, "feedback": feedback,
+            "reference": reference, "memory_states": memory_states if keep_memory else None}
