@@ -102,7 +102,6 @@ def extra_columns(s: np.ndarray, terms: Terms) -> np.ndarray:
     return np.stack(cols, axis=1) if cols else np.zeros((s.size, 0), complex)
 
 
-
 def relocate(s: np.ndarray, F: np.ndarray, W: np.ndarray, poles: np.ndarray, terms: list[Terms],
              iterations: int = RELOCATIONS, max_ratio: float = MAX_POLE_RATIO) -> np.ndarray:
     """Relocated common poles for samples F (N, m) at s (N,) with weights W (N, m). Poles beyond
