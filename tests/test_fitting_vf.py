@@ -19,11 +19,11 @@ from hydro2vessel.fitting import fit, passivity, radiation_state_space, response
 from hydro2vessel.fitting.report import load_report
 
 TARGET = response.TARGET
-FIXTURES = [n for n in FIXTURE_CASES if n != "mss-supply-seaway"] + ["mss-supply-veres-soding"]
+# RM3 is not in the loop: test_rm3_data_are_not_passive shows why its data cannot be matched by a
+# passive model (the fit says so and exits 1)
+FIXTURES = [n for n in FIXTURE_CASES if n not in ("mss-supply-seaway", "wecsim-rm3-wamit")] + ["mss-supply-veres-soding"]
 # Measured, not tuned away (see the issue notes): where the target is not met yet, and why.
 KNOWN = {
-    "wecsim-rm3-wamit": "the data are not reciprocal: their symmetric part alone moves the spar's pitch RAO by "
-                        "32 %, and a zero-speed model is symmetric (measured 51 %)",
     "wecsim-sphere-drift-wamit": "no inertia in the data (M_RB = 0, so the fluid loads alone hold the sphere) and "
                                  "irregular frequencies from 6.2 rad/s on: surge 4 %, heave 5 %, pitch 12 %",
     "wecsim-cylinder-nemoh": "Nemoh's lowest-frequency A11 is 6 % below its neighbours (WAMIT and capytaine "
@@ -285,3 +285,86 @@ def test_fdi_only_options_are_refused_by_the_vf_route_not_ignored(tmp_path):
     for argv in (["--r2", "0.9"], ["--max-order", "6"], ["--couplings", "3-3"], ["-O", "bogus=1"]):
         result = CliRunner().invoke(main, ["fit", str(src), "-o", str(tmp_path / "x.nc"), *argv])
         assert result.exit_code == 2 and "Traceback" not in result.output, (argv, result.output)
+
+
+def _nearest_passive_data(name):
+    """Reference computation from the data alone (no fit): on the response grid of the fit's band,
+    the data's memory K~ = B + i w (A - A_inf) with A_inf the Kramers-Kronig estimate of each entry
+    (both triangles), the smallest eigenvalue of its unit-scaled Hermitian part, and the response
+    error of the nearest passive data (that Hermitian part with its negative eigenvalues set to 0,
+    the skew-Hermitian part kept). Returns (lambda_min, that error, the error of the data's
+    symmetric part)."""
+    from hydro2vessel.fitting import identification, prepare
+    from hydro2vessel.fitting.kramers_kronig import ainf_estimate
+
+    ds = fixture_dataset(name)
+    labels, pairs = prepare.coupling_labels(ds)
+    scale = prepare.dof_scale(ds, prepare.length_scale(ds)[0])
+    prep = identification.prepare_speed(ds, 0, identification.Settings(method="fdi", couplings="all"), pairs,
+                                        "all", scale)
+    prob = response.build_problem(ds, 0, (prep.cleaning.omega.min(), prep.cleaning.omega.max()))
+    w = ds.omega.values
+    A, B = ds.added_mass.values[0], ds.radiation_damping.values[0]
+    d = A.shape[1]
+    ainf = np.array([[ainf_estimate(w, A[:, j, k], B[:, j, k])["ainf"] if np.abs(B[:, j, k]).max() > 0
+                      else A[-1, j, k] for k in range(d)] for j in range(d)])
+    Bd = np.abs(np.diagonal(B, axis1=1, axis2=2)).max(axis=0)
+    sc = np.where(Bd > 0, 1 / np.sqrt(np.where(Bd > 0, Bd, 1)), 0.0)
+    inv = np.where(sc > 0, 1 / np.where(sc > 0, sc, 1), 0.0)
+    sw = 1j * prob.omega_e[:, 0, None, None]
+    K = prob.H_data[:, 0] - sw * ainf
+    herm = 0.5 * (K + np.conj(np.swapaxes(K, 1, 2)))
+    lam, vec = np.linalg.eigh(herm * sc[None, :, None] * sc[None, None, :])
+    passive = np.einsum("wij,wj,wkj->wik", vec, np.maximum(lam, 0), np.conj(vec)) * inv[None, :, None] * inv[None, None, :]
+    nearest = prob.error_of((passive + (K - herm) + sw * ainf)[:, None])
+    sym = prob.error_of(0.5 * (prob.H_data + np.swapaxes(prob.H_data, 2, 3)))
+    return float(lam[:, 0].min()), float(np.nanmax(nearest)), float(np.nanmax(sym))
+
+
+def test_rm3_data_are_not_passive():
+    """Why RM3 (WAMIT, float and spar) is not in the every-fixture loop: its data are neither
+    reciprocal (the symmetric part alone moves the response by ~32 %) nor passive: the Hermitian
+    part of the data's memory, which any passive model has positive semidefinite, reaches about
+    -1.4 of the largest diagonal damping (unit-scaled) inside the fitted band, and the nearest
+    passive data miss the response by far more than the target (>100 %, in the sways). A passive
+    model differs from the data at least by that much at some frequency; the fit reports it and
+    exits 1. Negative control: the WAMIT cylinder's data pass both checks. These assertions fail
+    if the data could be followed by a passive model in the sense of the nearest passive data."""
+    lam, nearest, sym = _nearest_passive_data("wecsim-rm3-wamit")
+    assert sym > TARGET and lam < -0.1 and nearest > TARGET, (lam, nearest, sym)
+    lam, nearest, sym = _nearest_passive_data("wecsim-cylinder-wamit")
+    assert sym < 0.1 * TARGET and lam > -1e-3 and nearest < 0.1 * TARGET, (lam, nearest, sym)
+
+
+def test_non_reciprocal_passive_data_get_a_non_symmetric_passive_model():
+    """Where the data's asymmetry moves the response beyond the margin, the full matrix is fitted
+    (common poles, residues unconstrained) and made passive in its Hermitian part: Perez &
+    Fossen's K33, K35, K55 with K53 = 0.8 K35 (a symmetric model misses the response by ~13 %):
+    the fit meets the target, is passive by the exact test, and its K53 follows 0.8 K35, not K35."""
+    from fitting_helpers import kernel
+    from hydro2vessel.fitting.statespace import frequency_response
+
+    omega = np.linspace(0.05, 2.5, 120)
+    ds = heave_pitch_dataset(omega, {(2, 2): K33_FD, (2, 4): K35_FD, (4, 4): K55_FD})
+    ds["inertia_matrix"] = (("influenced_dof", "radiating_dof"), np.diag([1e8, 1e8, 1e8, 1e11, 5e11, 5e11]))
+    C = np.zeros((6, 6))
+    C[2, 2], C[4, 4] = 3e8, 4e11
+    ds["hydrostatic_stiffness"] = (("influenced_dof", "radiating_dof"), C)
+    for name in ("added_mass", "radiation_damping", "added_mass_infinite_frequency"):
+        v = ds[name].values.copy()
+        v[..., 4, 2] *= 0.8
+        ds[name] = ds[name].copy(data=v)
+    out = fit(ds)
+    rep = load_report(out)["speeds"][0]
+    assert int(out.attrs["radiation_model_converged"]) == 1 and rep["symmetric"] is False
+    assert rep["reciprocity_response_error"] > 5 * TARGET          # a symmetric model cannot do it
+    assert np.nanmax(response.response_error(out)["response_error"].values) <= TARGET
+    model = radiation_state_space(out, 0)
+    Bd = np.abs(np.diagonal(out.radiation_damping.values[0], axis1=1, axis2=2)).max(axis=0)
+    scale = np.where(Bd > 0, 1 / np.sqrt(np.where(Bd > 0, Bd, 1)), 0.0)
+    assert passivity.hermitian_test(*model, scale=scale)["passive"]
+    K = frequency_response(*model, omega)
+    k35 = kernel(K35_FD, omega)
+    peak = np.abs(k35).max()
+    assert np.abs(K[:, 4, 2] - 0.8 * k35).max() <= 0.1 * peak
+    assert np.abs(K[:, 2, 4] - k35).max() <= 0.1 * peak

@@ -67,6 +67,11 @@ class GroupModel:
     fits: list                      # vectorfit.EntryFit per entry
     terms: list
     record: dict = field(default_factory=dict)
+    symmetric: bool = True          # at rest and reciprocal: entries j <= k, copied to (k, j)
+
+    def model_residues(self, d: int) -> np.ndarray:
+        """R_p (P, d, d) of the model: symmetric copies when the group is reciprocal."""
+        return self.residue_matrices(d) if self.symmetric else self.residue_matrices_general(d)
 
     def residue_matrices(self, d: int) -> np.ndarray:
         """R_p (P, d, d) complex in global DOF indices, symmetric (entries j <= k at rest)."""
@@ -254,6 +259,7 @@ class SpeedFit:
     passivity: dict
     converged: bool
     record: dict
+    symmetric: bool = True          # the model is reciprocal (at rest, unless the data are not)
 
 
 @dataclass
@@ -267,15 +273,15 @@ class Samples:
     data: np.ndarray | None = None      # (N,) bool: samples that are data points (not interpolated)
 
 
-def _rest_samples(prob: ResponseProblem, sens, data_omega) -> Samples:
+def _rest_samples(prob: ResponseProblem, sens, data_omega, symmetric: bool = True) -> Samples:
     """At rest the samples are every k-th point of the response grid (plus the points nearest to
     the data frequencies): the reference of the metric is that grid. The data's symmetric part
-    (reciprocity, fluid-memory P12)."""
+    (reciprocity, fluid-memory P12), or the data as they are when their asymmetry matters."""
     n = prob.omega.size
     stride = max(1, n // SAMPLES)
     idx = np.union1d(np.arange(0, n, stride), np.clip(np.searchsorted(prob.omega, data_omega), 0, n - 1))
     H = prob.H_data[idx, 0]
-    return Samples(prob.omega[idx], 0.5 * (H + np.swapaxes(H, 1, 2)), sens[idx, 0])
+    return Samples(prob.omega[idx], 0.5 * (H + np.swapaxes(H, 1, 2)) if symmetric else H.copy(), sens[idx, 0])
 
 
 def _speed_samples(ds, s, prob: ResponseProblem, sens, band) -> Samples:
@@ -364,9 +370,35 @@ def _replace(prob, H, pairs, values, symmetric):
     return H
 
 
-def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> SpeedFit:
+def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, reciprocal=None) -> SpeedFit:
     """Fit one forward speed. ``prep`` is :func:`identification.prepare_speed`'s result with
-    every coupling requested (band, cleaned data; A and B symmetrised at rest)."""
+    every coupling requested (band, cleaned data; A and B symmetrised at rest).
+
+    At rest the model is symmetric unless the data's asymmetry alone moves the response by more
+    than ``margin * target``; then the full matrix is fitted, and if that model is not sound
+    (passive and stable) and within the target, the symmetric one is fitted too and the better
+    sound one kept (``reciprocal``: force the choice)."""
+    fitted = _fit_speed(ds, s, prep, settings, bar, reciprocal)
+    if fitted.symmetric or fitted.converged or reciprocal is not None:
+        return fitted
+    alt = _fit_speed(ds, s, prep, settings, bar, True)
+    full = {"response_error_max": fitted.record["response_error_max"],
+            "passive": bool(fitted.passivity.get("passive")),
+            "stable": bool(fitted.passivity.get("vessel", {}).get("stable", True)),
+            "states": fitted.record["states"]}
+    sound = lambda f: bool(f.passivity.get("passive")) and f.passivity.get("vessel", {}).get("stable", True)  # noqa: E731
+    keep_alt = sound(alt) >= sound(fitted) and (sound(alt) > sound(fitted) or
+                                                alt.record["response_error_max"] <= full["response_error_max"])
+    chosen = alt if keep_alt else fitted
+    chosen.record["non_symmetric_fit"] = full
+    chosen.record["notes"].append(
+        f"the full-matrix fit did not converge (response error {full['response_error_max']:.2%}, "
+        f"{'passive' if full['passive'] else 'NOT passive'}, {'stable' if full['stable'] else 'NOT stable'}); "
+        + ("the symmetric fit is kept" if keep_alt else "it is kept (the symmetric fit is worse)"))
+    return chosen
+
+
+def _fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, reciprocal=None) -> SpeedFit:
     from .response import model_impedance
 
     start = time.perf_counter()
@@ -423,17 +455,30 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
         notes.append("heading-dependent coefficients at speed: the samples of every heading pooled on |omega_e|")
         prob = build_problem(ds, s, band, points=settings.points)
     sens = prob.sensitivity()
-    smp = _rest_samples(prob, sens, omega_data) if at_rest else _speed_samples(ds, s, prob, sens, band)
-    reciprocity = None
+    reciprocity, symmetric = None, at_rest
     if at_rest:
         sym = 0.5 * (prob.H_data + np.swapaxes(prob.H_data, 2, 3))
         err = prob.error_of(sym)
         reciprocity = float(np.nanmax(err)) if np.isfinite(err).any() else 0.0
-        if reciprocity > 0.1 * settings.target:
+        if reciprocity > settings.margin * settings.target and reciprocal is not True:
+            # the target is the response of the data as given: a symmetric model cannot meet it
+            symmetric = False
             notes.append(f"the data are not reciprocal (A, B asymmetric): their symmetric part alone moves the "
-                         f"response by up to {reciprocity:.2%}; a zero-speed model is symmetric")
+                         f"response by up to {reciprocity:.2%}; the full (non-symmetric) matrix is fitted, "
+                         "passive in its Hermitian part")
+        elif reciprocity > 0.1 * settings.target:
+            notes.append(f"the data are not reciprocal (A, B asymmetric): their symmetric part alone moves the "
+                         f"response by up to {reciprocity:.2%}; the symmetric part is fitted")
+    smp = (_rest_samples(prob, sens, omega_data, symmetric) if at_rest
+           else _speed_samples(ds, s, prob, sens, band))
+    if not symmetric:
+        # the entries of both triangles, each with its own A_inf (the raw, unsymmetrised data)
+        from .prepare import speed_data
+
+        prep = _Prepared(speed_data(ds, s))
+        data = prep.data
     C_diag = np.array([_restoring(ds, s, i) for i in range(d)])
-    candidates = [(j, k) for j in range(d) for k in range(d) if (k >= j or not at_rest)
+    candidates = [(j, k) for j in range(d) for k in range(d) if (k >= j or not symmetric)
                   and np.isfinite(data.A[:, j, k]).any() and np.abs(smp.H[:, j, k]).max() > 0]
     plan = _ainf_plan(prep, settings, candidates)
     binf_data = data.binf if (not at_rest and data.binf_source == "dataset") else None
@@ -449,18 +494,18 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
         ref[(j, k)] = (a, b, 0.0)
     if at_rest:
         restoring_terms, low_damping = None, set()
-    statuses, kept = _significance(prob, prob.H_data, candidates, C_diag, ref, settings, at_rest)
+    statuses, kept = _significance(prob, prob.H_data, candidates, C_diag, ref, settings, symmetric, at_rest)
     for j in range(d):
         for k in range(d):
-            if (k >= j or not at_rest) and (j, k) not in statuses and (j, k) not in kept:
+            if (k >= j or not symmetric) and (j, k) not in statuses and (j, k) not in kept:
                 statuses[(j, k)] = "no data" if not np.isfinite(data.A[:, j, k]).any() else "skipped: zero"
     skipped = [jk for jk, text in statuses.items() if text.startswith("skipped") and jk in ref]
-    H_base = _replace(prob, prob.H_data, skipped, ref, at_rest)
+    H_base = _replace(prob, prob.H_data, skipped, ref, symmetric)
     models, group_fits = [], []
     for gdofs in _components(kept, d):
         entries = [(j, k) for (j, k) in kept if j in gdofs]
         gm = _fit_group(prob, H_base, smp, entries, plan, binf_data, settings, band, at_rest, d, restoring_terms,
-                        binf_known, low_damping)
+                        binf_known, low_damping, symmetric)
         group_fits.append(gm)
         models.append(gm.record.pop("_realisation"))
         for jk in entries:
@@ -473,17 +518,25 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
     estimated = np.zeros((d, d), bool)
     for gm in group_fits:
         for (j, k), f, t in zip(gm.entries, gm.fits, gm.terms):
-            for a, b in ({(j, k), (k, j)} if at_rest else {(j, k)}):
+            for a, b in ({(j, k), (k, j)} if symmetric else {(j, k)}):
                 ainf[a, b], binf[a, b], E[a, b] = f.h, f.d, f.E
                 estimated[a, b] = bool(t.s) or plan[(j, k)][1]
     for j, k in skipped:
-        for a, b in ({(j, k), (k, j)} if at_rest else {(j, k)}):
+        for a, b in ({(j, k), (k, j)} if symmetric else {(j, k)}):
             ainf[a, b], binf[a, b] = ref[(j, k)][0], ref[(j, k)][1]
             estimated[a, b] = plan[(j, k)][1]
     errors = prob.error_of(model_impedance(prob.omega_e, ainf, binf, E, model))
     if at_rest:
         ptest = passivity.hermitian_test(*model, scale=_unit_scale(data))
         sound = ptest["passive"]
+        if not symmetric:
+            # a non-symmetric M + A_inf is not an energy: passivity of the memory alone does not
+            # make the vessel stable; its state matrix decides
+            ptest["vessel"] = vessel_stability(prob, ainf, binf, E, model)
+            sound = sound and ptest["vessel"]["stable"]
+            if not ptest["vessel"]["stable"]:
+                notes.append(f"the assembled vessel model at rest is unstable: eigenvalue(s) "
+                             f"{ptest['vessel']['unstable'][:3]}")
     else:
         lam = np.linalg.eigvals(model[0]) if model[0].size else np.zeros(0)
         vessel = vessel_stability(prob, ainf, binf, E, model)
@@ -505,9 +558,40 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None) -> Spe
                               "per DOF group: 0, else the data's high-frequency limit (groups[].ainf)"),
               "forcing": prob.forcing, "notes": notes + list(prob.notes), "converged": converged,
               "reciprocity_response_error": reciprocity, "removed_at_speed": speed_removed,
-              "time_s": time.perf_counter() - start}
+              "symmetric": symmetric, "time_s": time.perf_counter() - start}
+    if not symmetric:
+        record["asymmetry"] = _asymmetry(data, dofs)
     return SpeedFit(float(data.speed), ainf, binf, E, estimated, model, group_fits, prob, errors, statuses,
-                    ptest, converged, record)
+                    ptest, converged, record, symmetric)
+
+
+@dataclass
+class _Prepared:
+    """The data of one speed as :func:`_ainf_plan` reads them (``.data``)."""
+
+    data: object
+
+
+def _asymmetry(data, dofs, count: int = 8) -> list:
+    """The largest asymmetries of the data, max_w |X_jk - X_kj| relative to sqrt(max|X_jj| max|X_kk|)
+    for X = A and B: [(pair, A, B)], largest first (for the report)."""
+    out = []
+    d = len(dofs)
+    scale = {}
+    for name in ("A", "B"):
+        X = getattr(data, name)
+        scale[name] = np.sqrt(np.nan_to_num(np.abs(np.diagonal(X, axis1=1, axis2=2))).max(axis=0))
+    for j in range(d):
+        for k in range(j + 1, d):
+            rel = []
+            for name in ("A", "B"):
+                X = getattr(data, name)
+                sc = scale[name][j] * scale[name][k]
+                diff = np.nan_to_num(np.abs(X[:, j, k] - X[:, k, j]))
+                rel.append(float(diff.max() / sc) if sc > 0 else 0.0)
+            out.append([f"{dofs[j]}-{dofs[k]}", rel[0], rel[1]])
+    out.sort(key=lambda r: -max(r[1], r[2]))
+    return out[:count]
 
 
 def vessel_stability(prob: ResponseProblem, ainf, binf, E, model, dofs=None) -> dict:
@@ -566,10 +650,12 @@ def _keep_mask(prep, omega_data, band, d, symmetric) -> np.ndarray:
     return keep
 
 
-def _significance(prob, H_data, candidates, C_diag, ref, settings, symmetric):
+def _significance(prob, H_data, candidates, C_diag, ref, settings, symmetric, passive=None):
     """Drop couplings that no response notices (their model: the constant terms only).
-    Diagonals first; at rest a coupling whose diagonal partner is not in the model is dropped
-    too (a passive model needs |K_jk|^2 <= K_jj K_kk: it would be noise forced to zero)."""
+    Diagonals first; at rest (``passive``) a coupling whose diagonal partner is not in the model
+    is dropped too (a passive model needs |K_jk|^2 <= K_jj K_kk: it would be noise forced to
+    zero). ``symmetric``: (j, k) stands for (k, j) too."""
+    passive = symmetric if passive is None else passive
     statuses, kept = {}, []
 
     def change(pair):
@@ -587,7 +673,7 @@ def _significance(prob, H_data, candidates, C_diag, ref, settings, symmetric):
             kept.append((j, k))
     peak = {jk: float(np.abs(H_data[:, :, jk[0], jk[1]] - 1j * prob.omega_e * ref[jk][0]).max()) for jk in candidates}
     for j, k in [c for c in candidates if c[0] != c[1]]:
-        if symmetric and ((j, j) not in kept or (k, k) not in kept):
+        if passive and ((j, j) not in kept or (k, k) not in kept):
             statuses[(j, k)] = "skipped: a diagonal partner is not in the model"
             continue
         partners = np.sqrt(peak.get((j, j), 0.0) * peak.get((k, k), 0.0))
@@ -676,12 +762,13 @@ STALL = 6                  # a variant stops when 6 more orders did not lower it
 
 
 def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, band, at_rest, d,
-               restoring_terms=None, binf_known=False, low_damping=()) -> GroupModel:
+               restoring_terms=None, binf_known=False, low_damping=(), symmetric=None) -> GroupModel:
     """The order loop of one DOF group (see the module docstring): the first order whose
     response error is below margin x target and that is (made) passive is accepted; failing
     that, the best candidates below the target are made passive; failing that, the best
     passive candidate (not converged)."""
     t0 = time.perf_counter()
+    symmetric = at_rest if symmetric is None else symmetric
     gdofs = sorted({j for jk in entries for j in jk})
     sx = 1j * smp.x
     Bd = np.array([np.abs(smp.H[:, i, i].real).max() for i in range(d)])
@@ -700,7 +787,7 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
     def make_passive(c):
         """(model, realisation, error) of a candidate made passive, or None."""
         gm, ctx = c["model"], c["ctx"]
-        real = realise(gm.poles, gm.residue_matrices(d))
+        real = realise(gm.poles, gm.model_residues(d))
         if passivity.hermitian_test(*real, scale=scale)["passive"]:
             c["entry"]["passive"] = True
             return gm, real, c["worst"]
@@ -713,14 +800,15 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
         if enforced["passive"]:
             fixed, real, how = enforced["model"], enforced["realisation"], "residue perturbation"
         else:
-            fixed = fit_passive_sections(gm, ctx["sx"], ctx["F"], ctx["W"], d, ctx["real_only"])
+            # the PSD sections are symmetric by construction: a non-reciprocal group has no such fallback
+            fixed = fit_passive_sections(gm, ctx["sx"], ctx["F"], ctx["W"], d, ctx["real_only"]) if symmetric else None
             if fixed is None:
                 return None
             real, how = realise(fixed.poles, fixed.residue_matrices(d)), "psd sections"
             if not passivity.hermitian_test(*real, scale=scale)["passive"]:
                 return None
         _add_known(fixed, ctx["known_a"], ctx["known_b"])
-        worst = float(np.nanmax(prob.error_of(_group_H(prob, H_base, fixed, at_rest))))
+        worst = float(np.nanmax(prob.error_of(_group_H(prob, H_base, fixed, symmetric))))
         c["entry"].update(repair=how, response_error_after_repair=worst)
         return fixed, real, worst
 
@@ -746,7 +834,7 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
         W = _sample_weights(smp.S, F, entries, settings.target, settings.weight_floor)
         sx_fit, real_only = sx, None
         if enforce:
-            F, projected = _passive_samples(F, entries, gdofs, scale)
+            F, projected = _passive_samples(F, entries, gdofs, scale, symmetric)
             if projected and not notes:
                 notes.append(f"the data's damping matrix is not positive semidefinite (unit-scaled lambda_min "
                              f"down to {projected:.2e}); the fit targets its nearest PSD part")
@@ -757,9 +845,9 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
             poles = vectorfit.relocate(sx_fit, F, W, vectorfit.initial_poles(band[0], band[1], P), terms,
                                        settings.relocations)
             gm = GroupModel(gdofs, entries, poles, vectorfit.fit_residues(sx_fit, F, W, poles, terms, real_only),
-                            terms)
+                            terms, symmetric=symmetric)
             _add_known(gm, known_a, known_b)
-            err = prob.error_of(_group_H(prob, H_base, gm, at_rest))
+            err = prob.error_of(_group_H(prob, H_base, gm, symmetric))
             worst = float(np.nanmax(err)) if np.isfinite(err).any() else 0.0
             entry = {"ainf": name, "poles": int(P), "response_error": worst}
             if not at_rest and worst <= settings.margin * settings.target:
@@ -875,36 +963,45 @@ def fit_passive_sections(gm: GroupModel, s_grid, F, W, d, real_only=None):
     mvals = np.stack([Ms[:, local[j], local[k]] for j, k in gm.entries])    # (m, nsec)
     poles, x = vectorfit.section_residues(secs, mvals)
     fits = [vectorfit.EntryFit(x[e], f.h, f.d, f.E) for e, f in enumerate(gm.fits)]
-    return GroupModel(gm.dofs, gm.entries, poles, fits, gm.terms, {})
+    return GroupModel(gm.dofs, gm.entries, poles, fits, gm.terms, {}, gm.symmetric)
 
 
-def _passive_samples(F, entries, gdofs, scale):
-    """The fit samples with the damping part (Re F) replaced by its nearest positive
-    semidefinite part (unit-scaled, eigenvalues clipped at PSD_FLOOR) where the data are not passive:
-    a passive model cannot follow such data, and fitting them first makes the repair large.
+def _passive_samples(F, entries, gdofs, scale, symmetric=True):
+    """The fit samples with their Hermitian part (Re F when symmetric) replaced by its nearest
+    positive semidefinite part (unit-scaled, eigenvalues clipped at PSD_FLOOR) where the data are
+    not passive: a passive model cannot follow such data, and fitting them first makes the repair
+    large. A non-symmetric group keeps the skew-Hermitian part of its data (sym Im, skew Re).
     Returns (F, most negative scaled eigenvalue or 0)."""
     local = {g: i for i, g in enumerate(gdofs)}
     n = len(gdofs)
-    Bm = np.zeros((F.shape[0], n, n))
+    Km = np.zeros((F.shape[0], n, n), complex)
     for e, (j, k) in enumerate(entries):
-        Bm[:, local[j], local[k]] = Bm[:, local[k], local[j]] = F[:, e].real
+        Km[:, local[j], local[k]] = F[:, e]
+        if symmetric:
+            Km[:, local[k], local[j]] = F[:, e]
+    herm = 0.5 * (Km + np.conj(np.swapaxes(Km, 1, 2)))
+    if symmetric:
+        herm = herm.real
     sc = scale[gdofs]
     inv = np.where(sc > 0, 1.0 / np.where(sc > 0, sc, 1.0), 0.0)
-    lam, vec = np.linalg.eigh(Bm * sc[None, :, None] * sc[None, None, :])
+    lam, vec = np.linalg.eigh(herm * sc[None, :, None] * sc[None, None, :])
     worst = float(lam.min())
     if worst >= -passivity.HERMITIAN_TOLERANCE:
         return F, 0.0
     # clipped at a small positive level, so that a model following them has a margin
-    fixed = np.einsum("wij,wj,wkj->wik", vec, np.maximum(lam, PSD_FLOOR), vec) * inv[None, :, None] * inv[None, None, :]
+    fixed = (np.einsum("wij,wj,wkj->wik", vec, np.maximum(lam, PSD_FLOOR), np.conj(vec))
+             * inv[None, :, None] * inv[None, None, :])
+    target = fixed + (Km - herm)                  # the skew-Hermitian part as the data have it
     F = F.copy()
     for e, (j, k) in enumerate(entries):
-        F[:, e] = fixed[:, local[j], local[k]] + 1j * F[:, e].imag
+        F[:, e] = (target[:, local[j], local[k]].real + 1j * F[:, e].imag) if symmetric \
+            else target[:, local[j], local[k]]
     return F, worst
 
 
 def _finish(gm, real, gdofs, tried, converged, t0, name, d, at_rest, notes=()):
     if real is None:
-        real = realise(gm.poles, gm.residue_matrices(d) if at_rest else gm.residue_matrices_general(d))
+        real = realise(gm.poles, gm.model_residues(d))
     gm.record = {"dofs": gdofs, "poles": int(gm.poles.size), "ainf": name, "tried": tried,
                  "converged": bool(converged), "states": int(real[0].shape[0]), "notes": list(notes),
                  "time_s": time.perf_counter() - t0, "_realisation": real}
@@ -959,7 +1056,9 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
     gd = gm.dofs
     local = {g: i for i, g in enumerate(gd)}
     grid = _check_grid(gm.poles, band)
-    RePhi = np.real(vectorfit.basis(1j * grid, gm.poles)) @ Nmat      # (n_grid, nz)
+    # a non-symmetric group: the Hermitian part sym(Re K) + i skew(Im K) needs both parts
+    GridPhi = vectorfit.basis(1j * grid, gm.poles) @ Nmat              # (n_grid, nz)
+    RePhi = GridPhi.real
     cuts, floors = [], []
     result = {"passive": False, "rounds": 0, "exact_tests": 0}
     z = np.concatenate([Nmat.T @ f.x for f in gm.fits])
@@ -975,12 +1074,18 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
 
     for rnd in range(ENFORCE_ROUNDS + 1):
         result["rounds"] = rnd
-        # lambda_min of the unit-scaled Re K on the check grid (cheap, in the residue domain)
-        ReK = np.zeros((grid.size, len(gd), len(gd)))
-        for e, (j, k) in enumerate(gm.entries):
-            v = RePhi @ z[e * nz:(e + 1) * nz]
-            ReK[:, local[j], local[k]] = v
-            ReK[:, local[k], local[j]] = v
+        # lambda_min of the unit-scaled Hermitian part on the check grid (cheap, in the residue domain)
+        if gm.symmetric:
+            ReK = np.zeros((grid.size, len(gd), len(gd)))
+            for e, (j, k) in enumerate(gm.entries):
+                v = RePhi @ z[e * nz:(e + 1) * nz]
+                ReK[:, local[j], local[k]] = v
+                ReK[:, local[k], local[j]] = v
+        else:
+            Kg = np.zeros((grid.size, len(gd), len(gd)), complex)
+            for e, (j, k) in enumerate(gm.entries):
+                Kg[:, local[j], local[k]] = GridPhi @ z[e * nz:(e + 1) * nz]
+            ReK = 0.5 * (Kg + np.conj(np.swapaxes(Kg, 1, 2)))
         lam, vec = np.linalg.eigh(ReK * sc[None, :, None] * sc[None, None, :])
         lam, vec = lam[:, 0], vec[:, :, 0]
         # every violating grid point (thinned to CUTS_PER_ROUND, the local minima first): cuts at
@@ -995,12 +1100,12 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
             rest = np.setdiff1d(bad, minima)
             step = max(1, rest.size // max(CUTS_PER_ROUND - minima.size, 1))
             for i in np.concatenate([minima, rest[::step]])[:CUTS_PER_ROUND]:
-                full = np.zeros(d)
+                full = np.zeros(d, vec.dtype)
                 full[gd] = vec[i]
                 new_cuts.append((grid[i], full))
         else:
             trial = _with_x(gm, [Nmat @ z[e * nz:(e + 1) * nz] for e in range(m)])
-            real = realise(trial.poles, trial.residue_matrices(d))
+            real = realise(trial.poles, trial.model_residues(d))
             test = passivity.hermitian_test(*real, scale=scale)
             result["exact_tests"] += 1
             if test["passive"]:
@@ -1010,9 +1115,9 @@ def enforce_passivity(gm: GroupModel, s_grid, F, W, scale, d, band, real_only=No
         if rnd == ENFORCE_ROUNDS or not new_cuts:
             break
         ws = np.array([w0 for w0, _ in new_cuts])
-        rows = np.real(vectorfit.basis(1j * ws, gm.poles)) @ Nmat                   # Re phi_p(i w)
+        rows = vectorfit.basis(1j * ws, gm.poles) @ Nmat                            # phi_p(i w)
         V = np.array([v for _, v in new_cuts])
-        cuts.append(_cuts(gm.entries, V, scale, rows))
+        cuts.append(_cuts(gm.entries, V, scale, rows, gm.symmetric))
         floors.append(floor(ws))
         E, f = np.vstack(cuts), np.concatenate(floors)
         try:
@@ -1033,12 +1138,18 @@ def _check_grid(poles, band, n: int = 1500) -> np.ndarray:
     return np.union1d(grid, passivity.resonance_probes(poles))
 
 
-def _cuts(entries, V, scale, basis_rows):
-    """Rows r with r . z = v^H S Re K S v for the entries' reduced unknowns z, one per cut
-    (eigenvectors V (n_cuts, d), basis rows (n_cuts, nz))."""
-    coef = np.stack([np.real(np.conj(V[:, j]) * V[:, k]) * scale[j] * scale[k] * (1.0 if j == k else 2.0)
-                     for j, k in entries], axis=1)                                  # (n_cuts, m)
-    return (coef[:, :, None] * basis_rows[:, None, :]).reshape(V.shape[0], -1)
+def _cuts(entries, V, scale, basis_rows, symmetric=True):
+    """Rows r with r . z = v^H S (K + K^H)/2 S v = Re(v^H S K S v) for the entries' reduced
+    unknowns z, one per cut (eigenvectors V (n_cuts, d), complex basis rows phi(i w) (n_cuts, nz)).
+    Symmetric: entry (j, k) also stands for (k, j) (Re K only; v real); otherwise each entry
+    contributes Re(conj(v_j) v_k K_jk), through both Re and Im of its basis."""
+    if symmetric:
+        coef = np.stack([np.real(np.conj(V[:, j]) * V[:, k]) * scale[j] * scale[k] * (1.0 if j == k else 2.0)
+                         for j, k in entries], axis=1)                              # (n_cuts, m)
+        return (coef[:, :, None] * np.real(basis_rows)[:, None, :]).reshape(V.shape[0], -1)
+    coef = np.stack([np.conj(V[:, j]) * V[:, k] * scale[j] * scale[k] for j, k in entries], axis=1)
+    rows = coef.real[:, :, None] * basis_rows.real[:, None, :] - coef.imag[:, :, None] * basis_rows.imag[:, None, :]
+    return rows.reshape(V.shape[0], -1)
 
 
 def _asymptote_row(poles, kind):
@@ -1049,6 +1160,6 @@ def _asymptote_row(poles, kind):
 
 def _with_x(gm: GroupModel, xs) -> GroupModel:
     fits = [vectorfit.EntryFit(np.asarray(x, float), f.h, f.d, f.E) for x, f in zip(xs, gm.fits)]
-    return GroupModel(gm.dofs, gm.entries, gm.poles, fits, gm.terms, dict(gm.record))
+    return GroupModel(gm.dofs, gm.entries, gm.poles, fits, gm.terms, dict(gm.record), gm.symmetric)
 
 

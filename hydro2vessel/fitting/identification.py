@@ -789,7 +789,7 @@ def _vf_coupling_records(f, prep, pairs) -> list:
     for i, k in pairs:
         key = (i, k) if (i, k) in f.statuses else (k, i)
         status = f.statuses.get(key, "not in the model")
-        if f.speed == 0 and i > k and status == "fitted":
+        if f.symmetric and i > k and status == "fitted":
             status = f"copied from ({dofs[k]}, {dofs[i]})"
         rec = {"pair": [dofs[i], dofs[k]], "pair_label": f"{dofs[i]}-{dofs[k]}", "status": status,
                "diagonal": i == k}

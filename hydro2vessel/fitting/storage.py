@@ -179,7 +179,7 @@ def store(ds: xr.Dataset, fits: list, rep: dict, settings) -> xr.Dataset:
 def _coupling_records(f, dofs) -> dict:
     """{(i, k): {status, num, den, poles, converged}} for every ordered pair of one speed."""
     d = len(dofs)
-    at_rest = f.speed == 0
+    symmetric = getattr(f, "symmetric", f.speed == 0)       # reciprocal: (j, k) stands for (k, j)
     out = {}
     for i in range(d):
         for k in range(d):
@@ -187,12 +187,12 @@ def _coupling_records(f, dofs) -> dict:
                            "converged": True}
     for (j, k), text in f.statuses.items():
         out[(j, k)]["status"] = text
-        if at_rest and j != k:
+        if symmetric and j != k:
             out[(k, j)]["status"] = text if not text == "fitted" else f"copied from ({dofs[j]}, {dofs[k]})"
     for gm in f.groups:
         conv = bool(gm.record.get("converged"))
         for (j, k), fit_, t in zip(gm.entries, gm.fits, gm.terms):
             num, den, a = coupling_transfer_function(gm.poles, fit_.x, t.zero_at_origin)
-            for pair in ({(j, k), (k, j)} if at_rest else {(j, k)}):
+            for pair in ({(j, k), (k, j)} if symmetric else {(j, k)}):
                 out[pair].update(num=num, den=den, poles=a, converged=conv)
     return out
