@@ -24,8 +24,6 @@ TARGET = response.TARGET
 FIXTURES = [n for n in FIXTURE_CASES if n not in ("mss-supply-seaway", "wecsim-rm3-wamit")] + ["mss-supply-veres-soding"]
 # Measured, not tuned away (see the issue notes): where the target is not met yet, and why.
 KNOWN = {
-    "wecsim-sphere-drift-wamit": "no inertia in the data (M_RB = 0, so the fluid loads alone hold the sphere) and "
-                                 "irregular frequencies from 6.2 rad/s on: surge 4 %, heave 5 %, pitch 12 %",
     "wecsim-cylinder-nemoh": "Nemoh's lowest-frequency A11 is 6 % below its neighbours (WAMIT and capytaine "
                              "of the same body are flat there); surge responds like 1/(w^2 (M + A11)): 12 %",
 }
@@ -368,3 +366,25 @@ def test_non_reciprocal_passive_data_get_a_non_symmetric_passive_model():
     peak = np.abs(k35).max()
     assert np.abs(K[:, 4, 2] - 0.8 * k35).max() <= 0.1 * peak
     assert np.abs(K[:, 2, 4] - k35).max() <= 0.1 * peak
+
+
+def test_rigid_body_mass_inferred_from_the_long_wave_surge_excitation():
+    """A dataset without inertia (the WAMIT sphere: .frc alternative 1, no .out) is judged with a
+    freely floating body's displaced mass from Taylor's long-wave limit F1 = (rho V + A11) w^2 cos(beta).
+    References: the tanker's own rho V (its particulars, 9.462e7 kg) with its inertia withheld, and
+    the sphere's geometry (radius from C33 = rho g pi r^2, half submerged: rho 2/3 pi r^3). Negative
+    control: the WEC-Sim cylinder in 3 m of water has no deep-water long waves: nothing inferred."""
+    from hydro2vessel.fitting.prepare import inferred_rigid_body_mass
+
+    tanker = fixture_dataset("mss-tanker-wamit")
+    M, note = inferred_rigid_body_mass(tanker.drop_vars("inertia_matrix"))
+    rho_v = float(tanker.rho.values) * float(np.max(tanker.displacement_volume.values))
+    assert abs(M[0, 0] / rho_v - 1) < 0.005 and M[1, 1] == M[2, 2] == M[0, 0] and np.all(M[3:, 3:] == 0)
+    sphere = fixture_dataset("wecsim-sphere-drift-wamit")
+    rho, g = float(sphere.rho.values), float(sphere.g.values)
+    r = np.sqrt(float(sphere.hydrostatic_stiffness.values[2, 2]) / (rho * g * np.pi))
+    M, note = inferred_rigid_body_mass(sphere)
+    assert abs(M[0, 0] / (rho * 2 / 3 * np.pi * r ** 3) - 1) < 0.01, (M[0, 0], r)
+    assert "inferred" in note
+    M, note = inferred_rigid_body_mass(fixture_dataset("wecsim-cylinder-wamit").drop_vars("inertia_matrix"))
+    assert M is None and "deep-water" in note

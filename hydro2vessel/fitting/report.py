@@ -166,4 +166,20 @@ def _table_vf(report: dict, all_couplings: bool, errors) -> str:
                                  f"  R2_B {_fmt(r.get('r2_B'))}  {r['status']}")
         if speed.get("band_note"):
             lines.append(f"  {speed['band_note']}")
+        removed = speed.get("removed", [])
+        if removed:
+            lines.append("  " + removed_points_line(removed))
     return "\n".join(lines)
+
+
+def removed_points_line(removed: list, most: int = 12) -> str:
+    """The data points the documented rules removed (fluid-memory §3.4), by frequency with their
+    reasons: they are interpolated across in the fit and in the response comparison."""
+    by_w: dict = {}
+    for r in removed:
+        by_w.setdefault(round(float(r["omega"]), 4), set()).add(str(r["reason"]).split(" (")[0].split(":")[0])
+    items = sorted(by_w.items())
+    text = "; ".join(f"{w:g} ({', '.join(sorted(why))})" for w, why in items[:most])
+    more = f"; ... {len(items) - most} more (see the JSON report)" if len(items) > most else ""
+    return (f"removed data points (fluid-memory §3.4; interpolated across in the fit and the response "
+            f"comparison), rad/s: {text}{more}")

@@ -288,7 +288,14 @@ def build_problem(ds: xr.Dataset, s: int, band=None, *, points: int = POINTS, ke
     shape = (omega.size, hz, d, d)
     mass = [term("inertia_matrix"), term(physics.ADDITIONAL["mass"]), term(physics.EXTERNAL["mass"])]
     if mass[0] is None:
-        notes.append("no inertia matrix: M_RB = 0 (the RAO of the fluid loads alone)")
+        from .prepare import inferred_rigid_body_mass
+
+        M_rb, note = inferred_rigid_body_mass(ds)
+        if M_rb is None:
+            notes.append(f"no inertia matrix: M_RB = 0 (the RAO of the fluid loads alone; {note})")
+        else:
+            mass[0] = np.broadcast_to(M_rb, shape)
+            notes.append(note)
     damping = [term(physics.ADDITIONAL["damping"]), term(physics.EXTERNAL["damping"]), term("viscous_damping")]
     stiff = [term("hydrostatic_stiffness"), term(physics.ADDITIONAL["stiffness"]), term(physics.EXTERNAL["stiffness"])]
     M, Bx, C = _total(mass, shape).real, _total(damping, shape).real, _total(stiff, shape).real
