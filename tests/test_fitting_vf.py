@@ -24,8 +24,6 @@ TARGET = response.TARGET
 FIXTURES = [n for n in FIXTURE_CASES if n not in ("mss-supply-seaway", "wecsim-rm3-wamit")] + ["mss-supply-veres-soding"]
 # Measured, not tuned away (see the issue notes): where the target is not met yet, and why.
 KNOWN = {
-    "wecsim-cylinder-nemoh": "Nemoh's lowest-frequency A11 is 6 % below its neighbours (WAMIT and capytaine "
-                             "of the same body are flat there); surge responds like 1/(w^2 (M + A11)): 12 %",
 }
 
 
@@ -370,10 +368,11 @@ def test_non_reciprocal_passive_data_get_a_non_symmetric_passive_model():
 
 def test_rigid_body_mass_inferred_from_the_long_wave_surge_excitation():
     """A dataset without inertia (the WAMIT sphere: .frc alternative 1, no .out) is judged with a
-    freely floating body's displaced mass from Taylor's long-wave limit F1 = (rho V + A11) w^2 cos(beta).
+    freely floating body's displaced mass from Taylor's long-wave limit
+    F1 = (rho V + A11) w^2 cos(beta) / tanh(k h).
     References: the tanker's own rho V (its particulars, 9.462e7 kg) with its inertia withheld, and
-    the sphere's geometry (radius from C33 = rho g pi r^2, half submerged: rho 2/3 pi r^3). Negative
-    control: the WEC-Sim cylinder in 3 m of water has no deep-water long waves: nothing inferred."""
+    the sphere's geometry (radius from C33 = rho g pi r^2, half submerged: rho 2/3 pi r^3), the WEC-Sim
+    cylinder's own mass in 3 m of water (the shallow-water acceleration w^2 / tanh(k h))."""
     from hydro2vessel.fitting.prepare import inferred_rigid_body_mass
 
     tanker = fixture_dataset("mss-tanker-wamit")
@@ -386,5 +385,39 @@ def test_rigid_body_mass_inferred_from_the_long_wave_surge_excitation():
     M, note = inferred_rigid_body_mass(sphere)
     assert abs(M[0, 0] / (rho * 2 / 3 * np.pi * r ** 3) - 1) < 0.01, (M[0, 0], r)
     assert "inferred" in note
-    M, note = inferred_rigid_body_mass(fixture_dataset("wecsim-cylinder-wamit").drop_vars("inertia_matrix"))
-    assert M is None and "deep-water" in note
+    cylinder = fixture_dataset("wecsim-cylinder-wamit")              # 3 m water: k h = 0.02 .. 0.07
+    M, note = inferred_rigid_body_mass(cylinder.drop_vars("inertia_matrix"))
+    assert abs(M[2, 2] / float(cylinder.inertia_matrix.values[2, 2]) - 1) < 0.005
+    # negative controls: waves not long enough to agree (capytaine's 8.9 m cylinder from 0.1 rad/s), two bodies
+    M, note = inferred_rigid_body_mass(fixture_dataset("capytaine-cylinder-wamit"))
+    assert M is None and "does not give one displaced mass" in note
+    assert inferred_rigid_body_mass(fixture_dataset("wecsim-rm3-wamit").drop_vars("inertia_matrix"))[0] is None
+
+
+def test_a_kramers_kronig_inconsistent_lowest_point_leaves_the_band():
+    """Nemoh's WEC-Sim cylinder (3 m water): at 0.04 rad/s A11 and A55 sit 8 % and 12 % of their range
+    below what their damping implies (A - KK[B] is A_inf at every frequency of consistent data;
+    WAMIT's run of the same body is flat there), confirmed in two diagonal entries: the point leaves
+    the band and is listed. Negative controls: WAMIT's cylinder keeps its lowest point, and the same
+    cylinder with that defect put in by hand (A11, A55 lowered by 10 % of their range at the lowest
+    frequency) loses it; one entry alone is not confirmed."""
+    from hydro2vessel.fitting.engine import _kk_inconsistent_lowest
+    from hydro2vessel.fitting.prepare import dof_scale, length_scale, speed_data
+
+    def lowest(ds, entries=()):
+        data = speed_data(ds, 0)
+        for i in entries:
+            data.A[0, i, i] -= 0.1 * np.ptp(data.A[:, i, i])
+        keep = np.ones(data.A.shape, bool)
+        dofs = [str(x) for x in ds.influenced_dof.values]
+        unit = dof_scale(ds, length_scale(ds)[0])
+        return _kk_inconsistent_lowest(data, (data.omega.min(), data.omega.max()), keep, dofs, unit)
+
+    nemoh = lowest(fixture_dataset("wecsim-cylinder-nemoh"))
+    assert nemoh is not None and nemoh["record"]["omega"] == pytest.approx(0.04) and nemoh["next"] == pytest.approx(0.08)
+    assert "Surge" in nemoh["record"]["reason"] and "Pitch" in nemoh["record"]["reason"]
+    wamit = fixture_dataset("wecsim-cylinder-wamit")
+    assert lowest(wamit) is None and lowest(wamit, (0,)) is None
+    assert lowest(wamit, (0, 4)) is not None
+    fitted = fitted_dataset("wecsim-cylinder-nemoh")
+    assert load_report(fitted)["speeds"][0]["band"][0] == pytest.approx(0.08)

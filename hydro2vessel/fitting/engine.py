@@ -430,6 +430,13 @@ def _fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recip
                 rows = slice(None) if r["coupling"] == "all" else [labels.index(r["coupling"])]
                 prep.cleaning.keep[rows, col] = False
         keep = _keep_mask(prep, omega_data, band, d, True)
+        from .prepare import dof_scale, length_scale
+
+        low = _kk_inconsistent_lowest(data, band, keep, dofs, dof_scale(ds, length_scale(ds)[0]))
+        if low is not None:
+            # fluid-memory 3.4: the lowest point is outside the band, as a lonely one would be
+            prep.cleaning.removed.append(low["record"])
+            band = (low["next"], band[1])
         # the reference is the data as they are; the fit targets their symmetric part (reciprocity)
         prob = build_problem(ds, s, band, points=settings.points, keep=keep)
     elif not heading_dependent:
@@ -633,6 +640,49 @@ def _group_stable(prob, gm: GroupModel, d) -> bool:
         mats[:, j, k] = f.h, f.d, f.E
     real = realise(gm.poles, gm.residue_matrices_general(d))
     return vessel_stability(prob, *mats, real, dofs=gm.dofs)["stable"]
+
+
+KK_LOW_END = 0.05          # the lowest point departs from Kramers-Kronig by 5 % of the range of A
+
+
+def _kk_inconsistent_lowest(data, band, keep, dofs, unit=None):
+    """The lowest data point of the band when its added mass contradicts its damping: A(w_k) -
+    KK[B](w_k) is A_inf at every frequency of consistent data (fluid-memory 5.2), and at the
+    lowest point of two diagonal entries (the confirmation of 3.4 step 4) it departs from the
+    median over the other points by more than :data:`KK_LOW_END` of the entry's range of A (no
+    causal model with that damping can follow it: Nemoh's finite-depth low end). Returns
+    {"record", "next"} or None. The end points escape the wild-point detector (3.4 step 6); this
+    is their test at the low end (the top is the band's upper-limit rule). Entries whose range of
+    A is below :data:`COUPLING_NOISE` of the largest (unit-scaled by ``unit``: 1, 1/L) are
+    numerical noise and not judged (the yaw of a cylinder)."""
+    from .kramers_kronig import ainf_series
+
+    omega = data.omega
+    inband = (omega >= band[0]) & (omega <= band[1])
+    d = data.A.shape[1]
+    unit = np.ones(d) if unit is None else np.asarray(unit, float)
+    spans = np.array([np.ptp(data.A[inband, i, i][np.isfinite(data.A[inband, i, i])]) * unit[i] ** 2
+                      if np.isfinite(data.A[inband, i, i]).any() else 0.0 for i in range(d)])
+    flagged = []
+    for i in range(d):
+        ok = inband & keep[:, i, i] & np.isfinite(data.A[:, i, i]) & np.isfinite(data.B[:, i, i])
+        if ok.sum() < 8 or spans[i] < COUPLING_NOISE * spans.max():
+            continue
+        A, B = data.A[ok, i, i], data.B[ok, i, i]
+        span = float(np.ptp(A))
+        if not span > 0 or not np.any(B):
+            continue
+        series = ainf_series(omega[ok], A, B)
+        departure = abs(series[0] - float(np.median(series[1:]))) / span
+        if departure > KK_LOW_END:
+            flagged.append((i, departure, float(omega[ok][0]), float(omega[ok][1])))
+    if len(flagged) < 2 or len({f[2] for f in flagged}) != 1:
+        return None
+    text = ", ".join(f"{dofs[i]} {dep:.0%}" for i, dep, _, _ in flagged)
+    return {"record": {"omega": flagged[0][2], "coupling": "all",
+                       "reason": f"Kramers-Kronig-inconsistent lowest point (A departs from KK[B] by {text} of "
+                                 "the range of A): outside the band"},
+            "next": max(f[3] for f in flagged)}
 
 
 def _keep_mask(prep, omega_data, band, d, symmetric) -> np.ndarray:

@@ -143,15 +143,16 @@ LONG_WAVE_AGREEMENT = 0.01  # the estimates of the lowest points agree within 1 
 
 def inferred_rigid_body_mass(ds: xr.Dataset):
     """M_RB (6, 6) of a single freely floating body that the dataset gives no inertia for, from
-    the physics of the data: in long waves (k L << 1, deep water) the surge excitation is
-    G. I. Taylor's F1 = (rho V + A11) times the fluid acceleration omega^2 cos(beta) (per unit
-    amplitude), so the displaced mass is |F1| / (omega^2 |cos beta|) - A11 on the lowest
-    frequencies, and a freely floating body weighs what it displaces: m on the translations. The
+    the physics of the data: in long waves (k L << 1) the surge excitation is G. I. Taylor's
+    F1 = (rho V + A11) times the horizontal fluid acceleration, omega^2 cos(beta) / tanh(k h) per
+    unit amplitude (uniform over the draft to O(k L tanh k h); deep water: tanh = 1), so the
+    displaced mass is |F1| tanh(k h) / (omega^2 |cos beta|) - A11 on the lowest frequencies, and a
+    freely floating body weighs what it displaces: m on the translations. The
     rotational inertia and the centre of gravity are not in the data: the rotations keep M_RB = 0
     (their fluid inertia alone) and the centre of gravity is taken at the reference point.
 
     Returns (M (6, 6), note), or (None, reason) where the data do not let it be inferred
-    (several bodies, finite depth at those frequencies, no excitation, estimates that disagree)."""
+    (several bodies, no long-wave frequencies, no excitation, estimates that disagree)."""
     from ..transforms import wavenumber
 
     if ds.sizes[INFLUENCED] != 6:
@@ -166,9 +167,9 @@ def inferred_rigid_body_mass(ds: xr.Dataset):
         else np.zeros((6, 6))
     L = max(length_scale(ds)[0], np.sqrt(max(C[2, 2], 0.0) / (rho * g)))   # the waterplane's size at least
     k = wavenumber(omega, depth, g)
-    use = np.flatnonzero((k * L <= LONG_WAVE_KL) & (k * depth >= np.pi))[:4]
+    use = np.flatnonzero(k * L <= LONG_WAVE_KL)[:4]
     if use.size < 2:
-        return None, "no long-wave deep-water frequencies in the data: no rigid-body mass inferred"
+        return None, "no long-wave frequencies (k L <= 0.05) in the data: no rigid-body mass inferred"
     F = ds["excitation_force"]
     F = F.isel({SPEED: 0}) if SPEED in F.dims else F
     beta = np.asarray(F[DIRECTION].values, float)
@@ -177,14 +178,15 @@ def inferred_rigid_body_mass(ds: xr.Dataset):
     A = ds["added_mass"]
     A = A.isel({SPEED: 0}) if SPEED in A.dims else A
     A11 = np.asarray(A.transpose(OMEGA, ...).values, float).reshape(omega.size, -1, 6, 6)[use, 0, 0, 0]
-    m = F1 / (omega[use] ** 2 * abs(np.cos(beta[b]))) - A11
+    shallow = np.tanh(k[use] * depth) if np.isfinite(depth) else 1.0
+    m = F1 * shallow / (omega[use] ** 2 * abs(np.cos(beta[b]))) - A11
     if not (np.all(m > 0) and np.ptp(m) <= LONG_WAVE_AGREEMENT * m.mean()):
         return None, "the long-wave surge excitation does not give one displaced mass: no rigid-body mass inferred"
     mass = float(m[0])
     M = np.zeros((6, 6))
     M[0, 0] = M[1, 1] = M[2, 2] = mass
     return M, (f"no inertia matrix: M_RB inferred, a freely floating body's displaced mass {mass:.5g} kg from the "
-               f"long-wave surge excitation (|F1|/(w^2 |cos beta|) - A11 at {omega[use[0]]:.3g} rad/s) on the "
+               f"long-wave surge excitation (|F1| tanh(kh)/(w^2 |cos beta|) - A11 at {omega[use[0]]:.3g} rad/s) on the "
                "translations; rotational inertia unknown: 0 (the rotations' fluid inertia alone)")
 
 
