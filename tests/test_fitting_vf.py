@@ -171,12 +171,17 @@ def test_forward_speed_interface_on_the_stf_supply(stf_fit):
     assert np.all(np.linalg.eigvalsh(ds.inertia_matrix.values + ainf) > 0)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the 55 entry is reproduced to 10 % of its peak, 35 to 5 %")
+@pytest.mark.xfail(strict=True, reason="measured in the band (the lonely 0.105 rad/s point is outside it): 33 to "
+                                       "3.5 %, 35 2.4 %, 53 2.7 %, 55 2.3 % of their peaks, all at the top end (3.14 "
+                                       "rad/s); the acceptance is the response (<= 2 %), not H")
 def test_forward_speed_impedance_reproduces_the_stf_data(stf_fit):
     ds, out = stf_fit
+    lo, hi = load_report(out)["speeds"][1]["band"]
     w = ds.omega.values
+    w = w[(w >= lo) & (w <= hi)]
+    inband = np.isin(ds.omega.values, w)
     H = response.model_impedance(w[:, None], *response.fitted_terms(out, 1))[:, 0]
-    data = ds.radiation_damping.values[1] + 1j * w[:, None, None] * ds.added_mass.values[1]
+    data = (ds.radiation_damping.values[1] + 1j * ds.omega.values[:, None, None] * ds.added_mass.values[1])[inband]
     for i, k in ((2, 2), (2, 4), (4, 2), (4, 4)):
         assert np.abs(H[:, i, k] - data[:, i, k]).max() <= 0.02 * np.abs(data[:, i, k]).max(), (i, k)
 

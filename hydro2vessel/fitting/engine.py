@@ -379,7 +379,7 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recipr
     (passive and stable) and within the target, the symmetric one is fitted too and the better
     sound one kept (``reciprocal``: force the choice)."""
     fitted = _fit_speed(ds, s, prep, settings, bar, reciprocal)
-    if fitted.symmetric or fitted.converged or reciprocal is not None:
+    if fitted.speed != 0 or fitted.symmetric or fitted.converged or reciprocal is not None:
         return fitted
     alt = _fit_speed(ds, s, prep, settings, bar, True)
     full = {"response_error_max": fitted.record["response_error_max"],
@@ -869,7 +869,12 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
         if binf_known:
             options = [("dataset", binf_data)]
         else:
-            options = [("zero", np.zeros((d, d))), ("tail", binf_data)]
+            offdiag = np.array(binf_data, float)
+            np.fill_diagonal(offdiag, 0.0)
+            # 0 (the entries the speed leaves alone), then the data's high-frequency limit everywhere,
+            # then off the diagonal only (the speed's Coriolis-like terms, U A33_inf in B35 of strip
+            # theory; a tail fitted on a diagonal trades against the memory's highest poles)
+            options = [("zero", np.zeros((d, d))), ("tail", binf_data), ("tail off the diagonal", offdiag)]
         variants = [(f"fixed, B_inf {label}", [True] * len(entries), Bm) for label, Bm in options]
     else:
         variants = [(name, use, None) for name, use in variants]
