@@ -6,7 +6,9 @@ Model (one structure for every speed; ``fluid-memory.md`` §10.1, §13):
     H^(s) = s A_inf + B_inf + E / s + K~(s),      K~(s) = sum_p R_p / (s - a_p)  (strictly proper)
 
 * U = 0: B_inf = 0, E = 0, K~(0) = 0 (a linear constraint on the residues), R_p symmetric
-  (reciprocity: the upper triangle is fitted and copied). A_inf from the data, or estimated with
+  (reciprocity: the upper triangle is fitted and copied) — unless the data's asymmetry alone moves
+  the response beyond the group margin: then the full matrix (both triangles, residues
+  unconstrained, passive in its Hermitian part), kept when it is sound, else the symmetric fit. A_inf from the data, or estimated with
   the memory (the s-term of the fit) where the source has none, where the data are
   Kramers-Kronig-inconsistent (``ainf="auto"``) or on request (``ainf="estimate"``).
 * U > 0: A_inf(U), B_inf(U) and E_U are identified with the memory (VF's s, constant and 1/s

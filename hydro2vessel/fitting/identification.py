@@ -757,6 +757,8 @@ def _fit_vf(ds, *, ainf, omega_range, exclude_frequencies, detect_spikes, signif
                 prep = prepare_speed(ds, s, settings, pairs, "all", scale)
                 f = engine.fit_speed(ds, s, prep, vf, bar)
                 f.record["removed"] = prep.cleaning.removed if f.speed == 0 else f.record.pop("removed_at_speed")
+                if not f.symmetric and f.speed == 0:
+                    prep.data = prepare.speed_data(ds, s)       # the R^2 of each triangle against its own data
                 f.record["couplings"] = _vf_coupling_records(f, prep, pairs)
                 fits.append(f)
                 records.append(f.record)

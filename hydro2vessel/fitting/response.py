@@ -23,8 +23,10 @@ real coefficients, so following seas with w_e < 0 need no special case); coeffic
 on heading (VERES) are the values at the (w, beta) grid point, heading-independent ones are
 interpolated at |w_e|. Points whose |w_e| leaves the fitted band are not compared. Without an
 excitation force the dataset is forced by a unit load in each DOF in turn (the receptance), and
-the result says so. Without an inertia matrix M_RB = 0 (the RAO of the fluid loads alone, a
-stricter test), also said.
+the result says so. Without an inertia matrix, a single freely floating body's displaced mass
+inferred from the long-wave surge excitation on the translations
+(:func:`.prepare.inferred_rigid_body_mass`), else M_RB = 0 (the RAO of the fluid loads alone, a
+stricter test); the notes say which.
 
 The same quantities give the response-sensitivity weights of the fit: linearised,
 delta xi = -Z^-1 (i w_e delta H) xi, so an error delta H_jk moves DOF i by
