@@ -405,7 +405,8 @@ def test_a_kramers_kronig_inconsistent_lowest_point_leaves_the_band():
     WAMIT's run of the same body is flat there), confirmed in two diagonal entries: the point leaves
     the band and is listed. Negative controls: WAMIT's cylinder keeps its lowest point, and the same
     cylinder with that defect put in by hand (A11, A55 lowered by 10 % of their range at the lowest
-    frequency) loses it; one entry alone is not confirmed."""
+    frequency) loses it; one entry alone is not confirmed; a lowest point already removed (the
+    supply's lonely 0.105 rad/s) is not judged again (its next point is not an end point of the grid)."""
     from hydro2vessel.fitting.engine import _kk_inconsistent_lowest
     from hydro2vessel.fitting.prepare import dof_scale, length_scale, speed_data
 
@@ -419,10 +420,18 @@ def test_a_kramers_kronig_inconsistent_lowest_point_leaves_the_band():
         return _kk_inconsistent_lowest(data, (data.omega.min(), data.omega.max()), keep, dofs, unit)
 
     nemoh = lowest(fixture_dataset("wecsim-cylinder-nemoh"))
-    assert nemoh is not None and nemoh["record"]["omega"] == pytest.approx(0.04) and nemoh["next"] == pytest.approx(0.08)
+    assert nemoh is not None and nemoh["record"]["omega"] == pytest.approx(0.04) and nemoh["index"] == 0
     assert "Surge" in nemoh["record"]["reason"] and "Pitch" in nemoh["record"]["reason"]
     wamit = fixture_dataset("wecsim-cylinder-wamit")
     assert lowest(wamit) is None and lowest(wamit, (0,)) is None
     assert lowest(wamit, (0, 4)) is not None
     fitted = fitted_dataset("wecsim-cylinder-nemoh")
     assert load_report(fitted)["speeds"][0]["band"][0] == pytest.approx(0.08)
+    from hydro2vessel.fitting.engine import _kk_inconsistent_lowest as judge
+
+    supply = fixture_dataset("mss-supply-veres")
+    data = speed_data(supply, 0)
+    keep = np.ones(data.A.shape, bool)
+    keep[0] = False                                        # the lonely end point, removed by 3.4 step 6
+    assert judge(data, (data.omega.min(), data.omega.max()), keep, [str(x) for x in supply.influenced_dof.values],
+                 dof_scale(supply, length_scale(supply)[0])) is None

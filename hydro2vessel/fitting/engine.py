@@ -8,9 +8,10 @@ Model (one structure for every speed; ``fluid-memory.md`` §10.1, §13):
 * U = 0: B_inf = 0, E = 0, K~(0) = 0 (a linear constraint on the residues), R_p symmetric
   (reciprocity: the upper triangle is fitted and copied) — unless the data's asymmetry alone moves
   the response beyond the group margin: then the full matrix (both triangles, residues
-  unconstrained, passive in its Hermitian part), kept when it is sound, else the symmetric fit. A_inf from the data, or estimated with
-  the memory (the s-term of the fit) where the source has none, where the data are
-  Kramers-Kronig-inconsistent (``ainf="auto"``) or on request (``ainf="estimate"``).
+  unconstrained, passive in its Hermitian part), kept when it is sound, else the symmetric fit.
+  A_inf from the data, or estimated with the memory (the s-term of the fit) where the source has
+  none, where the data are Kramers-Kronig-inconsistent (``ainf="auto"``) or on request
+  (``ainf="estimate"``).
 * U > 0: A_inf(U), B_inf(U) and E_U are identified with the memory (VF's s, constant and 1/s
   terms), K~_U(0) is free. Nothing at speed is symmetric; every entry with data is fitted.
 
@@ -436,9 +437,10 @@ def _fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recip
 
         low = _kk_inconsistent_lowest(data, band, keep, dofs, dof_scale(ds, length_scale(ds)[0]))
         if low is not None:
-            # fluid-memory 3.4: the lowest point is outside the band, as a lonely one would be
-            prep.cleaning.removed.append(low["record"])
-            band = (low["next"], band[1])
+            # fluid-memory 3.4 step 8: the point leaves the band (and the comparison)
+            if low["record"] not in prep.cleaning.removed:
+                prep.cleaning.removed.append(low["record"])
+            band = (float(omega_data[low["index"] + 1]), band[1])
         # the reference is the data as they are; the fit targets their symmetric part (reciprocity)
         prob = build_problem(ds, s, band, points=settings.points, keep=keep)
     elif not heading_dependent:
@@ -648,12 +650,13 @@ KK_LOW_END = 0.05          # the lowest point departs from Kramers-Kronig by 5 %
 
 
 def _kk_inconsistent_lowest(data, band, keep, dofs, unit=None):
-    """The lowest data point of the band when its added mass contradicts its damping: A(w_k) -
+    """The lowest data point of the band (when no other rule removed it) if its added mass
+    contradicts its damping: A(w_k) -
     KK[B](w_k) is A_inf at every frequency of consistent data (fluid-memory 5.2), and at the
     lowest point of two diagonal entries (the confirmation of 3.4 step 4) it departs from the
     median over the other points by more than :data:`KK_LOW_END` of the entry's range of A (no
     causal model with that damping can follow it: Nemoh's finite-depth low end). Returns
-    {"record", "next"} or None. The end points escape the wild-point detector (3.4 step 6); this
+    {"record", "index"} (the data index) or None. The end points escape the wild-point detector (3.4 step 6); this
     is their test at the low end (the top is the band's upper-limit rule). Entries whose range of
     A is below :data:`COUPLING_NOISE` of the largest (unit-scaled by ``unit``: 1, 1/L) are
     numerical noise and not judged (the yaw of a cylinder)."""
@@ -661,6 +664,9 @@ def _kk_inconsistent_lowest(data, band, keep, dofs, unit=None):
 
     omega = data.omega
     inband = (omega >= band[0]) & (omega <= band[1])
+    first = int(np.flatnonzero(inband)[0]) if inband.any() else 0
+    if not inband.any() or not keep[first].all():
+        return None                       # already removed (a lonely end point): nothing to judge
     d = data.A.shape[1]
     unit = np.ones(d) if unit is None else np.asarray(unit, float)
     spans = np.array([np.ptp(data.A[inband, i, i][np.isfinite(data.A[inband, i, i])]) * unit[i] ** 2
@@ -677,14 +683,14 @@ def _kk_inconsistent_lowest(data, band, keep, dofs, unit=None):
         series = ainf_series(omega[ok], A, B)
         departure = abs(series[0] - float(np.median(series[1:]))) / span
         if departure > KK_LOW_END:
-            flagged.append((i, departure, float(omega[ok][0]), float(omega[ok][1])))
-    if len(flagged) < 2 or len({f[2] for f in flagged}) != 1:
+            flagged.append((i, departure))
+    if len(flagged) < 2:
         return None
-    text = ", ".join(f"{dofs[i]} {dep:.0%}" for i, dep, _, _ in flagged)
-    return {"record": {"omega": flagged[0][2], "coupling": "all",
+    text = ", ".join(f"{dofs[i]} {dep:.0%}" for i, dep in flagged)
+    return {"record": {"omega": float(omega[first]), "coupling": "all",
                        "reason": f"Kramers-Kronig-inconsistent lowest point (A departs from KK[B] by {text} of "
                                  "the range of A): outside the band"},
-            "next": max(f[3] for f in flagged)}
+            "index": first}
 
 
 def _keep_mask(prep, omega_data, band, d, symmetric) -> np.ndarray:
