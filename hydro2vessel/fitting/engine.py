@@ -377,27 +377,32 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recipr
     """Fit one forward speed. ``prep`` is :func:`identification.prepare_speed`'s result with
     every coupling requested (band, cleaned data; A and B symmetrised at rest).
 
-    At rest the model is symmetric unless the data's asymmetry alone moves the response by more
-    than ``margin * target``; then the full matrix is fitted, and if that model is not sound
-    (passive and stable) and within the target, the symmetric one is fitted too and the better
-    sound one kept (``reciprocal``: force the choice)."""
-    fitted = _fit_speed(ds, s, prep, settings, bar, reciprocal)
-    if fitted.speed != 0 or fitted.symmetric or fitted.converged or reciprocal is not None:
-        return fitted
-    alt = _fit_speed(ds, s, prep, settings, bar, True)
-    full = {"response_error_max": fitted.record["response_error_max"],
-            "passive": bool(fitted.passivity.get("passive")),
-            "stable": bool(fitted.passivity.get("vessel", {}).get("stable", True)),
-            "states": fitted.record["states"]}
-    sound = lambda f: bool(f.passivity.get("passive")) and f.passivity.get("vessel", {}).get("stable", True)  # noqa: E731
-    keep_alt = sound(alt) >= sound(fitted) and (sound(alt) > sound(fitted) or
-                                                alt.record["response_error_max"] <= full["response_error_max"])
-    chosen = alt if keep_alt else fitted
-    chosen.record["non_symmetric_fit"] = full
+    At rest the model is symmetric (reciprocity). When that model misses the target and the data's
+    asymmetry alone moves the response by more than a tenth of it, the full matrix is fitted too
+    (both triangles, passive in its Hermitian part) and the better sound one (passive and stable,
+    then the lower response error) kept. ``reciprocal``: True or False forces the choice."""
+    first = _fit_speed(ds, s, prep, settings, bar, True if reciprocal is None else reciprocal)
+    asymmetry = first.record.get("reciprocity_response_error") or 0.0
+    if reciprocal is not None or first.speed != 0 or first.converged or asymmetry <= 0.1 * settings.target:
+        return first
+    full = _fit_speed(ds, s, prep, settings, bar, False)
+
+    def sound(f):
+        return bool(f.passivity.get("passive")) and bool(f.passivity.get("vessel", {}).get("stable", True))
+
+    keep_full = (sound(full), -full.record["response_error_max"]) > (sound(first), -first.record["response_error_max"])
+    chosen, other = (full, first) if keep_full else (first, full)
+    chosen.record["alternative_fit"] = {"symmetric": other.symmetric, "converged": other.converged,
+                                        "response_error_max": other.record["response_error_max"],
+                                        "passive": bool(other.passivity.get("passive")),
+                                        "stable": bool(other.passivity.get("vessel", {}).get("stable", True)),
+                                        "states": other.record["states"]}
     chosen.record["notes"].append(
-        f"the full-matrix fit did not converge (response error {full['response_error_max']:.2%}, "
-        f"{'passive' if full['passive'] else 'NOT passive'}, {'stable' if full['stable'] else 'NOT stable'}); "
-        + ("the symmetric fit is kept" if keep_alt else "it is kept (the symmetric fit is worse)"))
+        f"the symmetric fit missed the target ({first.record['response_error_max']:.2%}); the full-matrix fit "
+        f"{'met' if full.converged else 'missed'} it ({full.record['response_error_max']:.2%}, "
+        f"{'passive' if full.passivity.get('passive') else 'NOT passive'}, "
+        f"{'stable' if full.passivity.get('vessel', {}).get('stable', True) else 'NOT stable'}): "
+        f"the {'full-matrix' if keep_full else 'symmetric'} fit is kept")
     return chosen
 
 
@@ -471,8 +476,8 @@ def _fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recip
         sym = 0.5 * (prob.H_data + np.swapaxes(prob.H_data, 2, 3))
         err = prob.error_of(sym)
         reciprocity = float(np.nanmax(err)) if np.isfinite(err).any() else 0.0
-        if reciprocity > settings.margin * settings.target and reciprocal is not True:
-            # the target is the response of the data as given: a symmetric model cannot meet it
+        if reciprocal is False:
+            # the target is the response of the data as given: the symmetric model did not meet it
             symmetric = False
             notes.append(f"the data are not reciprocal (A, B asymmetric): their symmetric part alone moves the "
                          f"response by up to {reciprocity:.2%}; the full (non-symmetric) matrix is fitted, "
