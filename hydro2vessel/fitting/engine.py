@@ -665,7 +665,7 @@ def _kk_inconsistent_lowest(data, band, keep, dofs, unit=None):
     is their test at the low end (the top is the band's upper-limit rule). Entries whose range of
     A is below :data:`COUPLING_NOISE` of the largest (unit-scaled by ``unit``: 1, 1/L) are
     numerical noise and not judged (the yaw of a cylinder)."""
-    from .kramers_kronig import ainf_series
+    from .kramers_kronig import kk_transform
 
     omega = data.omega
     inband = (omega >= band[0]) & (omega <= band[1])
@@ -685,7 +685,9 @@ def _kk_inconsistent_lowest(data, band, keep, dofs, unit=None):
         span = float(np.ptp(A))
         if not span > 0 or not np.any(B):
             continue
-        series = ainf_series(omega[ok], A, B)
+        # A - KK[B] at the lowest point and at up to 40 others for the median (O(n) each)
+        at = np.unique(np.concatenate([[0], np.linspace(1, A.size - 1, min(40, A.size - 1)).astype(int)]))
+        series = A[at] - kk_transform(omega[ok], B, omega[ok][at])
         departure = abs(series[0] - float(np.median(series[1:]))) / span
         if departure > KK_LOW_END:
             flagged.append((i, departure))
