@@ -763,6 +763,8 @@ def _fit_vf(ds, *, ainf, omega_range, exclude_frequencies, detect_spikes, signif
                 prep = prepare_speed(ds, s, settings, pairs, "all", scale)
                 f = engine.fit_speed(ds, s, prep, vf, bar)
                 f.record["removed"] = prep.cleaning.removed if f.speed == 0 else f.record.pop("removed_at_speed")
+                if not f.symmetric and f.speed == 0:
+                    prep.data = prepare.speed_data(ds, s)       # the R^2 of each triangle against its own data
                 f.record["couplings"] = _vf_coupling_records(f, prep, pairs)
                 fits.append(f)
                 records.append(f.record)
@@ -795,7 +797,7 @@ def _vf_coupling_records(f, prep, pairs) -> list:
     for i, k in pairs:
         key = (i, k) if (i, k) in f.statuses else (k, i)
         status = f.statuses.get(key, "not in the model")
-        if f.speed == 0 and i > k and status == "fitted":
+        if f.symmetric and i > k and status == "fitted":
             status = f"copied from ({dofs[k]}, {dofs[i]})"
         rec = {"pair": [dofs[i], dofs[k]], "pair_label": f"{dofs[i]}-{dofs[k]}", "status": status,
                "diagonal": i == k}
