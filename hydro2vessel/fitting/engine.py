@@ -384,6 +384,14 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recipr
     asymmetry = first.record.get("reciprocity_response_error") or 0.0
     if reciprocal is not None or first.speed != 0 or first.converged or asymmetry <= 0.1 * settings.target:
         return first
+    lowest, at, share = data_damping_definiteness(prep.data)
+    if reciprocal is None and share >= NOT_PASSIVE_SHARE:
+        first.record["notes"].append(
+            f"the data are not passive: the Hermitian part of B(w) (unit-scaled) is indefinite beyond "
+            f"{DATA_NOT_PASSIVE:g} at {share:.0%} of the frequencies (down to {lowest:.3g} of the largest damping at "
+            f"{at:.3g} rad/s), so no passive model can follow them; no full-matrix fit is tried "
+            "(fluid-memory.md §10.1)")
+        return first
     full = _fit_speed(ds, s, prep, settings, bar, False)
 
     def sound(f):
@@ -403,6 +411,23 @@ def fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recipr
         f"{'stable' if full.passivity.get('vessel', {}).get('stable', True) else 'NOT stable'}): "
         f"the {'full-matrix' if keep_full else 'symmetric'} fit is kept")
     return chosen
+
+
+DATA_NOT_PASSIVE = 1e-2    # of the largest (unit-scaled) damping: data this far from passive cannot be followed
+NOT_PASSIVE_SHARE = 0.1    # ... at this share of the frequencies (not an isolated irregular-frequency glitch)
+
+
+def data_damping_definiteness(data) -> tuple[float, float, float]:
+    """(smallest eigenvalue of the Hermitian part of the data's B(w), unit-scaled so that the largest
+    diagonal damping is 1; the frequency where it occurs; the share of the frequencies where it is
+    below -DATA_NOT_PASSIVE). Radiated power is v^T B v >= 0 for every motion v, so systematically
+    negative values mean data no passive model can reproduce."""
+    B = np.nan_to_num(np.asarray(data.B, float))
+    scale = _unit_scale(data)
+    Bs = B * scale[None, :, None] * scale[None, None, :]
+    lam = np.linalg.eigvalsh((Bs + np.swapaxes(Bs, 1, 2)) / 2)[:, 0]
+    j = int(np.argmin(lam))
+    return float(lam[j]), float(np.asarray(data.omega)[j]), float(np.mean(lam < -DATA_NOT_PASSIVE))
 
 
 def _fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, reciprocal=None) -> SpeedFit:
@@ -822,7 +847,9 @@ def _speed_limits(smp: Samples, plan, prep, binf_data, entries, settings):
     return plan, binf, restoring, low_damping
 
 
-STALL = 6                  # a variant stops when 6 more orders did not lower its best error
+STALL = 3                  # a variant stops when 3 more orders did not lower its best error (6 searched
+                           # longer for the same models: measured on every fixture and the held-out FPSO
+                           # and semisub, only the supply and the FPSO changed, to fewer states, within 2 %)
 
 
 def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, band, at_rest, d,
