@@ -335,6 +335,18 @@ def test_rm3_data_are_not_passive():
     assert sym > TARGET and lam < -0.1 and nearest > TARGET, (lam, nearest, sym)
     lam, nearest, sym = _nearest_passive_data("wecsim-cylinder-wamit")
     assert sym < 0.1 * TARGET and lam > -1e-3 and nearest < 0.1 * TARGET, (lam, nearest, sym)
+    # the fit sees it from B alone (engine.data_damping_definiteness), says so and exits 1 without a
+    # full-matrix attempt that could not be passive either; the cylinder's B is positive semidefinite
+    from hydro2vessel.fitting.engine import DATA_NOT_PASSIVE, NOT_PASSIVE_SHARE, data_damping_definiteness
+    from hydro2vessel.fitting.prepare import speed_data
+
+    rm3 = fitted_dataset("wecsim-rm3-wamit")
+    rec = load_report(rm3)["speeds"][0]
+    assert int(rm3.attrs["radiation_model_converged"]) == 0 and "alternative_fit" not in rec
+    assert any(n.startswith("the data are not passive") for n in rec["notes"]), rec["notes"]
+    for name, bad in (("wecsim-rm3-wamit", True), ("wecsim-cylinder-wamit", False), ("mss-tanker-wamit", False)):
+        lowest, _, share = data_damping_definiteness(speed_data(fixture_dataset(name), 0))
+        assert (share >= NOT_PASSIVE_SHARE and lowest < -DATA_NOT_PASSIVE) == bad, (name, lowest, share)
 
 
 def test_non_reciprocal_passive_data_get_a_non_symmetric_passive_model():
