@@ -102,7 +102,7 @@ def no_warning(category=Warning):
 
 # fixtures whose default fit is too slow for the suite (RM3: 43 s, two bodies, 417 states) or that
 # have nothing to fit (the SEAWAY export has no added mass or damping)
-NOT_FITTED = {"wecsim-rm3-wamit": "the two-body RM3 (7 s fit, data not passive: tests/test_fitting_vf.py)", "mss-supply-seaway": "no A, B in a SEAWAY export"}
+NOT_FITTED = {"wecsim-rm3-wamit": "the two-body RM3 (7 s fit, data not passive: tests/fitting/test_fitting_vf.py)", "mss-supply-seaway": "no A, B in a SEAWAY export"}
 
 
 def fitted_dataset(name: str):

@@ -18,7 +18,7 @@ from hydro2vessel.errors import Hydro2VesselError
 from hydro2vessel.simulation import scenario, simulate
 from simhelpers import fitted_tanker
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 @pytest.fixture(scope="module")
