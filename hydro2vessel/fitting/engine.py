@@ -34,7 +34,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
+from ..dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING
+from ..transforms import dataset_encounter_frequency
 from . import passivity, vectorfit
 from .kramers_kronig import ainf_estimate
 from .response import TARGET, ResponseProblem, build_problem
@@ -330,13 +331,7 @@ def _speed_samples(ds, s, prob: ResponseProblem, sens, band) -> Samples:
 
 def _encounter(ds, s) -> np.ndarray:
     """Signed encounter frequency (n_omega, n_beta) of speed index s (conventions §6.3)."""
-    from ..transforms import dispersion_parameters, wavenumber
-
-    omega = np.asarray(ds[OMEGA].values, float)
-    depth, g = dispersion_parameters(ds)
-    U = float(ds[SPEED].values[s])
-    beta = np.asarray(ds[DIRECTION].values, float)
-    return omega[:, None] - wavenumber(omega, depth, g)[:, None] * U * np.cos(beta)[None, :]
+    return dataset_encounter_frequency(ds).values[s]
 
 
 def _grid_values(prob: ResponseProblem, gm: GroupModel) -> np.ndarray:

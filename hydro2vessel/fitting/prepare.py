@@ -145,16 +145,16 @@ def inferred_rigid_body_mass(ds: xr.Dataset):
 
     Returns (M (6, 6), note), or (None, reason) where the data do not let it be inferred
     (several bodies, no long-wave frequencies, no excitation, estimates that disagree)."""
-    from ..transforms import wavenumber
+    from ..constants import SEAWATER_DENSITY
+    from ..transforms import dispersion_parameters, wavenumber
 
     if ds.sizes[INFLUENCED] != 6:
         return None, "several bodies: no rigid-body mass inferred"
     if "excitation_force" not in ds or "added_mass" not in ds:
         return None, "no excitation force: no rigid-body mass inferred"
     omega = np.asarray(ds[OMEGA].values, float)
-    g = float(ds["g"].values) if "g" in ds else 9.81
-    rho = float(ds["rho"].values) if "rho" in ds else 1025.0
-    depth = float(ds["water_depth"].values) if "water_depth" in ds else np.inf
+    depth, g = dispersion_parameters(ds)
+    rho = float(ds["rho"].values) if "rho" in ds else SEAWATER_DENSITY
     C = np.asarray(ds["hydrostatic_stiffness"].values, float).reshape(-1, 6, 6)[0] if "hydrostatic_stiffness" in ds \
         else np.zeros((6, 6))
     L = max(length_scale(ds)[0], np.sqrt(max(C[2, 2], 0.0) / (rho * g)))   # the waterplane's size at least

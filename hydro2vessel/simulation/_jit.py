@@ -36,6 +36,17 @@ def compile_module(namespace: dict, names) -> dict:
     return plain
 
 
+def plain_namespace(plain: dict, namespace: dict, names, extra: dict | None = None) -> dict:
+    """A copy of a module's ``namespace`` in which the kernels ``names`` are their plain versions
+    (``plain``, rebound to it in turn), then ``extra`` added: plain numpy calling plain numpy, the
+    reference of the compiled kernels."""
+    namespace = dict(namespace)
+    for name in names:
+        namespace[name] = rebind(plain[name], namespace)
+    namespace.update(extra or {})
+    return namespace
+
+
 def rebind(function, namespace: dict, **replacements):
     """A copy of a plain function whose globals are ``namespace`` with ``replacements``: a plain
     driver that calls some plain and some compiled kernels."""

@@ -806,12 +806,9 @@ def kernels() -> dict:
 
 def plain_kernels() -> dict:
     """Every kernel as plain numpy calling plain numpy (the reference of the compiled ones)."""
-    plain = kernels()["plain"]
-    namespace = dict(globals())
-    for name in KERNELS:
-        namespace[name] = _jit.rebind(plain[name], namespace)
-    namespace.update(PLAIN_HELPERS)
-    namespace.update({name: stage_loads.plain_kernels()[name] for name in ("dp_law", "environment")})
+    loads = stage_loads.plain_kernels()
+    namespace = _jit.plain_namespace(kernels()["plain"], globals(), KERNELS,
+                                     {**PLAIN_HELPERS, "dp_law": loads["dp_law"], "environment": loads["environment"]})
     return {name: namespace[name] for name in KERNELS}
 
 

@@ -309,8 +309,5 @@ def kernels() -> dict:
 
 def plain_kernels() -> dict:
     """Every kernel as plain numpy calling plain numpy (the reference of the compiled ones)."""
-    plain = kernels()["plain"]
-    namespace = dict(globals())
-    for name in KERNELS:
-        namespace[name] = _jit.rebind(plain[name], namespace)
+    namespace = _jit.plain_namespace(kernels()["plain"], globals(), KERNELS)
     return {name: namespace[name] for name in KERNELS}
