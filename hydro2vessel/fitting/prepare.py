@@ -52,7 +52,7 @@ def _matrix(var: xr.DataArray, speed_index: int, notes: list) -> np.ndarray:
         notes.append(f"{var.name}: heading-dependent; the beta = {np.degrees(beta[j]):.4g} deg block "
                      "is fitted (there omega_e = omega)")
     order = [d for d in (OMEGA, INFLUENCED, RADIATING) if d in var.dims]
-    return np.asarray(var.transpose(*order).values, float)
+    return np.array(var.transpose(*order).values, float)    # a copy: callers edit it, never the dataset
 
 
 def speed_data(ds: xr.Dataset, speed_index: int) -> SpeedData:

@@ -447,3 +447,16 @@ def test_a_kramers_kronig_inconsistent_lowest_point_leaves_the_band():
     keep[0] = False                                        # the lonely end point, removed by 3.4 step 6
     assert judge(data, (data.omega.min(), data.omega.max()), keep, [str(x) for x in supply.influenced_dof.values],
                  dof_scale(supply, length_scale(supply)[0])) is None
+
+
+def test_the_fit_s_data_are_copies_of_the_dataset():
+    """prepare.speed_data hands out copies: a caller that edits them (the fit's cleaning, a test)
+    leaves the dataset as it was."""
+    from hydro2vessel.fitting.prepare import speed_data
+
+    ds = fixture_dataset("capytaine-cylinder")
+    before = ds.added_mass.values.copy()
+    data = speed_data(ds, 0)
+    data.A[...] = 0.0
+    data.B[...] = 0.0
+    np.testing.assert_array_equal(ds.added_mass.values, before)
