@@ -842,9 +842,11 @@ def _speed_limits(smp: Samples, plan, prep, binf_data, entries, settings):
     return plan, binf, restoring, low_damping
 
 
-STALL = 3                  # a variant stops when 3 more orders did not lower its best error (6 searched
-                           # longer for the same models: measured on every fixture and the held-out FPSO
-                           # and semisub, only the supply and the FPSO changed, to fewer states, within 2 %)
+STALL = 3                  # at rest a variant stops when 3 more orders did not lower its best error (6
+                           # searched longer for the same models: every fixture and the held-out FPSO and
+                           # semisub kept their errors, the supply and FPSO with fewer states)
+STALL_AT_SPEED = 6         # at speed the error falls less steadily with the order (the asymptote variants):
+                           # the STF supply's heave at 7.5 m/s needs 22 poles, reached only with 6
 
 
 def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, band, at_rest, d,
@@ -934,7 +936,7 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
         ctx = {"sx": sx_fit, "F": F, "W": W, "real_only": real_only, "known_a": known_a, "known_b": known_b}
         last = SWITCH_POLES if vi < len(variants) - 1 else settings.max_poles
         P, best_here, since = max(settings.min_poles, 2), np.inf, 0
-        while P <= last and since < STALL:
+        while P <= last and since < (STALL if at_rest else STALL_AT_SPEED):
             poles = vectorfit.relocate(sx_fit, F, W, vectorfit.initial_poles(band[0], band[1], P), terms,
                                        settings.relocations)
             gm = GroupModel(gdofs, entries, poles, vectorfit.fit_residues(sx_fit, F, W, poles, terms, real_only),

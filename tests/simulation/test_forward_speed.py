@@ -8,6 +8,8 @@ against the time derivative of its own wave-frequency motion, and the drift in e
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.optimize
@@ -229,6 +231,26 @@ def speed_vessel(request):
     if not speedhelpers.fit_stores_speed_terms():
         pytest.xfail("waits for the forward-speed fit (issue 13, fit side): the fit stores no B_inf(U), E_U")
     return speedhelpers.fitted_stf_dataset()
+
+
+def test_the_forward_speed_fit_meets_the_response_target_at_every_speed():
+    """Issue 12/13: the default fit of the STF supply at 2.5, 5 and 7.5 m/s responds within 2 % of
+    its data in every DOF, heading and speed (fitting.response's metric), converged, and its
+    assembled vessel is stable at every speed (the simulator's state matrix)."""
+    import speedhelpers
+    from hydro2vessel.fitting.response import TARGET, response_error, table
+    from hydro2vessel.simulation.model import CumminsModel
+
+    fitted = speedhelpers.fitted_stf_dataset()
+    err = response_error(fitted)
+    print(table(err))
+    assert float(err["response_error"].max()) <= TARGET, table(err)
+    assert int(fitted.attrs["radiation_model_converged"]) == 1
+    for s in range(1, fitted.sizes["forward_speed"]):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            lam = CumminsModel.from_dataset(fitted, s).eigenvalues()
+        assert lam.real.max() <= 1e-8 * np.abs(lam).max(), (s, lam.real.max())
 
 
 class DataRao:
