@@ -8,7 +8,7 @@ After transients, heave, roll and pitch amplitude and phase equal
   with the damping the simulator uses (the tanker's .frc external damping): 2 % and 3 deg — the
   memory model carries A(w) and B(w).
 
-Five frequencies (0.35, the roll and heave resonances of the data, 0.8, 1.1 rad/s) in beam,
+Six frequencies (0.35, the roll, heave and pitch resonances of the data, 0.8, 1.1 rad/s) in beam,
 bow-quartering (140 deg) and head seas.
 """
 
@@ -33,7 +33,7 @@ H = 0.05
 def setup():
     ds = fitted_tanker()
     wn = natural_frequencies(ds)
-    omegas = [0.35, wn["Roll"], wn["Heave"], 0.8, 1.1]
+    omegas = [0.35, wn["Roll"], wn["Heave"], wn["Pitch"], 0.8, 1.1]
     model = CumminsModel.from_dataset(ds)
     F = ds["excitation_force"].isel(forward_speed=0).transpose("omega", "wave_direction", "influenced_dof").values
     table = DirectionalTable(ds["omega"].values, ds["wave_direction"].values, F)
