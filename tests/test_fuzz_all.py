@@ -8,6 +8,9 @@ Two layers, fixed seeds, all in-process:
   cut or flipped for netCDF) and handed as a stream to its ``parse_*`` function. Large tables are
   cut to their first lines first (the parsers take any prefix), so that a mutant costs
   milliseconds.
+* **MSS MAT-files**: MSS's own ``tanker.mat`` and ``supply.mat`` cut or with a byte flipped, and
+  with one field of ``vessel`` removed, made text, NaN or reshaped (written back with
+  ``scipy.io.savemat``), read with the MSS reader.
 * **case level** (cross-file cuts): one file of a real case is cut or loses a line while its
   siblings stay good (a truncated ``.out`` beside good numeric files, a VERES run with one file
   cut, a Nemoh result or an AQWA file cut) and the whole case is read with ``hydro2vessel.read``.
@@ -31,6 +34,7 @@ import hydro2vessel as h2v
 from hydro2vessel.errors import Hydro2VesselError, ParseError
 from hydro2vessel.formats.aqwa import reader as aqwa
 from hydro2vessel.formats.capytaine import reader as capytaine
+from hydro2vessel.formats.mss import reader as mss
 from hydro2vessel.formats.nemoh import reader as nemoh
 from hydro2vessel.formats.veres import reader as veres
 from hydro2vessel.formats.veres import seaway
@@ -188,6 +192,23 @@ def test_fuzz_every_reader_and_fixture(tmp_path, capsys):
                 counts["internal errors"] += 1
                 problems.append(f"{path.name}: {description}: internal error {type(error).__name__}: {error}")
 
+    for n, (path, mutated) in enumerate(_mat_mutants(tmp_path)):
+        counts["file mutants"] += 1
+        per_reader["mss"] += 1
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                mss.read(mutated)
+            counts["parsed"] += 1
+        except Hydro2VesselError as error:
+            ok = mutated.name in str(error)
+            counts["clear errors" if ok else "errors without the file name"] += 1
+            if not ok:
+                problems.append(f"{path.name} mutant {n}: {error}")
+        except Exception as error:  # noqa: BLE001
+            counts["internal errors"] += 1
+            problems.append(f"{path.name} mutant {n} ({mutated.name}): internal error {type(error).__name__}: {error}")
+
     for label, folder, entry, options, damaged in _cases(tmp_path):
         for k, (name, count) in enumerate(damaged):
             original = (folder / name).read_bytes()
@@ -217,7 +238,40 @@ def test_fuzz_every_reader_and_fixture(tmp_path, capsys):
               f"{counts['internal errors']} internal errors, {len(problems)} problems")
     assert not problems, "\n".join(problems[:30])
     assert total >= 1000 and counts["internal errors"] == 0
-    assert set(per_reader) >= {"wamit", "veres", "seaway", "capytaine", "nemoh", "aqwa", "hams"}
+    assert set(per_reader) >= {"wamit", "veres", "seaway", "capytaine", "nemoh", "aqwa", "hams", "mss"}
+
+
+MAT_FIELDS = ("freqs", "headings", "velocities", "MRB", "C", "A", "B", "Bv", "forceRAO", "motionRAO", "driftfrc",
+              "main")
+
+
+def _mat_mutants(tmp):
+    """(source, mutated file) pairs: MSS's own vessel files cut or byte-flipped (binary), and with
+    one field of the ``vessel`` structure removed, made text, NaN or reshaped."""
+    import scipy.io
+
+    rng = np.random.default_rng(16_900)
+    for source in (sample("mss-tanker-wamit", "mss-reference", "tanker.mat"),
+                   sample("mss-supply-shipx", "mss-reference", "supply.mat")):
+        data = source.read_bytes()
+        for n, (_, damaged) in enumerate(_netcdf_mutants(data, 16_800 + len(data) % 97, 12)):
+            target = tmp / f"bytes{n}_{source.name}"
+            target.write_bytes(damaged)
+            yield source, target
+        vessel = scipy.io.loadmat(source, squeeze_me=False, struct_as_record=True)["vessel"][0, 0]
+        fields = [f for f in MAT_FIELDS if f in vessel.dtype.names]
+        for n in range(16):
+            field, how = fields[n % len(fields)], ("drop", "text", "nan", "reshape")[int(rng.integers(4))]
+            record = {name: vessel[name] for name in vessel.dtype.names if not (how == "drop" and name == field)}
+            if how == "text":
+                record[field] = "not a number"
+            elif how == "nan" and np.issubdtype(np.asarray(vessel[field]).dtype, np.number):
+                record[field] = np.full_like(np.asarray(vessel[field], float), np.nan)
+            elif how == "reshape" and np.issubdtype(np.asarray(vessel[field]).dtype, np.number):
+                record[field] = np.asarray(vessel[field], float).ravel()[:-1]
+            target = tmp / f"{how}_{field}_{n}_{source.name}"
+            scipy.io.savemat(target, {"vessel": record})
+            yield source, target
 
 
 def _format_of(parser) -> str:

@@ -41,7 +41,7 @@ def load(path, variable: str):
 
     try:
         data = scipy.io.loadmat(os.fspath(path), mat_dtype=True, squeeze_me=False, struct_as_record=True)
-    except (ValueError, TypeError, OSError, NotImplementedError) as exc:
+    except Exception as exc:  # noqa: BLE001 - scipy's decoder raises zlib.error, struct.error, ... for a damaged file
         raise ParseError(path, None, "a MATLAB MAT-file (v5/v7)", f"{type(exc).__name__}: {exc}") from None
     if variable not in data:
         raise ParseError(path, None, f"a variable {variable!r} (MSS writes it)",
@@ -115,7 +115,10 @@ def open_case(path, *, abc="auto", rao_reference_point=None, undo_mss_defects="a
         raise FormatError(f"undo_mss_defects must be 'auto' or False, not {undo_mss_defects!r}")
     grid = _grid(vessel, path)
     data = _matrices(vessel, grid, path, notes)
-    main = vessel["main"]
+    main = vessel.get("main")
+    if not isinstance(main, dict):
+        raise ParseError(path, None, "vessel.main, a structure (name, Lpp, B, T, m, CG, ...)",
+                         "no such field" if main is None else type(main).__name__)
     body, particulars = _main(main, path)
     particulars["water_depth"] = float(water_depth)
     if not np.isfinite(water_depth):
@@ -167,6 +170,25 @@ def _array(vessel: dict, key: str, path, what: str) -> np.ndarray:
     return value
 
 
+def _blocks(vessel: dict, key: str, path, what: str) -> np.ndarray:
+    """A 6 x 6 matrix or a 6 x 6 x N stack (MSS's C and Bv per frequency slot) as 6 x 6 x N."""
+    value = _array(vessel, key, path, what)
+    if value.size == 0 or value.size % 36 or value.shape[:2] != (6, 6):
+        raise ParseError(path, None, f"vessel.{key} ({what}) of size 6 x 6 (x N)", f"size {value.shape}")
+    return value.reshape(6, 6, -1)
+
+
+def _struct(vessel: dict, key: str, path) -> dict | None:
+    """The RAO structure ``vessel.<key>`` (fields w, amp and, but for drift, phase), or None."""
+    if key not in vessel:
+        return None
+    struct = vessel[key]
+    if not isinstance(struct, dict) or "w" not in struct or "amp" not in struct:
+        raise ParseError(path, None, f"vessel.{key} a structure with fields w, amp, phase",
+                         type(struct).__name__ if not isinstance(struct, dict) else f"fields {sorted(struct)}")
+    return struct
+
+
 def _cells(cell) -> int:
     return np.asarray(cell, dtype=object).size if cell is not None else 0
 
@@ -183,7 +205,8 @@ def _grid(vessel: dict, path) -> dict:
     infinity = freqs[-1] == INFINITY_PLACEHOLDER
     zero = freqs[0] == 0.0
     data_slots = np.arange(int(zero), freqs.size - int(infinity))
-    rao_w = [np.asarray(vessel[k]["w"], float).ravel() for k in ("motionRAO", "forceRAO", "driftfrc") if k in vessel]
+    rao_w = [_array(struct, "w", path, f"{k} frequencies, rad/s").ravel()
+             for k in ("motionRAO", "forceRAO", "driftfrc") if (struct := _struct(vessel, k, path)) is not None]
     omega = freqs[data_slots]
     for w in rao_w:
         omega = _union(omega, w)
@@ -240,14 +263,18 @@ def _matrices(vessel: dict, grid: dict, path, notes: list) -> dict:
     nan = np.full((nv, 6, 6), np.nan)
     data["added_mass_zero_frequency"] = A[:, 0] if grid["zero"] else nan
     data["added_mass_infinite_frequency"] = A[:, -1] if grid["infinity"] else nan.copy()
-    data["inertia_matrix"] = _array(vessel, "MRB", path, "rigid-body mass")
-    C = _array(vessel, "C", path, "restoring")
-    C = C if C.ndim == 2 else C.reshape(6, 6, -1)
-    data["hydrostatic_stiffness"] = C if C.ndim == 2 else C[:, :, -1]   # MSS's G = vessel.C(:,:,end)
-    if C.ndim == 3 and not np.allclose(C, C[:, :, -1:], rtol=1e-12, atol=0):
+    MRB = _blocks(vessel, "MRB", path, "rigid-body mass")
+    if MRB.shape[2] != 1:
+        raise ParseError(path, None, "vessel.MRB (rigid-body mass) of size 6 x 6", f"size {MRB.shape}")
+    data["inertia_matrix"] = MRB[:, :, 0]
+    C = _blocks(vessel, "C", path, "restoring")
+    data["hydrostatic_stiffness"] = C[:, :, -1]   # MSS's G = vessel.C(:,:,end)
+    if not np.allclose(C, C[:, :, -1:], rtol=1e-12, atol=0):
         notes.append("vessel.C differs between its slots: the last one (MSS's G) taken")
     if "Bv" in vessel:
-        Bv = np.asarray(vessel["Bv"], float).reshape(6, 6, -1)
+        Bv = _blocks(vessel, "Bv", path, "viscous damping")
+        if Bv.shape[2] not in (1, freqs.size):
+            raise ParseError(path, None, f"vessel.Bv of size 6 x 6 (x {freqs.size} frequency slots)", f"size {Bv.shape}")
         if np.any(Bv):
             if np.allclose(Bv, Bv[:, :, :1], rtol=1e-12, atol=0):
                 data["viscous_damping"] = Bv[:, :, 0]
@@ -260,11 +287,11 @@ def _matrices(vessel: dict, grid: dict, path, notes: list) -> dict:
 
 def _rao(vessel: dict, key: str, grid: dict, path, cells: int) -> np.ndarray | None:
     """(Nv, omega, heading, DOF) complex from the amp/phase cells (drift: real, ``cells`` DOFs)."""
-    if key not in vessel:
+    struct = _struct(vessel, key, path)
+    if struct is None:
         return None
-    struct = vessel[key]
     nv = grid["speeds"].size
-    w = np.asarray(struct["w"], float).ravel()
+    w = _array(struct, "w", path, f"{key} frequencies, rad/s").ravel()
     amp = np.asarray(struct["amp"], dtype=object).ravel()
     phase = np.asarray(struct["phase"], dtype=object).ravel() if "phase" in struct else None
     if amp.size < cells:
