@@ -560,21 +560,23 @@ def _fit_speed(ds: xr.Dataset, s: int, prep, settings: Settings, bar=None, recip
         for a, b in ({(j, k), (k, j)} if symmetric else {(j, k)}):
             ainf[a, b], binf[a, b] = ref[(j, k)][0], ref[(j, k)][1]
             estimated[a, b] = plan[(j, k)][1]
-    errors = prob.error_of(model_impedance(prob.omega_e, ainf, binf, E, model))
+    # judged as it is stored and simulated: a "no data" entry (NaN, unknown) contributes nothing
+    # (response.fitted_terms); with the NaN the whole solve was NaN and the acceptance vacuous
+    errors = prob.error_of(model_impedance(prob.omega_e, np.nan_to_num(ainf), binf, E, model))
     if at_rest:
         ptest = passivity.hermitian_test(*model, scale=_unit_scale(data))
         sound = ptest["passive"]
         if not symmetric:
             # a non-symmetric M + A_inf is not an energy: passivity of the memory alone does not
             # make the vessel stable; its state matrix decides
-            ptest["vessel"] = vessel_stability(prob, ainf, binf, E, model)
+            ptest["vessel"] = vessel_stability(prob, np.nan_to_num(ainf), binf, E, model)
             sound = sound and ptest["vessel"]["stable"]
             if not ptest["vessel"]["stable"]:
                 notes.append(f"the assembled vessel model at rest is unstable: eigenvalue(s) "
                              f"{ptest['vessel']['unstable'][:3]}")
     else:
         lam = np.linalg.eigvals(model[0]) if model[0].size else np.zeros(0)
-        vessel = vessel_stability(prob, ainf, binf, E, model)
+        vessel = vessel_stability(prob, np.nan_to_num(ainf), binf, E, model)
         ptest = {"passive": None, "stable": bool(np.all(lam.real < 0)) and vessel["stable"],
                  "memory_stable": bool(np.all(lam.real < 0)), "vessel": vessel,
                  "note": "passivity is a zero-speed property; at speed the assembled vessel model must be stable"}

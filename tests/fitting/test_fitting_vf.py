@@ -52,6 +52,9 @@ def test_response_error_within_two_percent_on_every_fixture(name, capsys):
             assert status[f"{dof}-{dof}"] == "fitted", dof
     assert np.nanmax(e) <= TARGET, _table(fitted)
     assert int(fitted.attrs["radiation_model_converged"]) == 1
+    # the fit's own acceptance (engine, before storing) is the public metric of the stored model
+    for sp, e_s in zip(rep["speeds"], e):
+        assert sp["response_error_max"] == pytest.approx(np.nanmax(e_s), rel=1e-6, abs=1e-12)
 
 
 def test_metric_controls():
