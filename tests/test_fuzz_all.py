@@ -176,38 +176,13 @@ def test_fuzz_every_reader_and_fixture(tmp_path, capsys):
     for n, path in enumerate((sample("capytaine-cylinder", "cylinder.nc"),
                               sample("wecsim-cylinder", "capytaine", "cylinder_hydrodynamics.nc"))):
         for description, data in _netcdf_mutants(path.read_bytes(), 16_500 + n, 20):
-            counts["file mutants"] += 1
             per_reader["capytaine"] += 1
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    capytaine.parse_dataset(capytaine.parse_netcdf(_named_bytes(data, path.name)), path.name)
-                counts["parsed"] += 1
-            except Hydro2VesselError as error:
-                ok = path.name in str(error)
-                counts["clear errors" if ok else "errors without the file name"] += 1
-                if not ok:
-                    problems.append(f"{path.name}: {description}: {error}")
-            except Exception as error:  # noqa: BLE001
-                counts["internal errors"] += 1
-                problems.append(f"{path.name}: {description}: internal error {type(error).__name__}: {error}")
-
-    for n, (path, mutated) in enumerate(_mat_mutants(tmp_path)):
-        counts["file mutants"] += 1
+            _binary_outcome(lambda: capytaine.parse_dataset(capytaine.parse_netcdf(_named_bytes(data, path.name)),
+                                                            path.name),
+                            path.name, f"{path.name}: {description}", counts, problems)
+    for path, mutated in _mat_mutants(tmp_path):
         per_reader["mss"] += 1
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                mss.read(mutated)
-            counts["parsed"] += 1
-        except Hydro2VesselError as error:
-            ok = mutated.name in str(error)
-            counts["clear errors" if ok else "errors without the file name"] += 1
-            if not ok:
-                problems.append(f"{path.name} mutant {n}: {error}")
-        except Exception as error:  # noqa: BLE001
-            counts["internal errors"] += 1
-            problems.append(f"{path.name} mutant {n} ({mutated.name}): internal error {type(error).__name__}: {error}")
+        _binary_outcome(lambda: mss.read(mutated), mutated.name, f"{path.name} as {mutated.name}", counts, problems)
 
     for label, folder, entry, options, damaged in _cases(tmp_path):
         for k, (name, count) in enumerate(damaged):
@@ -272,6 +247,24 @@ def _mat_mutants(tmp):
             target = tmp / f"{how}_{field}_{n}_{source.name}"
             scipy.io.savemat(target, {"vessel": record})
             yield source, target
+
+
+def _binary_outcome(read, name: str, label: str, counts, problems) -> None:
+    """A binary file's mutant: a result, or an error that names the file (no line to name)."""
+    counts["file mutants"] += 1
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            read()
+        counts["parsed"] += 1
+    except Hydro2VesselError as error:
+        ok = name in str(error)
+        counts["clear errors" if ok else "errors without the file name"] += 1
+        if not ok:
+            problems.append(f"{label}: {error}")
+    except Exception as error:  # noqa: BLE001 - what the harness exists to find
+        counts["internal errors"] += 1
+        problems.append(f"{label}: internal error {type(error).__name__}: {error}")
 
 
 def _format_of(parser) -> str:
