@@ -195,9 +195,12 @@ def write_netcdf4(ds: xr.Dataset, path, encoding: dict | None = None) -> None:
     xarray's netCDF4 store with xarray's own netCDF-C/HDF5 locks given: ``to_netcdf`` asks dask for
     its scheduler to choose a write lock, and with dask installed that imports dask.distributed
     (about 0.5 s of a CLI process). The data are in memory (no chunks), so nothing is deferred."""
-    from xarray.backends import NetCDF4DataStore
-    from xarray.backends.locks import HDF5_LOCK, NETCDFC_LOCK, combine_locks
-
+    try:
+        from xarray.backends import NetCDF4DataStore
+        from xarray.backends.locks import HDF5_LOCK, NETCDFC_LOCK, combine_locks
+    except ImportError:   # xarray moved its store internals: the public writer, slower to import
+        ds.to_netcdf(os.fspath(path), engine="netcdf4", format="NETCDF4", encoding=encoding)
+        return
     with NetCDF4DataStore.open(os.fspath(path), mode="w", format="NETCDF4",
                                lock=combine_locks([NETCDFC_LOCK, HDF5_LOCK])) as store:
         ds.dump_to_store(store, encoding=encoding or {})
