@@ -250,18 +250,15 @@ def _mat_mutants(tmp):
 
 
 def _binary_outcome(read, name: str, label: str, counts, problems) -> None:
-    """A binary file's mutant: a result, or an error that names the file (no line to name)."""
+    """A binary file's mutant: a valid dataset, or an error that names the file (no line to name)."""
     counts["file mutants"] += 1
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            read()
-        counts["parsed"] += 1
-    except Hydro2VesselError as error:
-        ok = name in str(error)
-        counts["clear errors" if ok else "errors without the file name"] += 1
-        if not ok:
-            problems.append(f"{label}: {error}")
+            outcome = check_outcome(read, label, name, need_line=False)
+        counts["clear errors" if outcome == "error" else "parsed"] += 1
+    except AssertionError as failure:
+        problems.append(str(failure))
     except Exception as error:  # noqa: BLE001 - what the harness exists to find
         counts["internal errors"] += 1
         problems.append(f"{label}: internal error {type(error).__name__}: {error}")
