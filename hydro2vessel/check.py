@@ -471,22 +471,18 @@ def _response(ds) -> CheckResult:
     if "radiation_model_A" not in ds:
         return CheckResult("model_response", title, NA, None, "no fitted radiation model")
     from .errors import Hydro2VesselError
-    from .fitting.response import TARGET, response_error
+    from .fitting.response import TARGET, response_error, worst_case
 
     try:
         err = response_error(ds)
     except (Hydro2VesselError, KeyError, ValueError, np.linalg.LinAlgError) as why:
         return CheckResult("model_response", title, NA, None, f"the response cannot be compared: {why}")
-    e = err["response_error"]
-    if not np.isfinite(e.values).any():
+    w = worst_case(err)
+    if w is None:
         return CheckResult("model_response", title, NA, None, "no DOF has a response to compare")
-    idx = np.unravel_index(int(np.nanargmax(e.values)), e.shape)
-    worst = float(e.values[idx])
-    case_dim = e.dims[1]
-    case = err[case_dim].values[idx[1]]
-    where = (f"{e[RADIATING].values[idx[2]]} at U = {float(err[SPEED].values[idx[0]]):g} m/s, "
-             + (f"heading {np.degrees(float(case)):.0f} deg" if case_dim == DIRECTION else f"unit force in {case}")
-             + f", {float(err['omega_at_max_error'].values[idx]):.3g} rad/s")
+    worst = w["error"]
+    heading = w["case"] if w["case"].startswith("unit force") else f"heading {w['case']}"
+    where = f"{w['dof']} at U = {w['speed']:g} m/s, {heading}, {w['omega']:.3g} rad/s"
     message = (f"max |xi_model - xi_data| / max |xi_data| per DOF (fluid-memory.md §11), worst "
                f"{100 * worst:.2f} % ({where}); target {100 * TARGET:g} %"
                + (f"; {err.attrs['notes']}" if err.attrs["notes"] else ""))

@@ -552,21 +552,34 @@ def _keep_mask(ds, rec) -> np.ndarray | None:
     return keep
 
 
+def worst_case(err: xr.Dataset, dof=None) -> dict | None:
+    """Where :func:`response_error`'s largest error is, over speeds and cases (and DOFs, unless
+    ``dof`` names one): {"error", "dof", "speed" m/s, "case" (text), "omega" rad/s}; None when
+    nothing was compared."""
+    e = err["response_error"]
+    if dof is not None:
+        e = e.sel({RADIATING: dof}, drop=False).expand_dims(RADIATING, axis=-1)
+    if not np.isfinite(e.values).any():
+        return None
+    idx = np.unravel_index(int(np.nanargmax(e.values)), e.shape)
+    case_dim = e.dims[1]
+    case = err[case_dim].values[idx[1]]
+    omega = err["omega_at_max_error"].sel({RADIATING: e[RADIATING].values[idx[2]]}).values[idx[:2]]
+    return {"error": float(e.values[idx]), "dof": str(e[RADIATING].values[idx[2]]),
+            "speed": float(err[SPEED].values[idx[0]]), "omega": float(omega),
+            "case": f"{np.degrees(float(case)):.0f} deg" if case_dim == DIRECTION else f"unit force in {case}"}
+
+
 def table(err: xr.Dataset, target: float = TARGET) -> str:
     """Per-DOF table: worst error over cases and speeds, where, and whether it meets the target."""
-    e = err["response_error"]
-    case_dim = [d for d in e.dims if d not in (SPEED, RADIATING)][0]
+    case_dim = [d for d in err["response_error"].dims if d not in (SPEED, RADIATING)][0]
     lines = [f"{'DOF':<18} {'worst error':>11} {'speed':>6} {case_dim:>15} {'omega':>7}  ok"]
     for dof in err[RADIATING].values:
-        v = e.sel({RADIATING: dof})
-        if not np.isfinite(v.values).any():
+        w = worst_case(err, dof)
+        if w is None:
             lines.append(f"{str(dof):<18} {'-':>11}")
             continue
-        idx = np.unravel_index(int(np.nanargmax(v.values)), v.shape)
-        worst = float(v.values[idx])
-        case = err[case_dim].values[idx[1]]
-        case_txt = f"{np.degrees(case):.0f} deg" if case_dim == DIRECTION else str(case)
-        w = float(err["omega_at_max_error"].sel({RADIATING: dof}).values[idx])
-        lines.append(f"{str(dof):<18} {worst:>10.2%} {float(err[SPEED].values[idx[0]]):>6g} {case_txt:>15} "
-                     f"{w:>7.3f}  {'yes' if worst <= target else 'NO'}")
+        case = w["case"].removeprefix("unit force in ")
+        lines.append(f"{str(dof):<18} {w['error']:>10.2%} {w['speed']:>6g} {case:>15} "
+                     f"{w['omega']:>7.3f}  {'yes' if w['error'] <= target else 'NO'}")
     return "\n".join(lines)
