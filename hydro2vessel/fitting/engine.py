@@ -216,8 +216,7 @@ def _ainf_guess(data, j, k):
 def _unit_scale(data) -> np.ndarray:
     """1/sqrt(max B_ii) per DOF (0 where a DOF has no damping): the unit-consistent scaling of
     the passivity test."""
-    Bd = np.nan_to_num(np.abs(np.diagonal(data.B, axis1=1, axis2=2))).max(axis=0)
-    return np.where(Bd > 0, 1.0 / np.sqrt(np.where(Bd > 0, Bd, 1.0)), 0.0)
+    return passivity.unit_scale(np.nan_to_num(np.abs(np.diagonal(data.B, axis1=1, axis2=2))).max(axis=0))
 
 
 def _components(pairs, d) -> list:
@@ -861,8 +860,7 @@ def _fit_group(prob, H_base, smp: Samples, entries, plan, binf_data, settings, b
     symmetric = at_rest if symmetric is None else symmetric
     gdofs = sorted({j for jk in entries for j in jk})
     sx = 1j * smp.x
-    Bd = np.array([np.abs(smp.H[:, i, i].real).max() for i in range(d)])
-    scale = np.where(Bd > 0, 1.0 / np.sqrt(np.where(Bd > 0, Bd, 1.0)), 0.0)
+    scale = passivity.unit_scale([np.abs(smp.H[:, i, i].real).max() for i in range(d)])
     # "fixed": every entry at its plan value (the data's, or the Kramers-Kronig estimate);
     # "estimated": A_inf identified with the memory (the s-term of the fit)
     variants = [] if settings.ainf == "estimate" else [("fixed", [True] * len(entries))]

@@ -615,7 +615,7 @@ def _mimo_record(results, data, cleaning, d, states) -> dict:
     Bd = data.B - data.binf[None]
     diag_max = np.array([np.nanmax(np.abs(Bd[:, i, i])) if np.isfinite(Bd[:, i, i]).any() else 0.0
                          for i in range(d)])
-    scale = np.where(diag_max > 0, 1.0 / np.sqrt(np.where(diag_max > 0, diag_max, 1.0)), 0.0)
+    scale = passivity.unit_scale(diag_max)
     lam_raw = passivity.matrix_min_eigenvalue(K)
     lam = passivity.matrix_min_eigenvalue(K, scale)
     Bfin = np.nan_to_num(Bd)

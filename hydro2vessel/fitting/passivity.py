@@ -235,6 +235,13 @@ def matrix_min_eigenvalue(K: np.ndarray, scale: np.ndarray | None = None) -> np.
 HERMITIAN_TOLERANCE = 1e-6   # unit-scaled: lambda_min of S (K + K^H)/2 S >= -tolerance
 
 
+def unit_scale(peak_damping) -> np.ndarray:
+    """S = diag(1 / sqrt(peak |B_ii|)) per DOF, 0 where a DOF has no damping: the unit-consistent
+    scaling of the Hermitian tests (every DOF's own damping becomes 1)."""
+    peak = np.asarray(peak_damping, float)
+    return np.where(peak > 0, 1.0 / np.sqrt(np.where(peak > 0, peak, 1.0)), 0.0)
+
+
 def hermitian_min_eigenvalue(A, B, C, omega, scale=None):
     """lambda_min and its eigenvector of S (K(i w) + K(i w)^H)/2 S per frequency (K = C (sI-A)^-1 B)."""
     from .statespace import frequency_response
