@@ -113,3 +113,20 @@ def xr_merge(matrices, waves):
     out = xr.merge([matrices, waves[keep]], combine_attrs="override")
     out.attrs.update({k: v for k, v in waves.attrs.items() if k in ("history", "reference_point_name")})
     return out
+
+
+def steady_response(ds, omega, beta, decay, settle: float = 8.0, time_step: float = 0.05):
+    """Amplitude and phase of heave, roll, pitch after ``settle`` decay times of the transient."""
+    from hydro2vessel.simulation import simulate
+    from hydro2vessel.simulation.verification import harmonic_fit
+
+    T = 2 * np.pi / omega
+    duration = 5 * T + settle / decay + 20 * T
+    sc = {"waves": {"spectrum": "regular", "omega": omega, "amplitude": 1.0, "direction": beta, "drift": "none"},
+          "simulation": {"duration": duration, "time_step": time_step, "output_interval": time_step}}
+    run = simulate(sc, vessel=ds)
+    t = run["time"].values
+    n_periods = 10
+    keep = t >= t[-1] - n_periods * T - 1e-9
+    dofs = {"Heave": 2, "Roll": 3, "Pitch": 4}
+    return {name: harmonic_fit(t[keep], run["eta"].values[keep, i], omega) for name, i in dofs.items()}, run

@@ -251,7 +251,7 @@ def test_regular_waves_at_the_supply_resonances_follow_the_data_rao():
     the simulator uses) within 2 % in amplitude (the tanker: test_simulation_regular)."""
     from hydro2vessel.simulation.model import CumminsModel
     from hydro2vessel.simulation.verification import data_rao, natural_frequencies
-    from test_simulation_regular import steady_response
+    from simhelpers import steady_response
 
     ds = fitted_dataset("mss-supply-veres-soding")
     wn = natural_frequencies(ds)

@@ -17,16 +17,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hydro2vessel.simulation import simulate
 from hydro2vessel.simulation.loads import DirectionalTable
 from hydro2vessel.simulation.model import CumminsModel
-from hydro2vessel.simulation.verification import data_rao, harmonic_fit, natural_frequencies
-from simhelpers import fitted_tanker
+from hydro2vessel.simulation.verification import data_rao, natural_frequencies
+from simhelpers import fitted_tanker, steady_response
 
 # headings on the data grid (10 deg), so that the data RAO needs no heading interpolation
 HEADINGS = {"beam": np.pi / 2, "bow-quartering": np.radians(140.0), "head": np.pi}
 DOFS = {"Heave": 2, "Roll": 3, "Pitch": 4}
-H = 0.05
 
 
 @pytest.fixture(scope="module")
@@ -46,19 +44,6 @@ def setup():
     band = np.linspace(0.2, 1.5, 300)
     peaks = {name: np.abs(data_rao(ds, band)[:, :, i]).max() for name, i in DOFS.items()}
     return ds, model, table, omegas, decay, peaks
-
-
-def steady_response(ds, omega, beta, decay, settle: float = 8.0):
-    """Amplitude and phase of heave, roll, pitch after ``settle`` decay times of the transient."""
-    T = 2 * np.pi / omega
-    duration = 5 * T + settle / decay + 20 * T
-    sc = {"waves": {"spectrum": "regular", "omega": omega, "amplitude": 1.0, "direction": beta, "drift": "none"},
-          "simulation": {"duration": duration, "time_step": H, "output_interval": H}}
-    run = simulate(sc, vessel=ds)
-    t = run["time"].values
-    n_periods = 10
-    keep = t >= t[-1] - n_periods * T - 1e-9
-    return {name: harmonic_fit(t[keep], run["eta"].values[keep, i], omega) for name, i in DOFS.items()}, run
 
 
 @pytest.mark.parametrize("heading", list(HEADINGS))
