@@ -158,15 +158,16 @@ def read(path, **options) -> xr.Dataset:
 # ---------------------------------------------------------------------------------------------
 # the vessel structure
 # ---------------------------------------------------------------------------------------------
-def _array(vessel: dict, key: str, path, what: str) -> np.ndarray:
+def _array(vessel: dict, key: str, path, what: str, field: str = "vessel") -> np.ndarray:
+    """``field.key`` (a struct of the file, default ``vessel``) as finite doubles, else a ParseError."""
     if key not in vessel:
-        raise ParseError(path, None, f"vessel.{key} ({what})", "no such field")
+        raise ParseError(path, None, f"{field}.{key} ({what})", "no such field")
     try:
         value = np.asarray(vessel[key], float)
     except (TypeError, ValueError):
-        raise ParseError(path, None, f"numbers in vessel.{key} ({what})", f"{type(vessel[key]).__name__}") from None
+        raise ParseError(path, None, f"numbers in {field}.{key} ({what})", f"{type(vessel[key]).__name__}") from None
     if not np.isfinite(value).all():
-        raise ParseError(path, None, f"finite numbers in vessel.{key} ({what})", "NaN or inf")
+        raise ParseError(path, None, f"finite numbers in {field}.{key} ({what})", "NaN or inf")
     return value
 
 
@@ -205,7 +206,7 @@ def _grid(vessel: dict, path) -> dict:
     infinity = freqs[-1] == INFINITY_PLACEHOLDER
     zero = freqs[0] == 0.0
     data_slots = np.arange(int(zero), freqs.size - int(infinity))
-    rao_w = [_array(struct, "w", path, f"{k} frequencies, rad/s").ravel()
+    rao_w = [_array(struct, "w", path, "frequencies, rad/s", f"vessel.{k}").ravel()
              for k in ("motionRAO", "forceRAO", "driftfrc") if (struct := _struct(vessel, k, path)) is not None]
     omega = freqs[data_slots]
     for w in rao_w:
@@ -291,7 +292,7 @@ def _rao(vessel: dict, key: str, grid: dict, path, cells: int) -> np.ndarray | N
     if struct is None:
         return None
     nv = grid["speeds"].size
-    w = _array(struct, "w", path, f"{key} frequencies, rad/s").ravel()
+    w = _array(struct, "w", path, "frequencies, rad/s", f"vessel.{key}").ravel()
     amp = np.asarray(struct["amp"], dtype=object).ravel()
     phase = np.asarray(struct["phase"], dtype=object).ravel() if "phase" in struct else None
     if amp.size < cells:
