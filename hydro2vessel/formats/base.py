@@ -187,12 +187,13 @@ def require_canonical(ds) -> None:
                           + ": convert the source file first, or name its --format")
 
 
-def warn_left_out(ds, written: set, target: str, stacklevel: int = 3) -> list[str]:
-    """Warn (ExportWarning) about the variables of ``ds`` that a writer has no place for."""
-    left_out = [name for name in ds.data_vars if name not in written]
+def warn_left_out(ds, written, target: str, stacklevel: int = 3) -> list[str]:
+    """Warn (ExportWarning) about the variables of ``ds`` that a writer has no place for: those not
+    in ``written``. ``target`` names the files and why, e.g. "WAMIT files (WAMIT's numeric outputs
+    have no place for them)". Returns their names."""
+    left_out = [str(name) for name in ds.data_vars if name not in written]
     if left_out:
-        warnings.warn(f"not in the {target} (its format has no place for them): {', '.join(left_out)}",
-                      ExportWarning, stacklevel=stacklevel)
+        warnings.warn(f"not in the {target}: {', '.join(left_out)}", ExportWarning, stacklevel=stacklevel)
     return left_out
 
 

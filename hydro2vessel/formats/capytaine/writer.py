@@ -23,7 +23,6 @@ are left out (named in a warning).
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 import xarray as xr
@@ -34,7 +33,7 @@ from ... import transforms
 from ..._version import __version__
 from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPACE_DIM, SPEED
 from ...errors import ExportError
-from ..base import ExportWarning, require_canonical
+from ..base import require_canonical, warn_left_out
 from .conventions import MESH_AXES, frame
 
 WRITTEN = {"added_mass", "radiation_damping", "added_mass_zero_frequency", "added_mass_infinite_frequency",
@@ -72,10 +71,6 @@ def _check(ds: xr.Dataset, mesh_axes: str) -> None:
     for key in ("rho", "g", "water_depth"):
         if key not in ds:
             raise ExportError(f"the dataset has no {key}, which a capytaine dataset must state")
-
-
-def _left_out(ds: xr.Dataset) -> list[str]:
-    return [str(name) for name in ds.data_vars if name not in WRITTEN]
 
 
 def _radiation_blocks(src: xr.Dataset, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -192,10 +187,7 @@ def write(ds: xr.Dataset, path, *, mesh_axes: str = "x-forward", co_in_mesh=(0.0
           body_name: str | None = None) -> None:
     """Write ``ds`` as a capytaine netCDF (atomically; see the module docstring)."""
     out = to_capytaine(ds, mesh_axes=mesh_axes, co_in_mesh=co_in_mesh, body_name=body_name)
-    left_out = _left_out(ds)
-    if left_out:
-        warnings.warn(f"not in the capytaine file (capytaine's dataset has no place for them): {', '.join(left_out)}",
-                      ExportWarning, stacklevel=2)
+    warn_left_out(ds, WRITTEN, "capytaine file (capytaine's dataset has no place for them)")
     encoded = h2v_io.encode_complex(out)
     encoding = {name: {"dtype": "U"} for name, var in encoded.variables.items() if var.dtype.kind in "OU"}
     with h2v_io.atomic_path(path, suffix=".nc.tmp") as tmp:

@@ -23,7 +23,6 @@ present mode (WAMIT marks missing data only by leaving a whole mode out).
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +34,7 @@ from ... import transforms
 from ..._version import __version__
 from ...dataset import DIRECTION, INFLUENCED, OMEGA, RADIATING, SPEED
 from ...errors import ExportError
-from ..base import ExportWarning, require_canonical
+from ..base import require_canonical, warn_left_out
 from .conventions import (DRIFT_FILES, EXCITATION_FILES, FRAME, MOMENTUM_MODES, NUMERIC_EXTENSIONS, Modes,
                           period)
 
@@ -263,10 +262,8 @@ def write(ds: xr.Dataset, stem, *, length_scale: float = 1.0, header: bool = Fal
         w = wamit_frame(_check(ds, float(length_scale)))
         texts[".out"] = out_text(texts, w, rho=float(w["rho"].values), g=float(w["g"].values),
                                  L=float(length_scale), nbody=Modes.of_dataset(ds).nbody)
-    left_out = [name for name in ds.data_vars if name not in WRITTEN and name not in DRIFT.values()]
-    if left_out:
-        warnings.warn(f"not in the WAMIT files (WAMIT's numeric outputs have no place for them): "
-                      f"{', '.join(map(str, left_out))}", ExportWarning, stacklevel=2)
+    warn_left_out(ds, set(WRITTEN) | set(DRIFT.values()),
+                  "WAMIT files (WAMIT's numeric outputs have no place for them)")
     targets = {ext: stem.parent / (stem.name + ext) for ext in texts}
     stale = [stem.parent / (stem.name + ext) for ext in EXTENSIONS
              if ext not in texts and (stem.parent / (stem.name + ext)).exists()]
