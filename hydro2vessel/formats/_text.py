@@ -14,7 +14,6 @@ import os
 import re
 from pathlib import Path
 from typing import IO, Any, TextIO, cast
-from collections.abc import Iterable
 
 import numpy as np
 
@@ -122,10 +121,6 @@ class Lines:
     def from_stream(cls, stream: TextIO, name: str | None = None) -> Lines:
         text = stream.read()
         return cls(text.splitlines(), name or stream_name(stream))
-
-    @classmethod
-    def from_text(cls, text: str, name: str = "<text>") -> Lines:
-        return cls(io.StringIO(text).read().splitlines(), name)
 
     # -- position -------------------------------------------------------------------------
     @property
@@ -309,9 +304,3 @@ def first_token_is_number(line: str) -> bool:
         return True
     except ValueError:
         return False
-
-
-def iter_nonblank(lines: Iterable[str]):
-    for k, line in enumerate(lines):
-        if line.strip():
-            yield k, line
